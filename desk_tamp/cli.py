@@ -1,0 +1,203 @@
+"""The ``desk-tamp`` command line: plan a desk, list the built-in desks, run benchmarks.
+
+Exit codes: 0 success; 1 no plan (unsolvable or timed out); 2 bad input, with one
+line on stderr naming the field and what would be valid.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, NoReturn
+
+from desk_tamp.errors import DeskTampError, InputError
+
+EXIT_OK = 0
+EXIT_NO_PLAN = 1
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump) and exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: {message} (see '{self.prog} --help')\n")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0 or value != value or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``desk-tamp`` and its subcommands."""
+    from desk_tamp.symbolic.planner import PLANNER_NAMES
+
+    parser = _Parser(prog="desk-tamp", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    plan = sub.add_parser("plan", help="plan the tidy-up of a desk and print the actions")
+    plan.add_argument("scene", nargs="?", default=None,
+                      help="a scene file or a built-in name (default: the built-in default)")
+    plan.add_argument("--json", action="store_true", help="machine-readable output on stdout")
+    plan.add_argument("--emit-pddl", metavar="DIR", type=Path,
+                      help="write domain.pddl and problem.pddl into DIR")
+    plan.add_argument("--planner", choices=PLANNER_NAMES, default="pyperplan",
+                      help="symbolic planner backend (default: pyperplan, in-process)")
+    plan.add_argument("--time-limit", type=_positive_float, default=10.0, metavar="SECONDS",
+                      help="wall-time limit of the planner call (default: 10)")
+
+    sub.add_parser("scenes", help="list the built-in scenes")
+
+    bench = sub.add_parser("bench", help="benchmarks that print figures")
+    bench_sub = bench.add_subparsers(dest="bench", required=True, parser_class=_Parser)
+    planning = bench_sub.add_parser("planning", help="symbolic plan time and length")
+    planning.add_argument("--runs", type=_positive_int, default=5,
+                          help="timed runs per problem; the median is reported (default: 5)")
+    planning.add_argument("--sizes", type=_positive_int, nargs="+", default=[10, 20, 40, 80],
+                          help="random desk sizes (default: 10 20 40 80)")
+    planning.add_argument("--seeds", type=_positive_int, default=3,
+                          help="random desks per size (default: 3)")
+    planning.add_argument("--planners", nargs="+", choices=PLANNER_NAMES,
+                          default=list(PLANNER_NAMES), help="backends to compare")
+    planning.add_argument("--time-limit", type=_positive_float, default=60.0, metavar="SECONDS")
+    planning.add_argument("--json", action="store_true", help="print the records as JSON")
+    return parser
+
+
+def resolve_scene(name: str | None):
+    """Load ``name`` as a scene file, else as a built-in scene; None gives the default."""
+    from desk_tamp.scene import load
+    from desk_tamp.scene.builtin import BUILTIN_NAMES, DEFAULT_SCENE, builtin_scene
+
+    if name is None:
+        return builtin_scene(DEFAULT_SCENE)
+    path = Path(name)
+    if path.exists() or name.endswith(".json"):
+        return load(path)
+    if name in BUILTIN_NAMES:
+        return builtin_scene(name)
+    raise InputError("scene", f"{name!r} is neither a scene file nor a built-in scene; "
+                              "see 'desk-tamp scenes'")
+
+
+def _display_args(args: tuple[str, ...]) -> list[str]:
+    """The objects of a step, without the domain's counters and the `table` filler slots."""
+    import re
+
+    return [a for a in args if not re.fullmatch(r"l\d+|d\d+|many", a)]
+
+
+def _plan_record(scene: Any, scene_plan: Any) -> dict[str, Any]:
+    result = scene_plan.result
+    return {
+        "scene": scene.name,
+        "objects": len(scene.objects),
+        "planner": result.planner,
+        "status": result.status.value,
+        "reason": result.reason,
+        "plan_time_s": result.time_s,
+        "grounding_time_s": scene_plan.grounding_time_s,
+        "plan_length": len(result.plan),
+        "plan": [{"action": s.action, "args": list(s.args),
+                  "objects": _display_args(s.args)} for s in result.plan],
+        "valid": scene_plan.replay.goal_reached if scene_plan.replay else None,
+        "notes": list(scene_plan.grounding.notes),
+    }
+
+
+def _write_pddl(directory: Path, problem: str) -> None:
+    from desk_tamp.symbolic.pddl import domain_text
+
+    if directory.exists() and not directory.is_dir():
+        raise InputError("--emit-pddl", f"{str(directory)!r} exists and is not a directory")
+    directory.mkdir(parents=True, exist_ok=True)
+    for name, text in (("domain.pddl", domain_text()), ("problem.pddl", problem)):
+        tmp = directory / f".{name}.tmp"
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(directory / name)
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    """``desk-tamp plan``: ground the scene, plan, replay, print."""
+    from desk_tamp.symbolic.solve import plan_scene
+
+    scene = resolve_scene(args.scene)
+    scene_plan = plan_scene(scene, planner=args.planner, time_limit_s=args.time_limit)
+    if args.emit_pddl is not None:
+        _write_pddl(args.emit_pddl, scene_plan.grounding.problem_pddl())
+    record = _plan_record(scene, scene_plan)
+    if args.json:
+        print(json.dumps(record, indent=2))
+    else:
+        result = scene_plan.result
+        head = (f"scene {scene.name}: {len(scene.objects)} objects; {result.planner}: "
+                f"{result.status.value} in {1000 * result.time_s:.1f} ms "
+                f"(+ grounding {1000 * scene_plan.grounding_time_s:.1f} ms)")
+        print(head + (f", {len(result.plan)} actions" if result.solved else ""))
+        for i, step in enumerate(result.plan, start=1):
+            print(f"{i:3d}. {step.action:<22} {' '.join(_display_args(step.args))}")
+        for note in scene_plan.grounding.notes:
+            print(f"note: {note}")
+        if not result.solved:
+            print(f"no plan: {result.reason}")
+        elif scene_plan.replay is not None and not scene_plan.replay.goal_reached:
+            print(f"plan rejected by replay: {scene_plan.replay.reason}")
+    if not scene_plan.result.solved:
+        return EXIT_NO_PLAN
+    return EXIT_OK if scene_plan.replay and scene_plan.replay.goal_reached else EXIT_NO_PLAN
+
+
+def cmd_scenes(args: argparse.Namespace) -> int:
+    """``desk-tamp scenes``: list the built-in scenes with a line each."""
+    from desk_tamp.scene.builtin import DEFAULT_SCENE, builtin_descriptions
+
+    for name, description in builtin_descriptions():
+        mark = " (default)" if name == DEFAULT_SCENE else ""
+        print(f"{name:<8} {description}{mark}")
+    return EXIT_OK
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """``desk-tamp bench ...``: run a benchmark and print its figures."""
+    from desk_tamp.bench.planning import run_planning_bench
+
+    return run_planning_bench(runs=args.runs, sizes=args.sizes, seeds=args.seeds,
+                              planners=args.planners, time_limit_s=args.time_limit,
+                              as_json=args.json)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``desk-tamp`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handlers = {"plan": cmd_plan, "scenes": cmd_scenes, "bench": cmd_bench}
+    try:
+        return handlers[args.command](args)
+    except InputError as err:
+        print(f"desk-tamp: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except DeskTampError as err:
+        print(f"desk-tamp: {err}", file=sys.stderr)
+        return EXIT_NO_PLAN
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,38 @@
+"""The package's one exception root and its input-error subclasses."""
+
+from __future__ import annotations
+
+
+class DeskTampError(Exception):
+    """Root of every error desk-tamp raises on purpose."""
+
+
+class InputError(DeskTampError):
+    """Bad user input: names the offending field and what would be valid.
+
+    ``str(err)`` is a single line suitable for a CLI: ``"<field>: <problem>"``,
+    prefixed with the source (a file name) when one is known.
+    """
+
+    def __init__(self, field: str, problem: str, *, source: str | None = None) -> None:
+        self.field = field
+        self.problem = problem
+        self.source = source
+        prefix = f"{source}: " if source else ""
+        super().__init__(f"{prefix}{field}: {problem}")
+
+    def with_source(self, source: str) -> InputError:
+        """Return a copy of this error attributed to ``source`` (e.g. a file path)."""
+        return type(self)(self.field, self.problem, source=source)
+
+
+class SceneError(InputError):
+    """A scene file or Scene value is invalid."""
+
+
+class GoalError(InputError):
+    """A goal atom names an unknown predicate, wrong arity, or unknown object."""
+
+
+class PlannerUnavailableError(DeskTampError):
+    """The requested planner backend is not installed."""

@@ -1,0 +1,81 @@
+"""The symbolic planner seam: domain + problem text in, a typed plan result out."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Protocol
+
+from desk_tamp.errors import InputError
+
+
+class PlanStatus(StrEnum):
+    """How a planning call ended."""
+
+    SOLVED = "solved"
+    UNSOLVABLE = "unsolvable"
+    TIMEOUT = "timeout"
+
+
+@dataclass(frozen=True)
+class PlanStep:
+    """One ground action of a plan, e.g. ``contact-grasp pen1 table many many``."""
+
+    action: str
+    args: tuple[str, ...]
+
+    def __str__(self) -> str:
+        return " ".join((self.action, *self.args))
+
+    @classmethod
+    def parse(cls, text: str) -> PlanStep:
+        """Parse ``(action a b)`` or ``action a b`` (any case)."""
+        parts = text.strip().strip("()").lower().split()
+        return cls(action=parts[0], args=tuple(parts[1:]))
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """The outcome of a planning call.
+
+    ``plan`` is empty unless ``status`` is SOLVED; ``reason`` says why when it is not;
+    ``time_s`` is the wall time of the call (s), grounding included.
+    """
+
+    status: PlanStatus
+    plan: tuple[PlanStep, ...]
+    planner: str
+    time_s: float
+    reason: str = ""
+    expanded: int | None = None
+
+    @property
+    def solved(self) -> bool:
+        """True when a plan was found."""
+        return self.status is PlanStatus.SOLVED
+
+
+class Planner(Protocol):
+    """A classical planner for STRIPS+typing domains."""
+
+    name: str
+
+    def solve(self, domain_pddl: str, problem_pddl: str, *, time_limit_s: float) -> PlanResult:
+        """Plan for ``problem_pddl`` within ``time_limit_s`` seconds of wall time."""
+        ...
+
+
+PLANNER_NAMES = ("pyperplan", "fd")
+
+
+def make_planner(name: str) -> Planner:
+    """The backend called ``name``: "pyperplan" (in-process, default) or "fd" (Fast Downward)."""
+    if name == "pyperplan":
+        from desk_tamp.symbolic.pyperplan_backend import PyperplanPlanner
+
+        return PyperplanPlanner()
+    if name == "fd":
+        from desk_tamp.symbolic.fast_downward import FastDownwardPlanner
+
+        return FastDownwardPlanner()
+    raise InputError("--planner", f"unknown planner {name!r}; valid: {', '.join(PLANNER_NAMES)}")

@@ -1,0 +1,113 @@
+"""pyperplan in-process: GBFS with hFF and preferred operators, under an enforced time limit.
+
+pyperplan has no time limit of its own. Two mechanisms enforce one: a SIGALRM
+interval timer (main thread only) interrupts parsing, grounding and search alike,
+and a deadline check inside every heuristic call stops search from any thread.
+
+pyperplan's preferred-operator mode prunes every non-preferred successor, which
+makes the search incomplete; when it finds nothing, the complete GBFS + hFF runs
+again before the task is called unsolvable.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+import time
+from contextlib import contextmanager
+from typing import Any
+
+from desk_tamp.symbolic.planner import PlanResult, PlanStatus, PlanStep
+
+
+class _DeadlineError(Exception):
+    pass
+
+
+class _DeadlineHeuristic:
+    """Wraps a pyperplan heuristic; raises _DeadlineError once the deadline has passed."""
+
+    def __init__(self, inner: Any, deadline: float) -> None:
+        self.inner = inner
+        self.deadline = deadline
+        self.calls = 0
+
+    def __call__(self, node: Any) -> float:
+        self._check()
+        return self.inner(node)
+
+    def calc_h_with_plan(self, node: Any) -> Any:
+        self._check()
+        return self.inner.calc_h_with_plan(node)
+
+    def _check(self) -> None:
+        self.calls += 1
+        if time.perf_counter() > self.deadline:
+            raise _DeadlineError
+
+
+@contextmanager
+def _alarm(seconds: float):
+    """Raise _DeadlineError in the main thread after ``seconds``; a no-op in other threads."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def on_alarm(signum: int, frame: Any) -> None:
+        raise _DeadlineError
+
+    previous = signal.signal(signal.SIGALRM, on_alarm)
+    signal.setitimer(signal.ITIMER_REAL, max(seconds, 1e-3))
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _parse(domain_pddl: str, problem_pddl: str) -> Any:
+    from pyperplan.pddl.parser import Parser
+
+    parser = Parser(None, None)
+    parser.domInput = domain_pddl
+    parser.probInput = problem_pddl
+    domain = parser.parse_domain(read_from_file=False)
+    return parser.parse_problem(domain, read_from_file=False)
+
+
+class PyperplanPlanner:
+    """The default symbolic planner: pyperplan's GBFS + hFF, in this process."""
+
+    name = "pyperplan"
+
+    def solve(self, domain_pddl: str, problem_pddl: str, *, time_limit_s: float) -> PlanResult:
+        """Plan within ``time_limit_s`` seconds; see the module docstring for the limit."""
+        from pyperplan import grounding
+        from pyperplan.heuristics.relaxation import hFFHeuristic
+        from pyperplan.search.a_star import greedy_best_first_search
+
+        start = time.perf_counter()
+        deadline = start + time_limit_s
+        heuristic = None
+        try:
+            with _alarm(time_limit_s):
+                task = grounding.ground(_parse(domain_pddl, problem_pddl))
+                heuristic = _DeadlineHeuristic(hFFHeuristic(task), deadline)
+                steps = greedy_best_first_search(task, heuristic, use_relaxed_plan=True)
+                complete_rerun = steps is None
+                if complete_rerun:
+                    steps = greedy_best_first_search(task, heuristic, use_relaxed_plan=False)
+        except _DeadlineError:
+            return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,
+                              time_s=time.perf_counter() - start,
+                              reason=f"no plan within the {time_limit_s:g} s limit",
+                              expanded=heuristic.calls if heuristic else None)
+        elapsed = time.perf_counter() - start
+        if steps is None:
+            return PlanResult(status=PlanStatus.UNSOLVABLE, plan=(), planner=self.name,
+                              time_s=elapsed, expanded=heuristic.calls,
+                              reason="complete GBFS + hFF exhausted every reachable state: no "
+                                     "plan exists for this goal")
+        return PlanResult(status=PlanStatus.SOLVED,
+                          plan=tuple(PlanStep.parse(op.name) for op in steps),
+                          planner=self.name, time_s=elapsed, expanded=heuristic.calls)

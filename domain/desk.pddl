@@ -1,0 +1,119 @@
+; desk-tamp: tidying a desk with a UR5e, a soft four-finger gripper and a pen holder.
+;
+; STRIPS with typing only (no negation, equality or costs) so that pyperplan and
+; Fast Downward both accept it. Conditions that would need negation are written
+; positively and kept up to date with small counters:
+;   (load ?s ?n)   - how many things rest on ?s; ?s is clear when ?n = l0.
+;                    The table never moves, so its load is the constant `many`,
+;                    whose successor and predecessor is itself.
+;   (crowd ?x ?d)  - how many neighbours still interfere with grasping ?x;
+;                    a grasp needs d0.
+; The ordering rules of the paper emerge from preconditions:
+;   * what lies on an object is cleared first: moving ?x needs (load ?x l0);
+;   * a ruler on a book leaves before the book moves: same rule, and the book-edge
+;     push-grasp needs the ruler to be the last thing on the book;
+;   * a ruler on the table waits for the sheets in its push path: (push-ready ?r ?o1 ?o2)
+;     names up to two sheets that must be stacked away first; `table`, which never
+;     blocks, fills an unused slot;
+;   * interfering neighbours are pushed apart before any grasp: (crowd ?x d0).
+
+(define (domain desk)
+  (:requirements :strips :typing)
+  (:types
+    surface item level degree - object
+    desktop deformable - surface
+    paper book - deformable
+    small rigid - item)
+
+  (:constants
+    table - desktop
+    l0 l1 many - level
+    d0 - degree)
+
+  (:predicates
+    (on ?x - object ?s - surface)           ; ?x rests directly on ?s
+    (load ?s - object ?n - level)           ; number of things resting on ?s
+    (next ?n ?m - level)                    ; ?n = ?m + 1 (static)
+    (crowd ?x - object ?d - degree)         ; number of interfering neighbours of ?x
+    (dnext ?d ?e - degree)                  ; ?d = ?e + 1 (static)
+    (near ?x ?y - object)                   ; ?x, ?y were within 0.04 m at the snapshot (static)
+    (interferes ?x ?y - object)             ; ?y still hinders grasping ?x (symmetric)
+    (in-holder ?x - item)                   ; ?x stands in the pen holder
+    (push-ready ?r - rigid ?o1 ?o2 - surface) ; from the table, ?r can be pushed to an edge
+                                            ; once ?o1 and ?o2 are stacked away (static)
+    (moved-away ?o - surface)                ; ?o no longer lies where it blocked a push path
+    (stack-top ?s - deformable)             ; the top of the stack being built
+    (in-stack ?x - deformable)              ; ?x is part of the stack
+    (unstacked ?x - deformable)             ; ?x still has to go onto the stack
+    (neat ?x - deformable))                 ; ?x is square with the desk edges, or with the
+                                            ; sheet beneath it when stacked
+
+  ; Contact grasp: fingertips on the support, close while sliding under the object, then
+  ; place it upright in the pen holder.
+  (:action contact-grasp
+    :parameters (?x - small ?s - surface ?n ?m - level)
+    :precondition (and (on ?x ?s) (crowd ?x d0) (load ?s ?n) (next ?n ?m))
+    :effect (and (in-holder ?x) (not (on ?x ?s)) (not (load ?s ?n)) (load ?s ?m)))
+
+  ; Push-grasp (Algorithm 1) against a table edge, then into the holder.
+  (:action push-grasp-table-edge
+    :parameters (?r - rigid ?o1 ?o2 - surface)
+    :precondition (and (on ?r table) (crowd ?r d0) (push-ready ?r ?o1 ?o2)
+                       (moved-away ?o1) (moved-away ?o2))
+    :effect (and (in-holder ?r) (not (on ?r table))))
+
+  ; Push-grasp against the edge of the book the ruler lies on, then into the holder.
+  (:action push-grasp-book-edge
+    :parameters (?r - rigid ?b - book)
+    :precondition (and (on ?r ?b) (crowd ?r d0) (load ?b l1))
+    :effect (and (in-holder ?r) (not (on ?r ?b)) (not (load ?b l1)) (load ?b l0)))
+
+  ; Separating push that slides a ruler off the paper under it onto the table, so the
+  ; push-grasp cannot co-grasp the paper (the paper's C311/C411 failure).
+  (:action slide-off-paper
+    :parameters (?r - rigid ?p - paper)
+    :precondition (and (on ?r ?p) (on ?p table) (load ?p l1))
+    :effect (and (on ?r table) (not (on ?r ?p)) (not (load ?p l1)) (load ?p l0)))
+
+  ; Separating push: push ?y away from ?x until both are clear of each other.
+  (:action push-apart
+    :parameters (?x ?y - object ?a ?b ?c ?e - degree)
+    :precondition (and (near ?x ?y) (interferes ?x ?y) (load ?y l0)
+                       (crowd ?x ?a) (dnext ?a ?b) (crowd ?y ?c) (dnext ?c ?e))
+    :effect (and (not (interferes ?x ?y)) (not (interferes ?y ?x))
+                 (not (crowd ?x ?a)) (crowd ?x ?b) (not (crowd ?y ?c)) (crowd ?y ?e)))
+
+  ; Pry-grasp: lever the book up at its spine, pull it onto the top of the stack.
+  (:action pry-and-stack
+    :parameters (?b - book ?from - surface ?to - book ?n ?m - level)
+    :precondition (and (on ?b ?from) (unstacked ?b) (load ?b l0) (crowd ?b d0)
+                       (stack-top ?to) (load ?to l0) (load ?from ?n) (next ?n ?m))
+    :effect (and (not (on ?b ?from)) (on ?b ?to)
+                 (not (load ?from ?n)) (load ?from ?m) (not (load ?to l0)) (load ?to l1)
+                 (not (stack-top ?to)) (stack-top ?b)
+                 (not (unstacked ?b)) (in-stack ?b) (neat ?b) (moved-away ?b)))
+
+  ; Paper grasp by bending it against the support at a long-edge midpoint, then place it
+  ; on the stack aligned with the sheet below.
+  (:action place-paper
+    :parameters (?p - paper ?from - surface ?to - deformable ?n ?m - level)
+    :precondition (and (on ?p ?from) (unstacked ?p) (load ?p l0) (crowd ?p d0)
+                       (stack-top ?to) (load ?to l0) (load ?from ?n) (next ?n ?m))
+    :effect (and (not (on ?p ?from)) (on ?p ?to)
+                 (not (load ?from ?n)) (load ?from ?m) (not (load ?to l0)) (load ?to l1)
+                 (not (stack-top ?to)) (stack-top ?p)
+                 (not (unstacked ?p)) (in-stack ?p) (neat ?p) (moved-away ?p)))
+
+  ; Paper grasp, then lay the sheet back on the table: clears a book the stack needs.
+  (:action set-paper-aside
+    :parameters (?p - paper ?from - deformable ?n ?m - level)
+    :precondition (and (on ?p ?from) (unstacked ?p) (load ?p l0) (crowd ?p d0)
+                       (load ?from ?n) (next ?n ?m))
+    :effect (and (not (on ?p ?from)) (on ?p table) (not (load ?from ?n)) (load ?from ?m)))
+
+  ; Reorientation: push a corner along an arc until the edges are square. Only a sheet
+  ; that stays where it is (the lone sheet, or one already on the stack) is reoriented.
+  (:action reorient
+    :parameters (?x - deformable)
+    :precondition (and (in-stack ?x) (load ?x l0) (crowd ?x d0))
+    :effect (neat ?x)))
