@@ -1,0 +1,176 @@
+"""URDF of the UR5e (and its soft gripper) generated from the DH model.
+
+Joint ``i`` has its origin at the fixed part ``Tz(d) Tx(a) Rx(alpha)`` of DH row ``i-1``
+(identity for joint 1) and turns about its local z; the fixed joint to ``tool0`` carries
+DH row 6's fixed part. The URDF's forward kinematics is therefore the DH forward
+kinematics of :mod:`desk_tamp.robot.ur5e`, link frame by link frame
+(:func:`desk_tamp.robot.ur5e.link_frames`,
+:func:`desk_tamp.robot.gripper.gripper_link_frames`).
+
+Every physical link has cylinder collision and visual geometry and an inertial in
+principal axes (:mod:`desk_tamp.robot.bodies`). The frame links ``tool0`` and ``tcp`` have
+a negligible inertial and no geometry: tool0 is the flange face (wrist_3's cylinder ends
+there) and a body at the tcp would collide with every grasped object. Joint limits carry
+position, velocity (rad/s) and rated effort (N m); URDF has no acceleration field.
+Nothing is generated at import time.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from desk_tamp.robot.bodies import LinkBody, ur5e_link_bodies
+from desk_tamp.robot.gripper import FixedJoint, gripper_fixed_joints, gripper_link_bodies
+from desk_tamp.robot.ur5e import (
+    ARM_JOINT_NAMES,
+    ARM_LINK_NAMES,
+    JOINT_EFFORT_MAX_NM,
+    N_JOINTS,
+    JointLimits,
+    dh_fixed_origin,
+)
+
+_ARM_COLOR = ("ur_grey", "0.7 0.7 0.7 1")
+_GRIPPER_COLOR = ("gripper_black", "0.15 0.15 0.15 1")
+_FINGER_COLOR = ("finger_white", "0.95 0.95 0.92 1")
+
+
+def _num(value: float) -> str:
+    """Shortest decimal that round-trips the float exactly."""
+    return repr(float(value))
+
+
+def _vec(values: Iterable[float]) -> str:
+    return " ".join(_num(v) for v in values)
+
+
+def _origin(parent: ET.Element, xyz: Sequence[float], rpy: Sequence[float]) -> None:
+    ET.SubElement(parent, "origin", xyz=_vec(xyz), rpy=_vec(rpy))
+
+
+def _principal_inertial(body: LinkBody) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(com_m, rpy_rad, principal_moments_kg_m2)`` of a body's inertial."""
+    com, inertia = body.inertial()
+    off_diagonal = inertia - np.diag(np.diag(inertia))
+    if np.max(np.abs(off_diagonal)) <= 1e-12 * np.trace(inertia):
+        return com, np.zeros(3), np.diag(inertia)
+    moments, axes = np.linalg.eigh(inertia)
+    if np.linalg.det(axes) < 0.0:
+        axes[:, 0] = -axes[:, 0]
+    # Of the three cyclic orderings of the principal axes (all right-handed), take the one
+    # farthest from roll-pitch-yaw's gimbal lock (pitch = +-pi/2, i.e. |R[2, 0]| = 1).
+    best = min(range(3), key=lambda k: abs(np.roll(axes, k, axis=1)[2, 0]))
+    axes, moments = np.roll(axes, best, axis=1), np.roll(moments, best)
+    return com, Rotation.from_matrix(axes).as_euler("xyz"), moments
+
+
+def _link(robot: ET.Element, body: LinkBody, material: str) -> None:
+    link = ET.SubElement(robot, "link", name=body.link_name)
+    inertial = ET.SubElement(link, "inertial")
+    com, rpy, moments = _principal_inertial(body)
+    _origin(inertial, com, rpy)
+    ET.SubElement(inertial, "mass", value=_num(body.mass_kg))
+    ET.SubElement(
+        inertial,
+        "inertia",
+        ixx=_num(moments[0]),
+        ixy="0",
+        ixz="0",
+        iyy=_num(moments[1]),
+        iyz="0",
+        izz=_num(moments[2]),
+    )
+    for tag in ("visual", "collision"):
+        for cylinder in body.cylinders:
+            element = ET.SubElement(link, tag)
+            _origin(element, cylinder.center_m, cylinder.rpy_rad)
+            geometry = ET.SubElement(element, "geometry")
+            ET.SubElement(
+                geometry,
+                "cylinder",
+                radius=_num(cylinder.radius_m),
+                length=_num(cylinder.length_m),
+            )
+            if tag == "visual":
+                ET.SubElement(element, "material", name=material)
+
+
+def _fixed_joint(robot: ET.Element, joint: FixedJoint) -> None:
+    element = ET.SubElement(robot, "joint", name=joint.name, type="fixed")
+    _origin(element, joint.xyz_m, joint.rpy_rad)
+    ET.SubElement(element, "parent", link=joint.parent)
+    ET.SubElement(element, "child", link=joint.child)
+
+
+def _material_name(link_name: str) -> str:
+    if link_name.startswith("finger"):
+        return _FINGER_COLOR[0]
+    if link_name in ARM_LINK_NAMES:
+        return _ARM_COLOR[0]
+    return _GRIPPER_COLOR[0]
+
+
+def ur5e_urdf(
+    *, with_gripper: bool = True, limits: JointLimits | None = None, robot_name: str = "ur5e"
+) -> str:
+    """URDF text of the UR5e built from its DH parameters, optionally with the gripper.
+
+    Links: base_link, shoulder_link, upper_arm_link, forearm_link, wrist_1_link,
+    wrist_2_link, wrist_3_link, tool0 and, ``with_gripper``, gripper_body, finger_1..4
+    (fixed joints) and tcp (0.22 m along tool0's z). Revolute joint limits come from
+    ``limits`` (default :meth:`JointLimits.ur5e_default`); lengths in m, angles in rad.
+    """
+    lim = JointLimits.ur5e_default() if limits is None else limits
+    robot = ET.Element("robot", name=robot_name)
+    colors = [_ARM_COLOR] + ([_GRIPPER_COLOR, _FINGER_COLOR] if with_gripper else [])
+    for name, rgba in colors:
+        ET.SubElement(ET.SubElement(robot, "material", name=name), "color", rgba=rgba)
+    bodies = list(ur5e_link_bodies()) + (list(gripper_link_bodies()) if with_gripper else [])
+    for body in bodies:
+        _link(robot, body, _material_name(body.link_name))
+    for i in range(N_JOINTS):
+        joint = ET.SubElement(robot, "joint", name=ARM_JOINT_NAMES[i], type="revolute")
+        xyz, rpy = dh_fixed_origin(i - 1) if i > 0 else ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        _origin(joint, xyz, rpy)
+        ET.SubElement(joint, "parent", link=ARM_LINK_NAMES[i])
+        ET.SubElement(joint, "child", link=ARM_LINK_NAMES[i + 1])
+        ET.SubElement(joint, "axis", xyz="0 0 1")
+        ET.SubElement(
+            joint,
+            "limit",
+            lower=_num(lim.position_min[i]),
+            upper=_num(lim.position_max[i]),
+            effort=_num(JOINT_EFFORT_MAX_NM[i]),
+            velocity=_num(lim.velocity_max[i]),
+        )
+    xyz, rpy = dh_fixed_origin(N_JOINTS - 1)
+    _fixed_joint(robot, FixedJoint("tool0_joint", ARM_LINK_NAMES[-2], ARM_LINK_NAMES[-1], xyz, rpy))
+    if with_gripper:
+        for fixed in gripper_fixed_joints():
+            _fixed_joint(robot, fixed)
+    ET.indent(robot)
+    return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"
+
+
+def write_urdf(
+    path: str | Path, *, with_gripper: bool = True, limits: JointLimits | None = None
+) -> Path:
+    """Write :func:`ur5e_urdf` to ``path`` (parent folders created); return the path."""
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(ur5e_urdf(with_gripper=with_gripper, limits=limits), encoding="utf-8")
+    return out
+
+
+def packaged_urdf_path() -> Path:
+    """Path of the checked-in copy of ``ur5e_urdf()`` (with gripper, default limits).
+
+    Regenerate it with ``python -c "from desk_tamp.robot.urdf import *;
+    write_urdf(packaged_urdf_path())"``; a test keeps it in sync.
+    """
+    return Path(__file__).with_name("ur5e_soft_gripper.urdf")
