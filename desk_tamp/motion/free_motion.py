@@ -1,0 +1,344 @@
+"""Free (collision-avoiding) joint-space motion: straight line if possible, else RRTConnect.
+
+:func:`plan_free_motion` plans in the UR5e's 6-D joint space (rad) bounded by the joint
+position limits, against a plain validity callable (:data:`ValidityFn`, True = valid), so
+the FCL collision world plugs in without this module knowing about it.
+
+1. The start and goal are checked (limits and validity).
+2. Fast path: if the straight joint-space segment is valid at ``resolution_rad``, it is
+   returned as a two-waypoint path and OMPL is not run.
+3. Otherwise OMPL's RRTConnect searches, with the space information's state-validity
+   checking resolution set so motions are checked every <= ``resolution_rad`` (Euclidean,
+   rad) and RRTConnect's range is ``rrt_range_rad``; the path is then shortened by
+   OMPL's ``PathSimplifier`` (vertex reduction), step by step within the time limit.
+4. The returned path is re-verified at ``resolution_rad`` with the same callable,
+   independently of OMPL's own checks; if the simplified path fails, the unsimplified one
+   is tried, and SOLVED is only reported for a path that passes.
+
+ompl 2.x notes: states come from ``space.allocState()`` / ``si.allocState()`` and are
+indexed ``state[i]`` or sliced with explicit bounds (``state[0:6]``; open slices such as
+``state[:]`` do not work); the validity checker is a plain Python callable taking a
+state; OMPL's all-in-one ``PathSimplifier.simplify`` checks its termination condition
+only between phases and overran a 0.2 s budget by 0.5 s here, so simplification is driven
+step by step. ``RNG.setSeed`` reseeds OMPL's process-wide seed generator (it logs an
+error once any RNG exists, but reseeds anyway), so a seeded call is repeatable provided
+no other thread plans at the same time, ``is_valid`` is deterministic, and neither the
+search nor the simplification is cut short by ``time_limit_s``. With ``seed=None`` the
+call takes whatever state OMPL's generator is in (not repeatable).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import enum
+import math
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from desk_tamp.errors import InputError
+from desk_tamp.motion.validity import (
+    ValidityFn,
+    check_resolution,
+    first_invalid_state,
+    frozen,
+    path_is_valid,
+)
+from desk_tamp.robot.ur5e import N_JOINTS, JointLimits, as_joint_vector
+
+# Share of the time left after RRTConnect that path simplification may use.
+_SIMPLIFY_TIME_SHARE = 0.5
+# Before vertex reduction the OMPL path is subdivided to states this far apart (rad).
+_SIMPLIFY_SPACING_RAD = 0.3
+_SIMPLIFY_MAX_ROUNDS = 5
+# RRTConnect's extension step (rad). OMPL's default, 0.2 x the space's extent (~5.8 rad
+# for the UR5e), makes long, costly-to-check edges and meandering raw paths.
+DEFAULT_RRT_RANGE_RAD = 1.0
+_MAX_SEED = 2**32 - 2
+
+
+class FreeMotionStatus(enum.Enum):
+    """Outcome of :func:`plan_free_motion`."""
+
+    SOLVED = "solved"
+    """``path_rad`` runs from start to goal and passed the fine re-verification."""
+    START_INVALID = "start_invalid"
+    """The start violates the joint limits or the validity callable."""
+    GOAL_INVALID = "goal_invalid"
+    """The goal violates the joint limits or the validity callable."""
+    NO_PATH = "no_path"
+    """The planner stopped without a verified path (OMPL gave up, or its path failed the
+    fine re-verification)."""
+    TIMEOUT = "timeout"
+    """No path was found within ``time_limit_s``."""
+
+
+@dataclass(frozen=True, eq=False)
+class FreeMotionResult:
+    """Result of :func:`plan_free_motion`.
+
+    ``path_rad`` is a read-only ``(N, 6)`` array of joint waypoints (rad), start first and
+    goal last, to be executed as straight joint-space segments; shape ``(0, 6)`` unless
+    SOLVED. ``planning_time_s`` is the wall time of the whole call. ``straight_line`` is
+    True when the direct segment was valid and OMPL was not run.
+    """
+
+    status: FreeMotionStatus
+    path_rad: NDArray[np.float64]
+    planning_time_s: float
+    detail: str
+    straight_line: bool = False
+
+    @property
+    def solved(self) -> bool:
+        """Whether ``status`` is SOLVED."""
+        return self.status is FreeMotionStatus.SOLVED
+
+
+@contextlib.contextmanager
+def _ompl_log_level(level: object) -> Iterator[None]:
+    """Set OMPL's (process-wide) log level for the duration of the block, then restore it."""
+    from ompl import util as ou
+
+    previous = ou.getLogLevel()
+    ou.setLogLevel(level)
+    try:
+        yield
+    finally:
+        ou.setLogLevel(previous)
+
+
+def _check_state(
+    q: NDArray[np.float64], *, is_valid: ValidityFn, limits: JointLimits
+) -> str | None:
+    """Why ``q`` is not a valid start/goal, or None when it is."""
+    if not limits.contains(q):
+        return f"outside the joint position limits: {np.round(q, 4).tolist()}"
+    if not is_valid(q.copy()):
+        return f"rejected by the validity check: {np.round(q, 4).tolist()}"
+    return None
+
+
+def _validate_args(time_limit_s: float, seed: int | None) -> None:
+    if (
+        isinstance(time_limit_s, bool)
+        or not isinstance(time_limit_s, int | float)
+        or not math.isfinite(time_limit_s)
+        or time_limit_s <= 0.0
+    ):
+        raise InputError("time_limit_s", f"must be a positive number of seconds: {time_limit_s!r}")
+    if seed is not None and (
+        isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= _MAX_SEED
+    ):
+        raise InputError("seed", f"must be None or an integer in 0..{_MAX_SEED}, got {seed!r}")
+
+
+def plan_free_motion(
+    q_start: ArrayLike,
+    q_goal: ArrayLike,
+    *,
+    is_valid: ValidityFn,
+    limits: JointLimits,
+    time_limit_s: float = 0.5,
+    seed: int | None = None,
+    resolution_rad: float = 0.01,
+    rrt_range_rad: float = DEFAULT_RRT_RANGE_RAD,
+) -> FreeMotionResult:
+    """Plan a valid joint-space path from ``q_start`` to ``q_goal`` (both (6,), rad).
+
+    ``is_valid(q_rad)`` is called on single joint vectors (fresh arrays, rad) and must
+    return True for valid states; exceptions it raises propagate. ``limits`` bound the
+    search space. ``time_limit_s`` (s) bounds the whole call: the straight-line check,
+    RRTConnect, simplification and re-verification (the last may overrun it by the cost of
+    one fine pass over the path). ``seed`` (0..2**32-2) makes OMPL's sampling repeatable;
+    ``resolution_rad`` is the largest joint-space step (Euclidean, rad) between checked
+    states, both in OMPL and in the final re-verification; ``rrt_range_rad`` is
+    RRTConnect's extension step (rad). See the module docstring.
+    """
+    t0 = time.perf_counter()
+    qs = as_joint_vector(q_start, field="q_start")
+    qg = as_joint_vector(q_goal, field="q_goal")
+    resolution = check_resolution(resolution_rad)
+    rrt_range = check_resolution(rrt_range_rad, field="rrt_range_rad")
+    _validate_args(time_limit_s, seed)
+    deadline = t0 + float(time_limit_s)
+
+    def result(
+        status: FreeMotionStatus,
+        detail: str,
+        path: ArrayLike | None = None,
+        *,
+        straight: bool = False,
+    ) -> FreeMotionResult:
+        array = frozen(np.empty((0, N_JOINTS)) if path is None else path, shape_tail=(N_JOINTS,))
+        return FreeMotionResult(status, array, time.perf_counter() - t0, detail, straight)
+
+    for q, status, name in (
+        (qs, FreeMotionStatus.START_INVALID, "start"),
+        (qg, FreeMotionStatus.GOAL_INVALID, "goal"),
+    ):
+        why = _check_state(q, is_valid=is_valid, limits=limits)
+        if why is not None:
+            return result(status, f"{name} {why}")
+
+    straight = np.stack([qs, qg])
+    if path_is_valid(straight, is_valid=is_valid, resolution_rad=resolution):
+        length = float(np.linalg.norm(qg - qs))
+        return result(
+            FreeMotionStatus.SOLVED,
+            f"straight joint-space segment valid ({length:.4f} rad)",
+            straight,
+            straight=True,
+        )
+    if time.perf_counter() >= deadline:
+        return result(FreeMotionStatus.TIMEOUT, "time limit spent on the straight-line check")
+
+    raw, simplified, detail = _rrt_connect(
+        qs, qg, is_valid=is_valid, limits=limits, deadline=deadline, seed=seed,
+        resolution_rad=resolution, range_rad=rrt_range,
+    )
+    if raw is None:
+        timed_out = time.perf_counter() >= deadline
+        status = FreeMotionStatus.TIMEOUT if timed_out else FreeMotionStatus.NO_PATH
+        return result(status, detail)
+    for candidate, what in ((simplified, "simplified"), (raw, "unsimplified")):
+        if candidate is None:
+            continue
+        bad = first_invalid_state(candidate, is_valid=is_valid, resolution_rad=resolution)
+        if bad is None:
+            return result(
+                FreeMotionStatus.SOLVED,
+                f"RRTConnect, {what} path of {len(candidate)} waypoints; {detail}",
+                candidate,
+            )
+        detail += f"; {what} path fails re-verification at {np.round(bad, 4).tolist()}"
+    return result(FreeMotionStatus.NO_PATH, detail)
+
+
+def _rrt_connect(
+    qs: NDArray[np.float64],
+    qg: NDArray[np.float64],
+    *,
+    is_valid: ValidityFn,
+    limits: JointLimits,
+    deadline: float,
+    seed: int | None,
+    resolution_rad: float,
+    range_rad: float,
+) -> tuple[NDArray[np.float64] | None, NDArray[np.float64] | None, str]:
+    """Run OMPL RRTConnect + simplification: (raw path, simplified path, detail).
+
+    The raw path is None when no exact solution was found; errors raised by ``is_valid``
+    stop the planner and are re-raised.
+    """
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    errors: list[BaseException] = []
+
+    def check(state: object) -> bool:
+        if errors:
+            return False
+        try:
+            q = np.array(state[0:N_JOINTS], dtype=np.float64)  # type: ignore[index]
+            return bool(is_valid(q))
+        except Exception as exc:  # re-raised after OMPL returns
+            errors.append(exc)
+            return False
+
+    with _ompl_log_level(ou.LOG_WARN):
+        if seed is not None:
+            # setSeed complains (harmlessly) once any RNG exists; it still reseeds.
+            with _ompl_log_level(ou.LOG_NONE):
+                ou.RNG.setSeed(seed + 1)  # OMPL rejects a zero seed
+        space = ob.RealVectorStateSpace(N_JOINTS)
+        bounds = ob.RealVectorBounds(N_JOINTS)
+        for i in range(N_JOINTS):
+            bounds.setLow(i, float(limits.position_min[i]))
+            bounds.setHigh(i, float(limits.position_max[i]))
+        space.setBounds(bounds)
+        si = ob.SpaceInformation(space)
+        si.setStateValidityChecker(check)
+        si.setStateValidityCheckingResolution(resolution_rad / space.getMaximumExtent())
+        si.setup()
+        start, goal = si.allocState(), si.allocState()
+        for i in range(N_JOINTS):
+            start[i] = float(qs[i])
+            goal[i] = float(qg[i])
+        setup = og.SimpleSetup(si)
+        setup.setStartAndGoalStates(start, goal)
+        planner = og.RRTConnect(si)
+        planner.setRange(range_rad)
+        setup.setPlanner(planner)
+        t_solve = time.perf_counter()
+        planner_status = setup.solve(
+            ob.PlannerTerminationCondition(
+                lambda: bool(errors) or time.perf_counter() >= deadline
+            )
+        )
+        solve_ms = 1e3 * (time.perf_counter() - t_solve)
+        if errors:
+            raise errors[0]
+        if planner_status.getStatus() != ob.PlannerStatus.PlannerStatusType.EXACT_SOLUTION:
+            return None, None, f"RRTConnect: {planner_status.asString()} after {solve_ms:.1f} ms"
+        path = setup.getSolutionPath()
+        raw = _path_array(path)
+        simplify_deadline = time.perf_counter() + _SIMPLIFY_TIME_SHARE * max(
+            0.0, deadline - time.perf_counter()
+        )
+        rounds = _simplify(og.PathSimplifier(si), path, deadline=simplify_deadline)
+        if errors:
+            raise errors[0]
+        simplified = _path_array(path) if rounds else None
+    detail = (
+        f"RRTConnect {solve_ms:.1f} ms, {len(raw)} waypoints ({_length(raw):.3f} rad)"
+    )
+    if simplified is None:
+        detail += ", not simplified (no time left)"
+    else:
+        detail += (
+            f", simplified in {rounds} rounds to {len(simplified)} waypoints "
+            f"({_length(simplified):.3f} rad)"
+        )
+    return raw, simplified, detail
+
+
+def _simplify(simplifier: object, path: object, *, deadline: float) -> int:
+    """Shorten an OMPL path in place, in bounded steps; return the number of steps run.
+
+    OMPL's all-in-one ``simplify`` checks its time limit only between phases (and its
+    B-spline phase can be long), so it is driven here step by step: the path is first
+    subdivided into states <= ``_SIMPLIFY_SPACING_RAD`` apart (more vertices give vertex
+    reduction more shortcuts to try), then ``reduceVertices`` runs until it stops helping,
+    then ``collapseCloseVertices``, each step only if the deadline has not passed.
+    """
+    steps = 0
+    if time.perf_counter() >= deadline:
+        return steps
+    length = path.length()  # type: ignore[attr-defined]
+    path.interpolate(max(2, math.ceil(length / _SIMPLIFY_SPACING_RAD)))  # type: ignore[attr-defined]
+    for _ in range(_SIMPLIFY_MAX_ROUNDS):
+        if time.perf_counter() >= deadline:
+            break
+        steps += 1
+        if not simplifier.reduceVertices(path):  # type: ignore[attr-defined]
+            break
+    if time.perf_counter() < deadline:
+        steps += 1
+        simplifier.collapseCloseVertices(path)  # type: ignore[attr-defined]
+    return steps
+
+
+def _path_array(path: object) -> NDArray[np.float64]:
+    """The states of an OMPL ``PathGeometric`` as an (N, 6) array (rad)."""
+    count = path.getStateCount()  # type: ignore[attr-defined]
+    return np.array([path.getState(k)[0:N_JOINTS] for k in range(count)], dtype=np.float64)  # type: ignore[attr-defined]
+
+
+def _length(path: NDArray[np.float64]) -> float:
+    """Joint-space length of a waypoint path (rad, Euclidean)."""
+    return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
