@@ -36,6 +36,13 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _fraction(text: str) -> float:
+    value = _positive_float(text)
+    if value > 1.0:
+        raise argparse.ArgumentTypeError(f"must be in (0, 1], got {text!r}")
+    return value
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -63,6 +70,14 @@ def build_parser() -> argparse.ArgumentParser:
                       help="symbolic planner backend (default: pyperplan, in-process)")
     plan.add_argument("--time-limit", type=_positive_float, default=10.0, metavar="SECONDS",
                       help="wall-time limit of the planner call (default: 10)")
+    plan.add_argument("--symbolic-only", action="store_true",
+                      help="skip geometric refinement: print the symbolic plan only")
+    plan.add_argument("--out", metavar="FILE", type=Path,
+                      help="write the full timed trajectory (JSON) to FILE")
+    plan.add_argument("--speed", type=_fraction, default=1.0, metavar="FRACTION",
+                      help="scale of the joint velocity limits, 0 < f <= 1 (acceleration by "
+                           "f²; default: 1)")
+    plan.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
 
     sub.add_parser("scenes", help="list the built-in scenes")
 
@@ -136,33 +151,82 @@ def _write_pddl(directory: Path, problem: str) -> None:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    """``desk-tamp plan``: ground the scene, plan, replay, print."""
+    """``desk-tamp plan``: ground, plan, replay, and (unless --symbolic-only) refine."""
     from desk_tamp.symbolic.solve import plan_scene
 
     scene = resolve_scene(args.scene)
+    if args.out is not None and args.symbolic_only:
+        raise InputError("--out", "needs refinement; drop --symbolic-only")
+    if args.out is not None and args.out.is_dir():
+        raise InputError("--out", f"{str(args.out)!r} is a directory; give a file name")
     scene_plan = plan_scene(scene, planner=args.planner, time_limit_s=args.time_limit)
     if args.emit_pddl is not None:
         _write_pddl(args.emit_pddl, scene_plan.grounding.problem_pddl())
     record = _plan_record(scene, scene_plan)
+    symbolic_ok = bool(scene_plan.result.solved and scene_plan.replay
+                       and scene_plan.replay.goal_reached)
+    tamp = None
+    if symbolic_ok and not args.symbolic_only:
+        from desk_tamp.refine.tamp import plan_and_refine
+
+        tamp = plan_and_refine(scene, planner=args.planner, time_limit_s=args.time_limit,
+                               speed_fraction=args.speed, seed=args.seed)
+        record["refinement"] = _refinement_record(tamp)
+        if args.out is not None and tamp.status.value == "solved":
+            tamp.trajectory().save(args.out)
     if args.json:
         print(json.dumps(record, indent=2))
     else:
-        result = scene_plan.result
-        head = (f"scene {scene.name}: {len(scene.objects)} objects; {result.planner}: "
-                f"{result.status.value} in {1000 * result.time_s:.1f} ms "
-                f"(+ grounding {1000 * scene_plan.grounding_time_s:.1f} ms)")
-        print(head + (f", {len(result.plan)} actions" if result.solved else ""))
-        for i, step in enumerate(result.plan, start=1):
-            print(f"{i:3d}. {step.action:<22} {' '.join(_display_args(step.args))}")
-        for note in scene_plan.grounding.notes:
-            print(f"note: {note}")
-        if not result.solved:
-            print(f"no plan: {result.reason}")
-        elif scene_plan.replay is not None and not scene_plan.replay.goal_reached:
-            print(f"plan rejected by replay: {scene_plan.replay.reason}")
-    if not scene_plan.result.solved:
+        _print_plan(scene, scene_plan)
+        if tamp is not None:
+            _print_refinement(tamp)
+    if not symbolic_ok:
         return EXIT_NO_PLAN
-    return EXIT_OK if scene_plan.replay and scene_plan.replay.goal_reached else EXIT_NO_PLAN
+    return EXIT_OK if tamp is None or tamp.status.value == "solved" else EXIT_NO_PLAN
+
+
+def _print_plan(scene: Any, scene_plan: Any) -> None:
+    result = scene_plan.result
+    head = (f"scene {scene.name}: {len(scene.objects)} objects; {result.planner}: "
+            f"{result.status.value} in {1000 * result.time_s:.1f} ms "
+            f"(+ grounding {1000 * scene_plan.grounding_time_s:.1f} ms)")
+    print(head + (f", {len(result.plan)} actions" if result.solved else ""))
+    for i, step in enumerate(result.plan, start=1):
+        print(f"{i:3d}. {step.action:<22} {' '.join(_display_args(step.args))}")
+    for note in scene_plan.grounding.notes:
+        print(f"note: {note}")
+    if not result.solved:
+        print(f"no plan: {result.reason}")
+    elif scene_plan.replay is not None and not scene_plan.replay.goal_reached:
+        print(f"plan rejected by replay: {scene_plan.replay.reason}")
+
+
+def _refinement_record(tamp: Any) -> dict[str, Any]:
+    return {
+        "status": tamp.status.value,
+        "reason": tamp.reason,
+        "time_s": tamp.time_s,
+        "motion_duration_s": tamp.trajectory().duration_s,
+        "actions": [{"action": a.step.action, "objects": _display_args(a.step.args),
+                     "variant": a.variant, "segments": a.segments,
+                     "duration_s": a.trajectory.duration_s, "planning_time_s": a.timing.total_s,
+                     "alternatives_tried": a.sketches_tried} for a in tamp.actions],
+        "failures": [f.summary() for f in tamp.failures],
+        "replans": len(tamp.symbolic) - 1,
+    }
+
+
+def _print_refinement(tamp: Any) -> None:
+    print(f"refinement: {tamp.status.value} in {tamp.time_s:.2f} s, motion "
+          f"{tamp.trajectory().duration_s:.1f} s, {len(tamp.symbolic) - 1} replans")
+    for i, a in enumerate(tamp.actions, start=1):
+        print(f"{i:3d}. {a.step.action:<22} {' '.join(_display_args(a.step.args)):<18} "
+              f"{a.segments:2d} segments {a.trajectory.duration_s:6.2f} s motion "
+              f"{1000 * a.timing.total_s:7.0f} ms planning  [{a.variant}]")
+    for failure in tamp.failures:
+        print(f"replanned around: {failure.summary()}")
+    if tamp.status.value != "solved":
+        print(f"refinement failed: {tamp.reason}")
 
 
 def cmd_scenes(args: argparse.Namespace) -> int:

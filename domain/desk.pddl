@@ -12,9 +12,9 @@
 ;   * what lies on an object is cleared first: moving ?x needs (load ?x l0);
 ;   * a ruler on a book leaves before the book moves: same rule, and the book-edge
 ;     push-grasp needs the ruler to be the last thing on the book;
-;   * a ruler on the table waits for the sheets in its push path: (push-ready ?r ?o1 ?o2)
-;     names up to two sheets that must be stacked away first; `table`, which never
-;     blocks, fills an unused slot;
+;   * a ruler on the table waits for what lies in its push path: (push-ready ?r ?o1 ?o2 ?o3)
+;     names up to three papers, books or small items that must be moved away first
+;     (stacked, or put in the holder); `table`, which never blocks, fills unused slots;
 ;   * interfering neighbours are pushed apart before any grasp: (crowd ?x d0).
 
 (define (domain desk)
@@ -39,34 +39,42 @@
     (near ?x ?y - object)                   ; ?x, ?y were within 0.04 m at the snapshot (static)
     (interferes ?x ?y - object)             ; ?y still hinders grasping ?x (symmetric)
     (in-holder ?x - item)                   ; ?x stands in the pen holder
-    (push-ready ?r - rigid ?o1 ?o2 - surface) ; from the table, ?r can be pushed to an edge
-                                            ; once ?o1 and ?o2 are stacked away (static)
-    (moved-away ?o - surface)                ; ?o no longer lies where it blocked a push path
+    (push-ready ?r - rigid ?o1 ?o2 ?o3 - object) ; from the table, ?r can be pushed to an
+                                            ; edge once ?o1 ?o2 ?o3 are moved away (static)
+    (moved-away ?o - object)                ; ?o no longer lies where it blocked a push path
     (stack-top ?s - deformable)             ; the top of the stack being built
     (in-stack ?x - deformable)              ; ?x is part of the stack
     (unstacked ?x - deformable)             ; ?x still has to go onto the stack
-    (neat ?x - deformable))                 ; ?x is square with the desk edges, or with the
+    (neat ?x - deformable)                  ; ?x is square with the desk edges, or with the
                                             ; sheet beneath it when stacked
+    ; Static bounds from the snapshot; they prune ground actions that can never apply:
+    (may-rest ?x - object ?s - surface)     ; ?x can ever rest on ?s (where it lies, or the
+                                            ; table for a paper set aside or a ruler slid off)
+    (may-load ?s - surface ?n - level)      ; ?s can ever hold ?n things (n >= 1)
+    (may-crowd ?x - object ?d - degree))    ; ?x can ever have ?d interfering neighbours
 
   ; Contact grasp: fingertips on the support, close while sliding under the object, then
   ; place it upright in the pen holder.
   (:action contact-grasp
     :parameters (?x - small ?s - surface ?n ?m - level)
-    :precondition (and (on ?x ?s) (crowd ?x d0) (load ?s ?n) (next ?n ?m))
-    :effect (and (in-holder ?x) (not (on ?x ?s)) (not (load ?s ?n)) (load ?s ?m)))
+    :precondition (and (may-rest ?x ?s) (may-load ?s ?n) (next ?n ?m)
+                       (on ?x ?s) (crowd ?x d0) (load ?s ?n))
+    :effect (and (in-holder ?x) (moved-away ?x) (not (on ?x ?s)) (not (load ?s ?n))
+                 (load ?s ?m)))
 
   ; Push-grasp (Algorithm 1) against a table edge, then into the holder.
   (:action push-grasp-table-edge
-    :parameters (?r - rigid ?o1 ?o2 - surface)
-    :precondition (and (on ?r table) (crowd ?r d0) (push-ready ?r ?o1 ?o2)
-                       (moved-away ?o1) (moved-away ?o2))
-    :effect (and (in-holder ?r) (not (on ?r table))))
+    :parameters (?r - rigid ?o1 ?o2 ?o3 - object)
+    :precondition (and (on ?r table) (crowd ?r d0) (push-ready ?r ?o1 ?o2 ?o3)
+                       (moved-away ?o1) (moved-away ?o2) (moved-away ?o3))
+    :effect (and (in-holder ?r) (moved-away ?r) (not (on ?r table))))
 
   ; Push-grasp against the edge of the book the ruler lies on, then into the holder.
   (:action push-grasp-book-edge
     :parameters (?r - rigid ?b - book)
     :precondition (and (on ?r ?b) (crowd ?r d0) (load ?b l1))
-    :effect (and (in-holder ?r) (not (on ?r ?b)) (not (load ?b l1)) (load ?b l0)))
+    :effect (and (in-holder ?r) (moved-away ?r) (not (on ?r ?b)) (not (load ?b l1))
+                 (load ?b l0)))
 
   ; Separating push that slides a ruler off the paper under it onto the table, so the
   ; push-grasp cannot co-grasp the paper (the paper's C311/C411 failure).
@@ -78,16 +86,17 @@
   ; Separating push: push ?y away from ?x until both are clear of each other.
   (:action push-apart
     :parameters (?x ?y - object ?a ?b ?c ?e - degree)
-    :precondition (and (near ?x ?y) (interferes ?x ?y) (load ?y l0)
-                       (crowd ?x ?a) (dnext ?a ?b) (crowd ?y ?c) (dnext ?c ?e))
+    :precondition (and (near ?x ?y) (may-crowd ?x ?a) (dnext ?a ?b) (may-crowd ?y ?c)
+                       (dnext ?c ?e) (interferes ?x ?y) (load ?y l0) (crowd ?x ?a) (crowd ?y ?c))
     :effect (and (not (interferes ?x ?y)) (not (interferes ?y ?x))
                  (not (crowd ?x ?a)) (crowd ?x ?b) (not (crowd ?y ?c)) (crowd ?y ?e)))
 
   ; Pry-grasp: lever the book up at its spine, pull it onto the top of the stack.
   (:action pry-and-stack
     :parameters (?b - book ?from - surface ?to - book ?n ?m - level)
-    :precondition (and (on ?b ?from) (unstacked ?b) (load ?b l0) (crowd ?b d0)
-                       (stack-top ?to) (load ?to l0) (load ?from ?n) (next ?n ?m))
+    :precondition (and (may-rest ?b ?from) (may-load ?from ?n) (next ?n ?m)
+                       (on ?b ?from) (unstacked ?b) (load ?b l0) (crowd ?b d0)
+                       (stack-top ?to) (load ?to l0) (load ?from ?n))
     :effect (and (not (on ?b ?from)) (on ?b ?to)
                  (not (load ?from ?n)) (load ?from ?m) (not (load ?to l0)) (load ?to l1)
                  (not (stack-top ?to)) (stack-top ?b)
@@ -97,8 +106,9 @@
   ; on the stack aligned with the sheet below.
   (:action place-paper
     :parameters (?p - paper ?from - surface ?to - deformable ?n ?m - level)
-    :precondition (and (on ?p ?from) (unstacked ?p) (load ?p l0) (crowd ?p d0)
-                       (stack-top ?to) (load ?to l0) (load ?from ?n) (next ?n ?m))
+    :precondition (and (may-rest ?p ?from) (may-load ?from ?n) (next ?n ?m)
+                       (on ?p ?from) (unstacked ?p) (load ?p l0) (crowd ?p d0)
+                       (stack-top ?to) (load ?to l0) (load ?from ?n))
     :effect (and (not (on ?p ?from)) (on ?p ?to)
                  (not (load ?from ?n)) (load ?from ?m) (not (load ?to l0)) (load ?to l1)
                  (not (stack-top ?to)) (stack-top ?p)
@@ -107,8 +117,9 @@
   ; Paper grasp, then lay the sheet back on the table: clears a book the stack needs.
   (:action set-paper-aside
     :parameters (?p - paper ?from - deformable ?n ?m - level)
-    :precondition (and (on ?p ?from) (unstacked ?p) (load ?p l0) (crowd ?p d0)
-                       (load ?from ?n) (next ?n ?m))
+    :precondition (and (may-rest ?p ?from) (may-load ?from ?n) (next ?n ?m)
+                       (on ?p ?from) (unstacked ?p) (load ?p l0) (crowd ?p d0)
+                       (load ?from ?n))
     :effect (and (not (on ?p ?from)) (on ?p table) (not (load ?from ?n)) (load ?from ?m)))
 
   ; Reorientation: push a corner along an arc until the edges are square. Only a sheet

@@ -39,7 +39,9 @@ def _problems(sizes: list[int], seeds: int) -> list[tuple[str, Scene]]:
     return problems
 
 
-def measure(scene: Scene, *, planner: str, runs: int, time_limit_s: float) -> PlanningRecord:
+def measure(
+    label: str, scene: Scene, *, planner: str, runs: int, time_limit_s: float
+) -> PlanningRecord:
     """Plan ``scene`` ``runs`` times with ``planner``; the medians and the last plan's figures."""
     from desk_tamp.symbolic.solve import plan_scene
 
@@ -51,7 +53,7 @@ def measure(scene: Scene, *, planner: str, runs: int, time_limit_s: float) -> Pl
         ground_times.append(last.grounding_time_s)
     assert last is not None
     return PlanningRecord(
-        problem=scene.name, objects=len(scene.objects), planner=planner,
+        problem=label, objects=len(scene.objects), planner=planner,
         status=last.result.status.value, plan_time_s=statistics.median(plan_times),
         grounding_time_s=statistics.median(ground_times), plan_length=len(last.result.plan),
         valid=bool(last.replay and last.replay.goal_reached),
@@ -90,8 +92,10 @@ def _summary(records: list[PlanningRecord], planners: list[str]) -> None:
         for n in sizes:
             times = [r.plan_time_s + r.grounding_time_s for r in mine
                      if r.problem.startswith(f"random-{n}-")]
+            solved = [r for r in mine if r.problem.startswith(f"random-{n}-")
+                      and r.status == "solved"]
             print(f"  {p:<10} random {n:>2} objects: median {1000 * statistics.median(times):.0f}"
-                  " ms (planner + grounding)")
+                  f" ms (planner + grounding), {len(solved)}/{len(times)} solved")
     if {"pyperplan", "fd"} <= set(planners):
         pairs: dict[str, dict[str, PlanningRecord]] = {}
         for r in records:
@@ -113,8 +117,8 @@ def run_planning_bench(
 
     for p in planners:
         make_planner(p)  # fail early, in one line, if a backend is missing
-    records = [measure(scene, planner=p, runs=runs, time_limit_s=time_limit_s)
-               for _, scene in _problems(sizes, seeds) for p in planners]
+    records = [measure(label, scene, planner=p, runs=runs, time_limit_s=time_limit_s)
+               for label, scene in _problems(sizes, seeds) for p in planners]
     if as_json:
         print(json.dumps([asdict(r) for r in records], indent=2))
         return 0

@@ -169,9 +169,19 @@ def _resolve_supports(
 
     _check_cycles(support, ids)
 
+    def rests_on(j: int, i: int) -> bool:
+        """True when j is known (explicitly so far) to rest on i, directly or not."""
+        current = support[j]
+        while current is not None and current not in (TABLE, HOLDER):
+            if current == ids[i]:
+                return True
+            current = support[index_of[current]]
+        return False
+
     def candidates(i: int) -> list[int]:
         centre = poses[i].xy
-        return [j for j in supporters if j != i and contains_point(probe[j].footprint, centre)]
+        return [j for j in supporters if j != i and not rests_on(j, i)
+                and contains_point(probe[j].footprint, centre)]
 
     progress = True
     while progress:

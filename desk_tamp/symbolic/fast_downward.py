@@ -15,7 +15,7 @@ from importlib.util import find_spec
 from pathlib import Path
 
 from desk_tamp.errors import InputError, PlannerUnavailableError
-from desk_tamp.symbolic.planner import PlanResult, PlanStatus, PlanStep
+from desk_tamp.symbolic.planner import ActionKey, PlanResult, PlanStatus, PlanStep
 
 # Exit codes of the Fast Downward driver (fast-downward.org, "Exit codes").
 _SOLVED = {0}
@@ -47,9 +47,24 @@ class FastDownwardPlanner:
                                           "install the extra: pip install 'desk-tamp[fd]'")
         self.alias = alias
 
-    def solve(self, domain_pddl: str, problem_pddl: str, *, time_limit_s: float) -> PlanResult:
-        """Plan within ``time_limit_s`` seconds of wall time (the subprocess is killed then)."""
+    def solve(
+        self,
+        domain_pddl: str,
+        problem_pddl: str,
+        *,
+        time_limit_s: float,
+        excluded: frozenset[ActionKey] = frozenset(),
+    ) -> PlanResult:
+        """Plan within ``time_limit_s`` seconds of wall time (the subprocess is killed then).
+
+        Fast Downward cannot be told to avoid ground actions: with ``excluded`` it
+        answers UNSOLVABLE with that reason (replanning around failures uses pyperplan).
+        """
         start = time.perf_counter()
+        if excluded:
+            return PlanResult(status=PlanStatus.UNSOLVABLE, plan=(), planner=self.name, time_s=0.0,
+                              reason="the fd backend cannot exclude actions; replan with "
+                                     "pyperplan")
         driver = _driver()
         with tempfile.TemporaryDirectory(prefix="desk-tamp-fd-") as tmp:
             work = Path(tmp)

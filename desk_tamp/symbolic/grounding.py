@@ -17,7 +17,7 @@ from desk_tamp.errors import GoalError
 from desk_tamp.geometry import polygon_distance, signed_area, wrap_angle
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
 from desk_tamp.symbolic.pddl import Atom, atom_text, desk_domain
-from desk_tamp.symbolic.push_paths import PushPath, choose_push_path
+from desk_tamp.symbolic.push_paths import MAX_WAITS, PushPath, choose_push_path
 
 NEIGHBOUR_DISTANCE_M = 0.04
 """Objects closer than this interfere with each other's grasp (the paper's threshold)."""
@@ -154,11 +154,19 @@ def interfering_pairs(scene: Scene) -> set[frozenset[str]]:
     for i, a in enumerate(free):
         chain_a = scene.supports_chain(a.id)
         for b in free[i + 1:]:
+            # Bounding circles first: most pairs are far apart.
+            reach = _radius(a) + _radius(b) + NEIGHBOUR_DISTANCE_M
+            if math.dist((a.pose.x_m, a.pose.y_m), (b.pose.x_m, b.pose.y_m)) > reach:
+                continue
             if b.id in chain_a or a.id in scene.supports_chain(b.id):
                 continue
             if polygon_distance(a.footprint, b.footprint) < NEIGHBOUR_DISTANCE_M:
                 pairs.add(frozenset((a.id, b.id)))
     return pairs
+
+
+def _radius(obj: SceneObject) -> float:
+    return 0.5 * math.hypot(obj.size.length_m, obj.size.width_m)
 
 
 def default_goal(scene: Scene, stack: StackPlan) -> frozenset[Atom]:
@@ -220,15 +228,18 @@ def ground(scene: Scene) -> Grounding:
             if support is None or on_table_sheet:
                 path = choose_push_path(scene, obj, stack.movers)
                 if path is None:
-                    notes.append(f"{obj.id}: no usable push path to a table edge (every edge "
-                                 "within 45° of it is out of reach, behind the pen holder, or "
-                                 "blocked by sheets that stay)")
+                    notes.append(f"{obj.id}: no usable push path to a table edge (each edge "
+                                 "is out of reach, behind the pen holder, blocked by a sheet "
+                                 "that stays, or behind more than three sheets)")
                 else:
                     paths[obj.id] = path
-                    waits = [pddl_name(s) for s in path.sheet_blockers]
-                    waits += [TABLE] * (2 - len(waits))
+                    blockers = [*path.sheet_blockers, *path.small_blockers]
+                    waits = [pddl_name(b) for b in blockers[:MAX_WAITS]]
+                    waits += [TABLE] * (MAX_WAITS - len(waits))
                     init.add(("push-ready", name, *waits))
-                    pairs.update(frozenset((obj.id, b)) for b in path.item_blockers)
+                    # Beyond the wait slots, and for rulers, the blocker is pushed aside.
+                    pushed_aside = [*blockers[MAX_WAITS:], *path.rigid_blockers]
+                    pairs.update(frozenset((obj.id, b)) for b in pushed_aside)
             elif support.kind is Kind.PAPER:
                 notes.append(f"{obj.id}: lies on paper {support.id} that is not on the table; "
                              "only a paper on the table can have a ruler slid off it")
@@ -245,10 +256,17 @@ def ground(scene: Scene) -> Grounding:
             init.add(("interferes", pddl_name(x), pddl_name(y)))
     max_crowd = max([0, *crowd.values()])
 
+    init.add(("may-load", TABLE, "many"))
     for obj in scene.objects:
         name = pddl_name(obj.id)
         init.add(("load", name, _level(loads[obj.id])))
         init.add(("crowd", name, f"d{crowd[obj.id]}"))
+        if obj.support != HOLDER:
+            init.add(("may-rest", name, pddl_name(obj.support)))
+            if obj.kind is Kind.PAPER or obj.category is Category.RIGID:
+                init.add(("may-rest", name, TABLE))
+        init.update(("may-load", name, _level(k)) for k in range(1, loads[obj.id] + 1))
+        init.update(("may-crowd", name, f"d{k}") for k in range(1, crowd[obj.id] + 1))
         if obj.category is Category.DEFORMABLE:
             if obj.id in stack.movers:
                 init.add(("unstacked", name))

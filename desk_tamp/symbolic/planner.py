@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import Protocol
 
 from desk_tamp.errors import InputError
+
+ActionKey = tuple[str, ...]
+"""A ground action without its counter arguments: ("contact-grasp", "pen1", "table")."""
+_COUNTER = re.compile(r"l\d+|d\d+|many")
 
 
 class PlanStatus(StrEnum):
@@ -23,6 +28,11 @@ class PlanStep:
 
     action: str
     args: tuple[str, ...]
+
+    @property
+    def key(self) -> ActionKey:
+        """The action with its object arguments only (the domain's counters dropped)."""
+        return (self.action, *(a for a in self.args if not _COUNTER.fullmatch(a)))
 
     def __str__(self) -> str:
         return " ".join((self.action, *self.args))
@@ -60,8 +70,19 @@ class Planner(Protocol):
 
     name: str
 
-    def solve(self, domain_pddl: str, problem_pddl: str, *, time_limit_s: float) -> PlanResult:
-        """Plan for ``problem_pddl`` within ``time_limit_s`` seconds of wall time."""
+    def solve(
+        self,
+        domain_pddl: str,
+        problem_pddl: str,
+        *,
+        time_limit_s: float,
+        excluded: frozenset[ActionKey] = frozenset(),
+    ) -> PlanResult:
+        """Plan for ``problem_pddl`` within ``time_limit_s`` seconds of wall time.
+
+        ``excluded`` names ground actions (action name and object arguments, counters
+        ignored) the plan must not use, e.g. after they failed to refine.
+        """
         ...
 
 

@@ -5,6 +5,10 @@ within 45° of the ruler's long side (the ruler is pushed sideways), the grasp p
 is the foot of the perpendicular from the ruler's centre to such an edge, and the
 nearest usable edge wins. The swept footprint from the ruler's pose to the overhang
 pose tells which objects block the push.
+
+Beyond the paper: when no such edge is usable (a desk larger than the arm's reach puts
+the nearest parallel edge out of reach), the remaining edges are tried too, the ruler
+then pushed end first (``lengthwise``).
 """
 
 from __future__ import annotations
@@ -26,8 +30,8 @@ from desk_tamp.scene.model import TABLE, UR5E_REACH_M, Category, Scene, SceneObj
 
 PUSH_OVERHANG_M = 0.015
 """How far the ruler's leading side is pushed past the edge so the fingers can get under it."""
-MAX_SHEET_BLOCKERS = 2
-"""A push path may wait for at most this many papers or books (the domain's two slots)."""
+MAX_WAITS = 3
+"""A push path may wait for at most this many objects to move away (the domain's slots)."""
 
 
 @dataclass(frozen=True)
@@ -35,7 +39,8 @@ class PushPath:
     """One candidate push of a ruler to a table edge (base frame, metres).
 
     ``edge_index`` indexes the table outline's edges; ``foot_xy_m`` is the grasp
-    point on that edge; ``swept_m`` is the footprint swept by the push.
+    point on that edge; ``swept_m`` is the footprint swept by the push; the blockers
+    are the objects on the table the swept footprint meets, by category.
     """
 
     ruler_id: str
@@ -44,8 +49,10 @@ class PushPath:
     distance_m: float
     swept_m: Polygon
     sheet_blockers: tuple[str, ...]
-    item_blockers: tuple[str, ...]
+    small_blockers: tuple[str, ...]
+    rigid_blockers: tuple[str, ...]
     holder_blocks: bool
+    lengthwise: bool = False
 
     @property
     def reachable(self) -> bool:
@@ -53,17 +60,20 @@ class PushPath:
         return float(np.hypot(*self.foot_xy_m)) <= UR5E_REACH_M
 
 
-def _candidate_edges(scene: Scene, ruler: SceneObject) -> list[tuple[int, np.ndarray, float]]:
+def _candidate_edges(
+    scene: Scene, ruler: SceneObject
+) -> list[tuple[int, np.ndarray, float, bool]]:
+    """Edges as (index, foot point, distance, lengthwise): PushDirection's first, nearest first."""
     outline = scene.table.outline_m
     found = []
     for k, yaw in enumerate(scene.table.edge_yaws_rad):
         # PushDirection: the yaw difference wrapped to [0, 180) degrees; keep edges within 45°.
         diff = abs(math.degrees(wrap_angle(ruler.pose.yaw_rad - yaw))) % 180.0
-        if diff < 45.0 or diff > 135.0:
-            a, b = outline[k], outline[(k + 1) % len(outline)]
-            foot = foot_on_segment(ruler.pose.xy, a, b)
-            found.append((k, foot, float(np.hypot(*(foot - ruler.pose.xy)))))
-    return sorted(found, key=lambda item: item[2])
+        lengthwise = not (diff < 45.0 or diff > 135.0)
+        a, b = outline[k], outline[(k + 1) % len(outline)]
+        foot = foot_on_segment(ruler.pose.xy, a, b)
+        found.append((k, foot, float(np.hypot(*(foot - ruler.pose.xy))), lengthwise))
+    return sorted(found, key=lambda item: (item[3], item[2]))
 
 
 def _swept(ruler: SceneObject, foot: np.ndarray) -> Polygon:
@@ -79,7 +89,7 @@ def _swept(ruler: SceneObject, foot: np.ndarray) -> Polygon:
 
 
 def push_paths(scene: Scene, ruler: SceneObject) -> list[PushPath]:
-    """Candidate pushes of ``ruler`` to the table edges, nearest first.
+    """Candidate pushes of ``ruler`` to the table edges: PushDirection's, then the rest.
 
     A ruler lying on a paper is assessed from its current pose with that paper
     ignored: it is slid off the paper first, in the direction of the push.
@@ -89,7 +99,7 @@ def push_paths(scene: Scene, ruler: SceneObject) -> list[PushPath]:
         ignore.add(ruler.support)
     on_table = [o for o in scene.objects if o.support == TABLE and o.id not in ignore]
     paths = []
-    for k, foot, distance in _candidate_edges(scene, ruler):
+    for k, foot, distance, lengthwise in _candidate_edges(scene, ruler):
         swept = _swept(ruler, foot)
         blockers = [o for o in on_table if penetration_depth(swept, o.footprint) > 0.0]
         paths.append(PushPath(
@@ -99,23 +109,26 @@ def push_paths(scene: Scene, ruler: SceneObject) -> list[PushPath]:
             distance_m=distance,
             swept_m=swept,
             sheet_blockers=tuple(o.id for o in blockers if o.category is Category.DEFORMABLE),
-            item_blockers=tuple(o.id for o in blockers if o.category is not Category.DEFORMABLE),
+            small_blockers=tuple(o.id for o in blockers if o.category is Category.SMALL),
+            rigid_blockers=tuple(o.id for o in blockers if o.category is Category.RIGID),
             holder_blocks=penetration_depth(swept, scene.holder.footprint) > 0.0,
+            lengthwise=lengthwise,
         ))
     return paths
 
 
 def choose_push_path(scene: Scene, ruler: SceneObject, movers: frozenset[str]) -> PushPath | None:
-    """The nearest usable push path, or None.
+    """The first usable push path in ``push_paths`` order, or None.
 
     Usable: the grasp point is in reach, the pen holder is not in the way, and every
-    paper or book in the way is one the plan will stack away (``movers``), at most
-    two of them.
+    paper or book in the way (at most MAX_WAITS) is one the plan will stack away
+    (``movers``). Small items in the way go to the holder first, or are pushed apart
+    beyond the wait slots; other rulers in the way are pushed apart (see grounding).
     """
     for path in push_paths(scene, ruler):
         if not path.reachable or path.holder_blocks:
             continue
-        if len(path.sheet_blockers) > MAX_SHEET_BLOCKERS:
+        if len(path.sheet_blockers) > MAX_WAITS:
             continue
         if all(s in movers for s in path.sheet_blockers):
             return path

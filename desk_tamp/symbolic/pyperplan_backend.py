@@ -17,7 +17,7 @@ import time
 from contextlib import contextmanager
 from typing import Any
 
-from desk_tamp.symbolic.planner import PlanResult, PlanStatus, PlanStep
+from desk_tamp.symbolic.planner import ActionKey, PlanResult, PlanStatus, PlanStep
 
 
 class _DeadlineError(Exception):
@@ -80,8 +80,15 @@ class PyperplanPlanner:
 
     name = "pyperplan"
 
-    def solve(self, domain_pddl: str, problem_pddl: str, *, time_limit_s: float) -> PlanResult:
-        """Plan within ``time_limit_s`` seconds; see the module docstring for the limit."""
+    def solve(
+        self,
+        domain_pddl: str,
+        problem_pddl: str,
+        *,
+        time_limit_s: float,
+        excluded: frozenset[ActionKey] = frozenset(),
+    ) -> PlanResult:
+        """Plan within ``time_limit_s`` seconds without the ``excluded`` ground actions."""
         from pyperplan import grounding
         from pyperplan.heuristics.relaxation import hFFHeuristic
         from pyperplan.search.a_star import greedy_best_first_search
@@ -92,6 +99,9 @@ class PyperplanPlanner:
         try:
             with _alarm(time_limit_s):
                 task = grounding.ground(_parse(domain_pddl, problem_pddl))
+                if excluded:
+                    task.operators = [op for op in task.operators
+                                      if PlanStep.parse(op.name).key not in excluded]
                 heuristic = _DeadlineHeuristic(hFFHeuristic(task), deadline)
                 steps = greedy_best_first_search(task, heuristic, use_relaxed_plan=True)
                 complete_rerun = steps is None

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.grounding import Grounding, ground
 from desk_tamp.symbolic.pddl import domain_text
-from desk_tamp.symbolic.planner import Planner, PlanResult, make_planner
+from desk_tamp.symbolic.planner import ActionKey, Planner, PlanResult, make_planner
 from desk_tamp.symbolic.validate import Replay, replay
 
 DEFAULT_TIME_LIMIT_S = 10.0
@@ -29,16 +29,19 @@ def plan_scene(
     *,
     planner: str | Planner = "pyperplan",
     time_limit_s: float = DEFAULT_TIME_LIMIT_S,
+    excluded: frozenset[ActionKey] = frozenset(),
 ) -> ScenePlan:
     """Ground ``scene`` and plan for its goal; a found plan is replayed and checked.
 
     ``time_limit_s`` bounds the planner call (s); grounding is timed separately.
+    ``excluded`` lists ground actions (see ``PlanStep.key``) the plan must avoid.
     """
     backend = make_planner(planner) if isinstance(planner, str) else planner
     start = time.perf_counter()
     grounding = ground(scene)
     grounding_time_s = time.perf_counter() - start
-    result = backend.solve(domain_text(), grounding.problem_pddl(), time_limit_s=time_limit_s)
+    result = backend.solve(domain_text(), grounding.problem_pddl(), time_limit_s=time_limit_s,
+                           excluded=excluded)
     checked = None
     if result.solved:
         checked = replay(result.plan, init=grounding.init, goal=grounding.goal,

@@ -1,0 +1,1 @@
+"""Manipulation primitives: one module per primitive, mapped from PDDL actions in ``registry``."""

@@ -1,0 +1,156 @@
+"""What a primitive produces: sketches of motion steps, and the scene they should leave.
+
+A primitive turns one ground action plus the current scene into one or more
+*sketches*, best first. A sketch is an abstract motion: TCP poses to reach in free
+motion, straight Cartesian moves with the contacts each allows, and gripper commands.
+The refiner (``desk_tamp.refine``) turns a sketch into timed joint trajectories (IK,
+FCL, OMPL, TOPP-RA); when it cannot, it tries the next sketch (another grasp yaw,
+edge or approach). ``result_scene`` is the scene the sketch intends to leave; the
+refiner plans the next action against it, and the rollout checks it against physics.
+
+Frames: every pose is ``T_base_tcp``, a 4×4 homogeneous transform of the tool centre
+point (between the fingertips, 0.22 m from tool0) in the UR5e base frame, metres. The
+fingers close along the TCP's y axis; the TCP's z axis points out of the fingertips
+(down, for a top-down grasp).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Literal, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from desk_tamp.collision.allowed import NO_CONTACTS, AllowedContacts
+from desk_tamp.geometry import Pose2D, frozen_array
+from desk_tamp.scene.model import Scene, SceneObject
+from desk_tamp.symbolic.grounding import Grounding
+from desk_tamp.symbolic.planner import PlanStep
+
+GripperCommand = Literal["open", "close", "relax"]
+
+
+@dataclass(frozen=True)
+class MoveTo:
+    """Free motion (joint space, collision-free) to a TCP pose; ``allowed`` applies at the goal."""
+
+    T_base_tcp: NDArray[np.float64]
+    label: str
+    allowed: AllowedContacts = NO_CONTACTS
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "T_base_tcp", frozen_array(self.T_base_tcp))
+
+
+@dataclass(frozen=True)
+class MoveLinear:
+    """A straight Cartesian move of the TCP to a pose, touching only what ``allowed`` names."""
+
+    T_base_tcp: NDArray[np.float64]
+    label: str
+    allowed: AllowedContacts = NO_CONTACTS
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "T_base_tcp", frozen_array(self.T_base_tcp))
+
+
+@dataclass(frozen=True)
+class Grip:
+    """A gripper command, then a pause (s) while the soft fingers settle."""
+
+    command: GripperCommand
+    label: str
+    dwell_s: float = 0.5
+
+
+SketchStep = MoveTo | MoveLinear | Grip
+
+
+@dataclass(frozen=True)
+class Sketch:
+    """One way to carry out a ground action.
+
+    ``variant`` says which alternative this is (e.g. "edge 2, grasp yaw +90°");
+    ``carried`` is the id of the object held between the first "close" and the next
+    "open" (None if nothing is lifted); ``result_scene`` is the intended scene after it.
+    """
+
+    action: PlanStep
+    variant: str
+    steps: tuple[SketchStep, ...]
+    result_scene: Scene
+    carried: str | None = None
+
+
+class Primitive(Protocol):
+    """Turns a ground action into candidate sketches, best first (may yield none)."""
+
+    def __call__(self, step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+        """Sketches for ``step`` in ``scene``; ``grounding`` is the scene's grounding."""
+        ...
+
+
+def top_down(*, x_m: float, y_m: float, z_m: float, yaw_rad: float) -> NDArray[np.float64]:
+    """A TCP pose pointing straight down, fingers closing along the horizontal ``yaw_rad``.
+
+    The TCP's y axis (closing direction) is at ``yaw_rad`` in the base frame; z is -z_base.
+    """
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    T = np.eye(4)
+    # Columns: x = y_axis × z_axis; y = (c, s, 0); z = (0, 0, -1).
+    T[:3, :3] = np.array([[-s, c, 0.0], [c, s, 0.0], [0.0, 0.0, -1.0]])
+    T[:3, 3] = (x_m, y_m, z_m)
+    return T
+
+
+def rotate_about_tcp_axis(T_base_tcp: ArrayLike, axis: Literal["x", "y", "z"],
+                          angle_rad: float) -> NDArray[np.float64]:
+    """``T_base_tcp`` rotated by ``angle_rad`` about one of its own axes (position kept)."""
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    R = {"x": [[1, 0, 0], [0, c, -s], [0, s, c]],
+         "y": [[c, 0, s], [0, 1, 0], [-s, 0, c]],
+         "z": [[c, -s, 0], [s, c, 0], [0, 0, 1]]}[axis]
+    T = np.array(T_base_tcp, dtype=np.float64)
+    T[:3, :3] = T[:3, :3] @ np.array(R, dtype=np.float64)
+    return T
+
+
+def translated(T_base_tcp: ArrayLike, dxyz_m: ArrayLike) -> NDArray[np.float64]:
+    """``T_base_tcp`` moved by ``dxyz_m`` in the base frame (orientation kept)."""
+    T = np.array(T_base_tcp, dtype=np.float64)
+    T[:3, 3] += np.asarray(dxyz_m, dtype=np.float64)
+    return T
+
+
+def moved_object(scene: Scene, object_id: str, *, pose: Pose2D | None = None,
+                 support: str | None = None, z_m: float | None = None) -> Scene:
+    """``scene`` with one object's pose, support and underside height replaced.
+
+    Objects resting on it are carried along by the same planar motion (rigidly, as a
+    stack moves), keeping their offsets; the result is not re-validated.
+    """
+    old = scene.get(object_id)
+    new = dataclasses.replace(
+        old,
+        pose=pose if pose is not None else old.pose,
+        support=support if support is not None else old.support,
+        z_m=z_m if z_m is not None else old.z_m,
+    )
+    dz = new.z_m - old.z_m
+    dyaw = new.pose.yaw_rad - old.pose.yaw_rad
+    c, s = math.cos(dyaw), math.sin(dyaw)
+    replaced: dict[str, SceneObject] = {object_id: new}
+    for obj in scene.objects:
+        chain = scene.supports_chain(obj.id) if obj.id != object_id else ()
+        if object_id in chain:
+            rel = obj.pose.xy - old.pose.xy
+            xy = new.pose.xy + np.array([c * rel[0] - s * rel[1], s * rel[0] + c * rel[1]])
+            replaced[obj.id] = dataclasses.replace(
+                obj, pose=Pose2D(float(xy[0]), float(xy[1]), obj.pose.yaw_rad + dyaw),
+                z_m=obj.z_m + dz)
+    objects = tuple(replaced.get(o.id, o) for o in scene.objects)
+    return dataclasses.replace(scene, objects=objects)

@@ -1,0 +1,1 @@
+"""Geometric refinement: sketches to timed trajectories, and the TAMP loop around it."""

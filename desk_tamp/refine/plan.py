@@ -1,0 +1,154 @@
+"""Refine a symbolic plan action by action, trying each action's alternatives in turn.
+
+For every ground action, the primitive's sketches are tried best first (grasp yaw,
+edge choice, approach); the first that refines wins and its intended scene becomes the
+scene the next action is planned in. If none refines, the failure is returned as data —
+which action, which objects, why each alternative failed — for the symbolic layer to
+replan around (``desk_tamp.refine.tamp``).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+from numpy.typing import NDArray
+
+from desk_tamp.collision.world import CollisionWorld
+from desk_tamp.errors import DeskTampError
+from desk_tamp.geometry import frozen_array
+from desk_tamp.motion.trajectory import Trajectory
+from desk_tamp.primitives.registry import primitive_for
+from desk_tamp.refine.sketch import SketchTiming, refine_sketch
+from desk_tamp.robot import JointLimits
+from desk_tamp.scene.model import Scene
+from desk_tamp.symbolic.grounding import ground
+from desk_tamp.symbolic.planner import PlanStep
+
+HOME_Q_RAD = frozen_array([math.pi, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0])
+"""Start configuration: TCP 0.27 m above the table at (0.49, 0.13) m, pointing down."""
+ROBOT_MARGIN_M = 0.005
+"""Robot inflation for collision checks (m): covers OMPL's 0.01 rad checking step."""
+MAX_SKETCHES = 8
+"""At most this many alternatives are tried per action."""
+
+
+class RefineStatus(StrEnum):
+    """Outcome of refining a plan."""
+
+    REFINED = "refined"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class ActionRefinement:
+    """One refined ground action: the alternative used and its timed trajectory."""
+
+    index: int
+    step: PlanStep
+    variant: str
+    trajectory: Trajectory
+    sketches_tried: int
+    timing: SketchTiming
+
+    @property
+    def segments(self) -> int:
+        """Number of timed motion segments."""
+        return len(self.trajectory.segments)
+
+
+@dataclass(frozen=True)
+class RefinementFailure:
+    """Why an action could not be refined: one reason per alternative tried."""
+
+    index: int
+    step: PlanStep
+    objects: tuple[str, ...]
+    reasons: tuple[str, ...]
+
+    def summary(self) -> str:
+        """A one-line description."""
+        why = self.reasons[0] if self.reasons else "no alternative to try"
+        return (f"action {self.index + 1} ({self.step}) failed on {', '.join(self.objects)}: "
+                f"{why}" + (f" (+{len(self.reasons) - 1} more alternatives)"
+                            if len(self.reasons) > 1 else ""))
+
+
+@dataclass(frozen=True)
+class PlanRefinement:
+    """The refined prefix of a plan, the scene and configuration after it, and any failure."""
+
+    status: RefineStatus
+    actions: tuple[ActionRefinement, ...]
+    failure: RefinementFailure | None
+    scene: Scene
+    q_end_rad: NDArray[np.float64]
+    time_s: float
+
+
+def step_objects(step: PlanStep) -> tuple[str, ...]:
+    """The object arguments of a ground action (counters and the `table` filler dropped)."""
+    return tuple(a for a in step.args if not re.fullmatch(r"l\d+|d\d+|many|table", a))
+
+
+def _scene_id(scene: Scene, name: str) -> str:
+    for obj in scene.objects:
+        if obj.id.lower() == name:
+            return obj.id
+    return name
+
+
+def refine_plan(
+    scene: Scene,
+    plan: tuple[PlanStep, ...],
+    *,
+    limits: JointLimits | None = None,
+    speed_fraction: float = 1.0,
+    seed: int | None = 0,
+    q_start_rad: NDArray[np.float64] = HOME_Q_RAD,
+) -> PlanRefinement:
+    """Refine ``plan`` from ``scene`` with the arm at ``q_start_rad`` (rad)."""
+    start = time.perf_counter()
+    limits = limits or JointLimits.ur5e_default()
+    current = scene
+    world = CollisionWorld.from_scene(scene, robot_margin_m=ROBOT_MARGIN_M)
+    q = np.asarray(q_start_rad, dtype=np.float64)
+    done: list[ActionRefinement] = []
+
+    def finish(status: RefineStatus, failure: RefinementFailure | None) -> PlanRefinement:
+        return PlanRefinement(status=status, actions=tuple(done), failure=failure,
+                              scene=current, q_end_rad=frozen_array(q),
+                              time_s=time.perf_counter() - start)
+
+    for index, step in enumerate(plan):
+        objects = tuple(_scene_id(current, a) for a in step_objects(step))
+        reasons: list[str] = []
+        refined = None
+        try:
+            sketches = primitive_for(step.action)(step, current, ground(current))
+            for tried, sketch in enumerate(sketches, start=1):
+                outcome = refine_sketch(sketch, world=world, q_start_rad=q, limits=limits,
+                                        speed_fraction=speed_fraction, seed=seed)
+                if outcome.ok:
+                    assert outcome.trajectory is not None and outcome.q_end_rad is not None
+                    refined = ActionRefinement(index=index, step=step, variant=sketch.variant,
+                                               trajectory=outcome.trajectory,
+                                               sketches_tried=tried, timing=outcome.timing)
+                    current = sketch.result_scene
+                    world = world.with_scene(current)
+                    q = outcome.q_end_rad
+                    break
+                reasons.append(f"{sketch.variant}: {outcome.reason}")
+                if tried >= MAX_SKETCHES:
+                    break
+        except DeskTampError as err:
+            reasons.append(f"primitive error: {err}")
+        if refined is None:
+            return finish(RefineStatus.FAILED,
+                          RefinementFailure(index, step, objects, tuple(reasons)))
+        done.append(refined)
+    return finish(RefineStatus.REFINED, None)

@@ -1,0 +1,108 @@
+"""The TAMP loop: plan symbolically, refine geometrically, replan around what fails.
+
+When an action cannot be refined (every alternative failed), the loop keeps the
+refined prefix, takes the scene that prefix leaves, and replans from there with the
+failed ground action excluded, so the symbolic layer finds another way (another
+order, a separating push first, another support) — or reports why there is none.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+
+from desk_tamp.motion.trajectory import Trajectory
+from desk_tamp.refine.plan import (
+    HOME_Q_RAD,
+    ActionRefinement,
+    RefinementFailure,
+    RefineStatus,
+    refine_plan,
+)
+from desk_tamp.robot import JointLimits
+from desk_tamp.scene.model import Scene
+from desk_tamp.symbolic.planner import ActionKey, PlanResult
+from desk_tamp.symbolic.solve import plan_scene
+
+MAX_REPLANS = 4
+"""Replans after refinement failures before giving up."""
+
+
+class TampStatus(StrEnum):
+    """Outcome of the TAMP loop."""
+
+    SOLVED = "solved"
+    NO_SYMBOLIC_PLAN = "no_symbolic_plan"
+    REFINEMENT_FAILED = "refinement_failed"
+
+
+@dataclass(frozen=True)
+class TampResult:
+    """Refined actions in execution order, the failures replanned around, and the verdict."""
+
+    status: TampStatus
+    actions: tuple[ActionRefinement, ...]
+    failures: tuple[RefinementFailure, ...]
+    symbolic: tuple[PlanResult, ...]
+    scene: Scene
+    reason: str
+    time_s: float
+
+    def trajectory(self) -> Trajectory:
+        """All actions' trajectories joined on one clock."""
+        joined = Trajectory.empty()
+        for action in self.actions:
+            joined = joined.then(action.trajectory)
+        return joined
+
+
+def plan_and_refine(
+    scene: Scene,
+    *,
+    planner: str = "pyperplan",
+    time_limit_s: float = 10.0,
+    limits: JointLimits | None = None,
+    speed_fraction: float = 1.0,
+    seed: int | None = 0,
+) -> TampResult:
+    """Plan ``scene`` and refine the plan into timed trajectories, replanning on failure."""
+    start = time.perf_counter()
+    current = scene
+    q = np.array(HOME_Q_RAD)
+    excluded: set[ActionKey] = set()
+    actions: list[ActionRefinement] = []
+    failures: list[RefinementFailure] = []
+    symbolic: list[PlanResult] = []
+
+    def result(status: TampStatus, reason: str = "") -> TampResult:
+        return TampResult(status=status, actions=tuple(actions), failures=tuple(failures),
+                          symbolic=tuple(symbolic), scene=current, reason=reason,
+                          time_s=time.perf_counter() - start)
+
+    for _ in range(MAX_REPLANS + 1):
+        sp = plan_scene(current, planner=planner if not excluded else "pyperplan",
+                        time_limit_s=time_limit_s, excluded=frozenset(excluded))
+        symbolic.append(sp.result)
+        if not sp.result.solved:
+            why = sp.result.reason
+            if failures:
+                why = f"{why}; after: {failures[-1].summary()}"
+            return result(TampStatus.NO_SYMBOLIC_PLAN, why)
+        refined = refine_plan(current, sp.result.plan, limits=limits,
+                              speed_fraction=speed_fraction, seed=seed, q_start_rad=q)
+        offset = len(actions)
+        actions.extend(
+            ActionRefinement(index=offset + a.index, step=a.step, variant=a.variant,
+                             trajectory=a.trajectory, sketches_tried=a.sketches_tried,
+                             timing=a.timing)
+            for a in refined.actions)
+        current, q = refined.scene, np.array(refined.q_end_rad)
+        if refined.status is RefineStatus.REFINED:
+            return result(TampStatus.SOLVED)
+        assert refined.failure is not None
+        failures.append(refined.failure)
+        excluded.add(refined.failure.step.key)
+    return result(TampStatus.REFINEMENT_FAILED, failures[-1].summary() if failures else "")

@@ -1,0 +1,96 @@
+"""Planner backends: every built-in scene plans and validates; backends agree; limits hold."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from desk_tamp.scene.builtin import BUILTIN_NAMES, builtin_scene
+from desk_tamp.scene.random_desk import random_desk
+from desk_tamp.symbolic.fast_downward import available as fd_available
+from desk_tamp.symbolic.planner import PlanStatus
+from desk_tamp.symbolic.solve import plan_scene
+
+from .helpers import desk, obj
+
+needs_fd = pytest.mark.skipif(not fd_available(), reason="Fast Downward extra not installed")
+
+
+@pytest.mark.parametrize("name", BUILTIN_NAMES)
+def test_every_builtin_scene_plans_and_replays_to_the_goal(name):
+    result = plan_scene(builtin_scene(name))
+    assert result.result.status is PlanStatus.SOLVED, (result.result.reason,
+                                                        result.grounding.notes)
+    assert result.replay.valid and result.replay.goal_reached, result.replay.reason
+    assert not result.grounding.notes
+
+
+@pytest.mark.fd
+@needs_fd
+@pytest.mark.parametrize("name", BUILTIN_NAMES)
+def test_fast_downward_agrees_and_its_plans_validate(name):
+    scene = builtin_scene(name)
+    ours = plan_scene(scene)
+    theirs = plan_scene(scene, planner="fd")
+    assert theirs.result.status is ours.result.status
+    assert theirs.replay.goal_reached, theirs.replay.reason
+    assert len(ours.result.plan) <= len(theirs.result.plan) + 1
+
+
+@pytest.mark.parametrize("n", [1, 3, 5, 10, 15, 20])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_random_desks_plan_and_validate(n, seed):
+    result = plan_scene(random_desk(n, seed=seed))
+    if result.grounding.notes:
+        # A desk can be honestly unsolvable (e.g. a ruler with no usable push path);
+        # then the planner must say so, not invent a plan.
+        assert result.result.status is PlanStatus.UNSOLVABLE
+        return
+    assert result.result.solved, result.result.reason
+    assert result.replay.goal_reached, result.replay.reason
+
+
+def test_most_random_desks_are_solvable():
+    solved = sum(plan_scene(random_desk(12, seed=s)).result.solved for s in range(10))
+    assert solved >= 8
+
+
+@pytest.mark.parametrize("planner", ["pyperplan", pytest.param("fd", marks=[pytest.mark.fd,
+                                                                            needs_fd])])
+def test_unreachable_goal_is_reported_unsolvable(planner):
+    scene = desk(obj("book1", "book", 0.5, 0.0), obj("pen1", "pen", 0.4, 0.2),
+                 goal=[["in-holder", "pen1"], ["stack-top", "pen1"]])
+    result = plan_scene(scene, planner=planner)
+    assert result.result.status is PlanStatus.UNSOLVABLE
+    assert result.result.reason and result.result.plan == ()
+
+
+def test_ruler_without_a_push_path_is_unsolvable_with_a_note():
+    # On a desk larger than the arm's reach, three edges are out of reach and the lone
+    # book (which stays where it is) lies between the ruler and the fourth.
+    scene = desk(obj("book1", "book", 0.33, 0.0, 0.0, size={"length_m": 0.21, "width_m": 0.15,
+                                                             "height_m": 0.02}),
+                 obj("ruler1", "ruler", 0.6, 0.0, 0.0),
+                 outline=[[0.2, -0.9], [1.1, -0.9], [1.1, 0.9], [0.2, 0.9]])
+    result = plan_scene(scene)
+    assert result.result.status is PlanStatus.UNSOLVABLE
+    assert any("ruler1" in note and "push path" in note for note in result.grounding.notes)
+
+
+def test_time_limit_is_enforced():
+    scene = random_desk(60, seed=3)
+    start = time.perf_counter()
+    result = plan_scene(scene, time_limit_s=0.05)
+    elapsed = time.perf_counter() - start
+    assert result.result.status is PlanStatus.TIMEOUT
+    assert "0.05" in result.result.reason
+    assert result.result.time_s < 0.5
+    assert elapsed - result.grounding_time_s < 0.5
+
+
+def test_unknown_planner_is_an_input_error():
+    from desk_tamp.errors import InputError
+
+    with pytest.raises(InputError, match="valid: pyperplan, fd"):
+        plan_scene(desk(obj("pen1", "pen", 0.5, 0.0)), planner="lama")
