@@ -24,6 +24,47 @@ class _DeadlineError(Exception):
     pass
 
 
+def _ordered_ff(task: Any) -> Any:
+    """pyperplan's hFF, made independent of Python's string hashing.
+
+    pyperplan iterates sets of fact names when it seeds and runs its relaxed Dijkstra;
+    with equal costs, that order picks the cheapest achievers, hence the preferred
+    operators and the plan. Iterating in sorted order makes plans repeatable.
+    """
+    import heapq
+
+    from pyperplan.heuristics.relaxation import hFFHeuristic
+
+    class OrderedFF(hFFHeuristic):
+        def __init__(self, task: Any) -> None:
+            super().__init__(task)
+            for op in self.operators:
+                op.add_effects = sorted(op.add_effects)
+
+        def _forward(self, state: Any, *, with_start: bool) -> None:
+            self.init_distance(set(state))
+            heap: list[Any] = []
+            if with_start:
+                heapq.heappush(heap, (0, self.tie_breaker, self.start_state))
+                self.tie_breaker += 1
+            for fact in sorted(state):
+                heapq.heappush(heap, (self.facts[fact].distance, self.tie_breaker,
+                                      self.facts[fact]))
+                self.tie_breaker += 1
+            self.dijkstra(heap)
+
+        def __call__(self, node: Any) -> Any:
+            self._forward(node.state, with_start=True)
+            return self.calc_goal_h()
+
+        def calc_h_with_plan(self, node: Any) -> Any:
+            self._forward(node.state, with_start=False)
+            value = self.calc_goal_h(True)
+            return value if isinstance(value, tuple) else (value, None)
+
+    return OrderedFF(task)
+
+
 class _DeadlineHeuristic:
     """Wraps a pyperplan heuristic; raises _DeadlineError once the deadline has passed."""
 
@@ -90,7 +131,6 @@ class PyperplanPlanner:
     ) -> PlanResult:
         """Plan within ``time_limit_s`` seconds without the ``excluded`` ground actions."""
         from pyperplan import grounding
-        from pyperplan.heuristics.relaxation import hFFHeuristic
         from pyperplan.search.a_star import greedy_best_first_search
 
         start = time.perf_counter()
@@ -99,10 +139,13 @@ class PyperplanPlanner:
         try:
             with _alarm(time_limit_s):
                 task = grounding.ground(_parse(domain_pddl, problem_pddl))
-                if excluded:
-                    task.operators = [op for op in task.operators
-                                      if PlanStep.parse(op.name).key not in excluded]
-                heuristic = _DeadlineHeuristic(hFFHeuristic(task), deadline)
+                # pyperplan grounds through sets, so its operator and fact order follows
+                # Python's string hashing; sorting makes plans repeatable across processes.
+                task.operators = sorted((op for op in task.operators
+                                         if PlanStep.parse(op.name).key not in excluded),
+                                        key=lambda op: op.name)
+                task.facts = sorted(task.facts)
+                heuristic = _DeadlineHeuristic(_ordered_ff(task), deadline)
                 steps = greedy_best_first_search(task, heuristic, use_relaxed_plan=True)
                 complete_rerun = steps is None
                 if complete_rerun:

@@ -94,3 +94,19 @@ def test_unknown_planner_is_an_input_error():
 
     with pytest.raises(InputError, match="valid: pyperplan, fd"):
         plan_scene(desk(obj("pen1", "pen", 0.5, 0.0)), planner="lama")
+
+
+def test_plans_do_not_depend_on_python_hash_seed():
+    import json
+    import os
+    import subprocess
+    import sys
+
+    plans = set()
+    for seed in ("1", "2", "3"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        out = subprocess.run([sys.executable, "-m", "desk_tamp.cli", "plan", "demo",
+                              "--symbolic-only", "--json"], capture_output=True, text=True,
+                             env=env, check=True).stdout
+        plans.add(json.dumps(json.loads(out)["plan"]))
+    assert len(plans) == 1
