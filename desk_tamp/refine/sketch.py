@@ -21,8 +21,8 @@ from desk_tamp.motion.cartesian import plan_cartesian
 from desk_tamp.motion.free_motion import plan_free_motion
 from desk_tamp.motion.timing import time_parameterize
 from desk_tamp.motion.trajectory import Trajectory
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
-from desk_tamp.robot import IkStatus, JointLimits, fk_tcp, ik_closest_tcp
+from desk_tamp.primitives.base import Grip, MoveTo, Sketch
+from desk_tamp.robot import JointLimits, fk_tcp, ik_all_tcp
 
 FREE_MOTION_TIME_LIMIT_S = 0.5
 """OMPL budget per free motion (s)."""
@@ -66,6 +66,46 @@ def _validity(world: CollisionWorld, allowed: AllowedContacts):
     return is_valid
 
 
+def _ik_candidates(T_base_tcp: NDArray[np.float64], q_rad: NDArray[np.float64],
+                   limits: JointLimits) -> list[NDArray[np.float64]]:
+    """Every IK branch for the pose, each as the 2π-representative nearest ``q_rad``, nearest
+    first."""
+    out = []
+    for sol in ik_all_tcp(T_base_tcp, limits=limits):
+        rep = np.array(sol, dtype=np.float64)
+        for j in range(6):
+            for shift in (-2 * np.pi, 2 * np.pi):
+                alt = rep[j] + shift
+                if (limits.position_min[j] <= alt <= limits.position_max[j]
+                        and abs(alt - q_rad[j]) < abs(rep[j] - q_rad[j])):
+                    rep[j] = alt
+        out.append(rep)
+    return sorted(out, key=lambda c: float(np.linalg.norm(c - q_rad)))
+
+
+def _chunks(steps: tuple) -> list[tuple[int, list]]:
+    """Split steps at each MoveTo: (index of the chunk's first step, its steps)."""
+    chunks: list[tuple[int, list]] = []
+    for i, step in enumerate(steps):
+        if isinstance(step, MoveTo) or not chunks:
+            chunks.append((i, [step]))
+        else:
+            chunks[-1][1].append(step)
+    return chunks
+
+
+@dataclass
+class _Progress:
+    """Mutable state while one sketch is refined (local to one call)."""
+
+    world: CollisionWorld
+    q: NDArray[np.float64]
+    trajectory: Trajectory
+    previous_allowed: AllowedContacts
+    ompl_s: list[float]
+    toppra_s: list[float]
+
+
 def refine_sketch(
     sketch: Sketch,
     *,
@@ -78,55 +118,80 @@ def refine_sketch(
     """Turn ``sketch`` into a timed trajectory starting at ``q_start_rad`` (rad).
 
     ``world`` is the collision world of the scene before the sketch; ``speed_fraction``
-    scales the joint limits (0 < f ≤ 1); ``seed`` makes OMPL repeatable.
+    scales the joint limits (0 < f ≤ 1); ``seed`` makes OMPL repeatable. Each free
+    motion's goal is tried on every IK branch, nearest first, together with the straight
+    moves that follow it, until one branch carries the whole stretch.
     """
     start = time.perf_counter()
-    q = np.asarray(q_start_rad, dtype=np.float64)
-    trajectory = Trajectory.empty()
-    previous_allowed: AllowedContacts = NO_CONTACTS
-    ompl_s: list[float] = []
-    toppra_s: list[float] = []
+    state = _Progress(world=world, q=np.asarray(q_start_rad, dtype=np.float64),
+                      trajectory=Trajectory.empty(), previous_allowed=NO_CONTACTS,
+                      ompl_s=[], toppra_s=[])
 
-    def fail(index: int, why: str) -> SketchOutcome:
-        step = sketch.steps[index]
-        return SketchOutcome(sketch=sketch, trajectory=None, q_end_rad=None,
-                             reason=f"step {index + 1} ({step.label}): {why}",
-                             timing=SketchTiming(tuple(ompl_s), tuple(toppra_s),
-                                                 time.perf_counter() - start))
+    def timing() -> SketchTiming:
+        return SketchTiming(tuple(state.ompl_s), tuple(state.toppra_s),
+                            time.perf_counter() - start)
 
-    for index, step in enumerate(sketch.steps):
+    for first, chunk in _chunks(sketch.steps):
+        head = chunk[0]
+        goals = ([None] if not isinstance(head, MoveTo)
+                 else _ik_candidates(head.T_base_tcp, state.q, limits))
+        if not goals:
+            return SketchOutcome(sketch=sketch, trajectory=None, q_end_rad=None, timing=timing(),
+                                 reason=f"step {first + 1} ({head.label}): no IK solution")
+        first_reason = ""
+        for q_goal in goals:
+            trial = dataclasses.replace(state)
+            reason = _run_chunk(chunk, first, q_goal, trial, sketch=sketch, limits=limits,
+                                speed_fraction=speed_fraction, seed=seed)
+            state.ompl_s, state.toppra_s = trial.ompl_s, trial.toppra_s
+            if not reason:
+                state = trial
+                break
+            first_reason = first_reason or reason
+        else:
+            return SketchOutcome(sketch=sketch, trajectory=None, q_end_rad=None,
+                                 reason=first_reason + (f" (and {len(goals) - 1} other IK "
+                                                        "branches)" if len(goals) > 1 else ""),
+                                 timing=timing())
+    return SketchOutcome(sketch=sketch, trajectory=state.trajectory, q_end_rad=state.q,
+                         timing=timing())
+
+
+def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, state: _Progress,
+               *, sketch: Sketch, limits: JointLimits, speed_fraction: float,
+               seed: int | None) -> str:
+    """Refine one stretch of steps into ``state``; returns "" or why it failed."""
+    state.ompl_s = list(state.ompl_s)
+    state.toppra_s = list(state.toppra_s)
+    for offset, step in enumerate(chunk):
+        where = f"step {first + offset + 1} ({step.label})"
         if isinstance(step, Grip):
-            trajectory = trajectory.then_gripper(step.command, dwell_s=step.dwell_s)
-            if step.command == "close" and sketch.carried and sketch.carried in world.scene:
-                world = _without(world, sketch.carried)
+            state.trajectory = state.trajectory.then_gripper(step.command, dwell_s=step.dwell_s)
+            if step.command == "close" and sketch.carried and sketch.carried in state.world.scene:
+                state.world = _without(state.world, sketch.carried)
             continue
+        allowed = step.allowed | state.previous_allowed
         if isinstance(step, MoveTo):
-            ik = ik_closest_tcp(step.T_base_tcp, q, limits=limits)
-            if ik.status is not IkStatus.SOLVED or ik.q is None:
-                return fail(index, f"no IK ({ik.status.value}: {ik.detail})")
-            allowed = step.allowed | previous_allowed
-            motion = plan_free_motion(q, ik.q, is_valid=_validity(world, allowed), limits=limits,
-                                      time_limit_s=FREE_MOTION_TIME_LIMIT_S, seed=seed)
-            ompl_s.append(motion.planning_time_s)
+            assert q_goal is not None
+            motion = plan_free_motion(state.q, q_goal, is_valid=_validity(state.world, allowed),
+                                      limits=limits, time_limit_s=FREE_MOTION_TIME_LIMIT_S,
+                                      seed=seed)
+            state.ompl_s.append(motion.planning_time_s)
             if not motion.solved:
-                return fail(index, f"free motion {motion.status.value}: {motion.detail}")
+                return f"{where}: free motion {motion.status.value}: {motion.detail}"
             path, kind = motion.path_rad, "free"
-        elif isinstance(step, MoveLinear):
-            allowed = step.allowed | previous_allowed
-            line = plan_cartesian(fk_tcp(q), step.T_base_tcp, q_start=q,
-                                  is_valid=_validity(world, allowed), limits=limits)
+        else:
+            line = plan_cartesian(fk_tcp(state.q), step.T_base_tcp, q_start=state.q,
+                                  is_valid=_validity(state.world, allowed), limits=limits)
             if not line.solved:
-                return fail(index, f"Cartesian move {line.status.value}: {line.detail}")
+                return f"{where}: Cartesian move {line.status.value}: {line.detail}"
             path, kind = line.path_rad, "cartesian"
-        else:  # pragma: no cover - the Step union is closed
-            raise TypeError(f"unknown sketch step {step!r}")
         timed = time_parameterize(path, limits=limits, speed_fraction=speed_fraction)
-        toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
+        state.toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
         if not timed.ok or timed.segment is None:
-            return fail(index, f"timing {timed.status.value}: {timed.detail}")
-        trajectory = trajectory.then_segment(timed.segment, kind=kind, label=step.label)
-        q = np.array(path[-1])
-        previous_allowed = step.allowed
-    return SketchOutcome(sketch=sketch, trajectory=trajectory, q_end_rad=q,
-                         timing=SketchTiming(tuple(ompl_s), tuple(toppra_s),
-                                             time.perf_counter() - start))
+            return f"{where}: timing {timed.status.value}: {timed.detail}"
+        state.trajectory = state.trajectory.then_segment(timed.segment, kind=kind,
+                                                         label=step.label)
+        state.q = np.array(path[-1])
+        state.previous_allowed = step.allowed
+    return ""

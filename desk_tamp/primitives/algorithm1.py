@@ -1,0 +1,344 @@
+"""The paper's Algorithm 1 (push–grasp pose generation) as pure planar and pose geometry.
+
+Input: a ruler's footprint (a straight ruler's 4 corners or a triangle's 3), its yaw and
+underside height, and one edge of the supporting surface S (the table top or the book it
+lies on). Output: :class:`PushGraspPoses`: the grasp position ``p_g`` (foot of the
+perpendicular from the ruler's position to the edge), the push position ``p_p`` (centre
+of the MinRect long edge farther from ``p_g``, moved out by 10 % of the ruler's width),
+and the TCP poses ``P_push^s``, ``P_push^e``, ``P_grasp`` and the lift, all ``T_base_tcp``
+(4×4, base frame, m). Nothing here knows about scenes, plans or robots' joints.
+
+Conventions and the choices the paper leaves open:
+
+- The ruler's *position* is its footprint's area centroid (a perception pipeline's mask
+  centroid); for a straight ruler it is its centre, for a triangle it lies nearer the
+  right angle, which keeps the grasp line where the pushed triangle actually overhangs.
+- ``CreatePose(p, z, θ)`` is a top-down TCP with its x axis along θ, so the fingers close
+  across the ruler (``top_down`` takes the closing direction, θ − 90°).
+- The soft fingers push *open* (splayed by Hmax = 33 mm): the paper's fingertip offset
+  (0, ∓0.0473, +0.0085) m is where the splayed rear fingertip sits relative to the TCP,
+  15 mm + 33 mm ≈ 47 mm to the side and, for an 83 mm finger bent into an arc, ≈ 8.5 mm
+  above the TCP plane; that fingertip, not the TCP, is put on the push position, so the
+  TCP (the hand) is over the ruler and travels 47 mm ahead of the contact.
+- The push roll θp lowers the rear (pushing) side so the front fingertip clears the
+  ruler; the grasp roll θg lowers the outer side, the other way, so the outer fingers go
+  under the overhang, below the surface top, while the inner ones stay on top.
+- ``P_push^e`` keeps ``P_push^s``'s orientation and is reached by pushing straight
+  towards the edge (along its outward normal) until the ruler overhangs it, rather than
+  by moving the TCP literally onto ``P_g``: the ruler ends where the overhang says.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from desk_tamp.geometry import Polygon, as_ccw, centroid, frozen_array, wrap_angle
+from desk_tamp.primitives.base import rotate_about_tcp_axis, top_down, translated
+from desk_tamp.robot.gripper import FINGER_PAIR_PITCH_M, FINGER_RADIUS_M, FINGER_SPACING_M
+from desk_tamp.symbolic.push_paths import PUSH_OVERHANG_M
+
+PUSH_ROLL_RAD = math.radians(7.5)
+"""θp: roll of the push pose (the paper's 7.5°)."""
+GRASP_ROLL_RAD = math.radians(10.0)
+"""θg: roll of the grasp pose, the other way (the paper's 10°)."""
+FINGERTIP_LATERAL_M = 0.0473
+"""The paper's push fingertip offset along the TCP's y axis (0.0473 m)."""
+FINGERTIP_RISE_M = 0.0085
+"""The paper's push fingertip offset along z: the splayed tip is this far above the TCP."""
+PUSH_EXTENSION_FRACTION = 0.10
+"""The push position lies this fraction of the ruler's width outside its far long edge."""
+LIFT_M = 0.25
+"""Lift after the grasp (the paper's 0.25 m)."""
+GRASP_TCP_DROP_M = 0.003
+"""The grasp TCP sits this far below the surface top (ours): the outer fingers get under."""
+CENTROID_BACKSET_M = 0.005
+"""Ours: the pushed ruler's centroid stays this far inside the edge so it cannot tip off."""
+FLOOR_CLEARANCE_M = 0.001
+"""Gap kept between the lowest fingertip and the floor below a book edge at the grasp."""
+PUSH_DIRECTION_LIMIT_DEG = 45.0
+"""PushDirection: edges within this angle of the ruler's long side are pushed against."""
+
+
+@dataclass(frozen=True)
+class MinRect:
+    """A minimum-area rectangle of a point set (base frame, m, rad).
+
+    ``long_yaw_rad`` is the direction of its long side; ``length_m`` ≥ ``width_m``.
+    """
+
+    centre_xy_m: NDArray[np.float64]
+    long_yaw_rad: float
+    length_m: float
+    width_m: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "centre_xy_m", frozen_array(self.centre_xy_m))
+
+    @property
+    def long_axis(self) -> NDArray[np.float64]:
+        """Unit vector along the long side."""
+        return np.array([math.cos(self.long_yaw_rad), math.sin(self.long_yaw_rad)])
+
+    @property
+    def long_edge_centres_m(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """EdgeCenters: the midpoints of the two long sides (m)."""
+        normal = np.array([-math.sin(self.long_yaw_rad), math.cos(self.long_yaw_rad)])
+        half = 0.5 * self.width_m * normal
+        return self.centre_xy_m - half, self.centre_xy_m + half
+
+
+@dataclass(frozen=True)
+class PushGraspPoses:
+    """Algorithm 1's output for one edge of the surface (base frame, m, rad).
+
+    ``p_g_xy_m`` is on the edge ``edge_index`` of the surface polygon; ``p_p_xy_m`` is
+    where the pushing fingertip starts; ``push_dir_xy`` is the edge's outward normal (the
+    push direction); ``rotation_sign`` is r = ±1, the side of the push-pose TCP y axis the
+    push goes to; ``push_on_centroid_line`` is set where Algorithm 1's push position would
+    miss the ruler and the push starts behind its centroid instead. ``push_start``,
+    ``push_end``, ``grasp`` and ``lift`` are ``T_base_tcp``;
+    ``contact_gap_m`` is the fingertip travel before it meets the ruler, ``ruler_shift_m``
+    how far the ruler is then pushed; ``push_closing_yaw_rad`` and ``grasp_closing_yaw_rad``
+    are the fingers' closing directions (``top_down``'s yaw) before rolling.
+    """
+
+    edge_index: int
+    p_g_xy_m: NDArray[np.float64]
+    p_p_xy_m: NDArray[np.float64]
+    push_dir_xy: NDArray[np.float64]
+    rotation_sign: int
+    push_on_centroid_line: bool
+    push_start: NDArray[np.float64]
+    push_end: NDArray[np.float64]
+    grasp: NDArray[np.float64]
+    lift: NDArray[np.float64]
+    contact_gap_m: float
+    ruler_shift_m: float
+    push_closing_yaw_rad: float
+    grasp_closing_yaw_rad: float
+
+    def __post_init__(self) -> None:
+        for name in ("p_g_xy_m", "p_p_xy_m", "push_dir_xy", "push_start", "push_end", "grasp",
+                     "lift"):
+            object.__setattr__(self, name, frozen_array(getattr(self, name)))
+
+    @property
+    def push_travel_m(self) -> float:
+        """How far the fingertip (and TCP) moves from ``push_start`` to ``push_end`` (m)."""
+        return self.contact_gap_m + self.ruler_shift_m
+
+
+def push_direction_deg(obj_yaw_rad: float, surface_yaw_rad: float) -> float:
+    """PushDirection d: the yaw difference of ruler and surface, wrapped to [0, 180) degrees."""
+    return math.degrees(wrap_angle(obj_yaw_rad - surface_yaw_rad)) % 180.0
+
+
+def is_parallel_enough(obj_yaw_rad: float, edge_yaw_rad: float) -> bool:
+    """True when an edge is within 45° of the ruler's long side (d < 45 or d > 135)."""
+    d = push_direction_deg(obj_yaw_rad, edge_yaw_rad)
+    return d < PUSH_DIRECTION_LIMIT_DEG or d > 180.0 - PUSH_DIRECTION_LIMIT_DEG
+
+
+def min_area_rect(points_xy_m: ArrayLike, *, prefer_yaw_rad: float) -> MinRect:
+    """MinRect: the minimum-area rectangle of 2-D points (rotating calipers over hull edges).
+
+    Ties (a right triangle has three equal ones) go to the rectangle whose long side is
+    nearest ``prefer_yaw_rad``, and the long side's sense is the one nearest it too.
+    """
+    pts = np.asarray(points_xy_m, dtype=np.float64)
+    best: tuple[float, float, MinRect] | None = None
+    for start, end in zip(pts, np.roll(pts, -1, axis=0), strict=True):
+        d = end - start
+        if float(np.hypot(*d)) < 1e-12:
+            continue
+        yaw = math.atan2(float(d[1]), float(d[0]))
+        u = np.array([math.cos(yaw), math.sin(yaw)])
+        v = np.array([-u[1], u[0]])
+        pu, pv = pts @ u, pts @ v
+        du, dv = float(pu.max() - pu.min()), float(pv.max() - pv.min())
+        mid = 0.5 * (pu.max() + pu.min()) * u + 0.5 * (pv.max() + pv.min()) * v
+        long_yaw = yaw if du >= dv else yaw + 0.5 * math.pi
+        if du < dv:
+            du, dv = dv, du
+        # Long-side sense nearest the preferred yaw.
+        if abs(wrap_angle(long_yaw - prefer_yaw_rad)) > 0.5 * math.pi:
+            long_yaw += math.pi
+        long_yaw = wrap_angle(long_yaw)
+        area, mismatch = du * dv, abs(wrap_angle(long_yaw - prefer_yaw_rad))
+        rect = MinRect(mid, long_yaw, du, dv)
+        if best is None or area < best[0] * (1 - 1e-9) or (
+                area <= best[0] * (1 + 1e-9) and mismatch < best[1] - 1e-9):
+            best = (area, mismatch, rect)
+    if best is None:
+        raise ValueError("min_area_rect needs at least two distinct points")
+    return best[2]
+
+
+def ray_polygon_interval(origin_xy: ArrayLike, direction_xy: ArrayLike,
+                         polygon: ArrayLike) -> tuple[float, float] | None:
+    """Where the ray ``origin + s·direction`` (s ≥ 0) is inside a convex polygon: (s_in, s_out).
+
+    Cyrus–Beck clipping; ``direction_xy`` must be a unit vector for s in metres. None if the
+    ray misses the polygon.
+    """
+    p = as_ccw(polygon)
+    o = np.asarray(origin_xy, dtype=np.float64)
+    u = np.asarray(direction_xy, dtype=np.float64)
+    s_in, s_out = 0.0, math.inf
+    for a, b in zip(p, np.roll(p, -1, axis=0), strict=True):
+        e = b - a
+        normal = np.array([e[1], -e[0]])  # outward for CCW
+        num = float(normal @ (a - o))  # inside: normal·(o + s u - a) <= 0
+        den = float(normal @ u)
+        if abs(den) < 1e-15:
+            if num < 0.0:
+                return None
+            continue
+        s = num / den
+        if den < 0.0:
+            s_in = max(s_in, s)
+        else:
+            s_out = min(s_out, s)
+        if s_in > s_out:
+            return None
+    return s_in, s_out
+
+
+def edge_foot(point_xy: ArrayLike, start_xy: ArrayLike,
+              end_xy: ArrayLike) -> tuple[NDArray[np.float64], float]:
+    """Foot: the foot of the perpendicular from a point to an edge's line, and its parameter t.
+
+    t in [0, 1] means the foot lies on the edge itself.
+    """
+    p, a, b = (np.asarray(v, dtype=np.float64) for v in (point_xy, start_xy, end_xy))
+    ab = b - a
+    t = float((p - a) @ ab) / float(ab @ ab)
+    return a + t * ab, t
+
+
+def lowest_fingertip_z_m(T_base_tcp: ArrayLike) -> float:
+    """Height (m) of the lowest point of the straight fingers' tips at a TCP pose.
+
+    Uses the collision model's four finger cylinders (their end discs are tilted with the
+    TCP's z axis).
+    """
+    T = np.asarray(T_base_tcp, dtype=np.float64)
+    tilt_sin = math.sqrt(max(0.0, 1.0 - float(T[2, 2]) ** 2))
+    tips = [(sx * FINGER_PAIR_PITCH_M / 2, sy * FINGER_SPACING_M / 2)
+            for sx in (-1, 1) for sy in (-1, 1)]
+    lowest_centre = min(float(T[2, 3] + T[2, 0] * x + T[2, 1] * y) for x, y in tips)
+    return lowest_centre - FINGER_RADIUS_M * tilt_sin
+
+
+def _tcp_x_yaw(axis_yaw_rad: float, flip: bool) -> float:
+    return axis_yaw_rad + (math.pi if flip else 0.0)
+
+
+def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: float,
+                     surface_m: Polygon, edge_index: int, floor_z_m: float = -math.inf,
+                     flip: bool = False) -> PushGraspPoses | None:
+    """Algorithm 1 for one ruler and one edge of its supporting surface S.
+
+    ``footprint_xy_m``: the ruler's corners (4, or 3 for a triangle); ``obj_yaw_rad``: its
+    long side; ``obj_z_m``: its underside, the top of S; ``surface_m``: S's outline (convex);
+    ``edge_index``: edge k runs from vertex k to k + 1 of the CCW outline; ``floor_z_m``:
+    the lowest the fingertips may go beyond the edge (the table below a book), or -inf;
+    ``flip``: turn both hand poses 180° about the vertical (the gripper is symmetric, the
+    wrist is not). Returns None when the edge cannot be used: it is not within 45° of the
+    ruler's long side (Algorithm 1 pushes sideways only), or the foot of the perpendicular
+    falls outside the edge (or the footprint is degenerate).
+    """
+    footprint = as_ccw(footprint_xy_m)
+    surface = as_ccw(surface_m)
+    a, b = surface[edge_index], surface[(edge_index + 1) % len(surface)]
+    edge = b - a
+    edge_yaw = math.atan2(float(edge[1]), float(edge[0]))
+    if not is_parallel_enough(obj_yaw_rad, edge_yaw):
+        return None
+    normal = np.array([edge[1], -edge[0]]) / float(np.hypot(*edge))  # outward for CCW
+    # 1-2: the grasp position, the foot from the ruler's position to the edge.
+    position = centroid(footprint)
+    p_g, t = edge_foot(position, a, b)
+    if not 0.0 <= t <= 1.0:
+        return None
+    # 3: the push position, the MinRect long-edge centre farther from p_g, moved out.
+    rect = min_area_rect(footprint, prefer_yaw_rad=obj_yaw_rad)
+    p_far = max(rect.long_edge_centres_m, key=lambda p: float(np.hypot(*(p - p_g))))
+    outward = p_far - rect.centre_xy_m
+    outward /= float(np.hypot(*outward))
+    p_p = p_far + PUSH_EXTENSION_FRACTION * rect.width_m * outward
+    hit = ray_polygon_interval(p_p, normal, footprint)
+    through = ray_polygon_interval(position, normal, footprint)
+    behind = ray_polygon_interval(position, -normal, footprint)
+    if through is None or behind is None:
+        return None  # a degenerate footprint
+    if hit is None:
+        # The push from p_p would pass beside the ruler (a triangle turned far from the
+        # edge): push through the centroid instead, from just behind its rear boundary.
+        p_p = position - (behind[1] + PUSH_EXTENSION_FRACTION * rect.width_m) * normal
+        contact_gap = PUSH_EXTENSION_FRACTION * rect.width_m
+    else:
+        contact_gap = hit[0]
+    # The push: until the grasp line overhangs by PUSH_OVERHANG_M, centroid kept on S.
+    ahead = through[1]
+    to_edge = float((p_g - position) @ normal)
+    backset = max(ahead - PUSH_OVERHANG_M, CENTROID_BACKSET_M)
+    shift = max(0.0, to_edge - backset)
+    # 4-5: poses. Push: TCP x along the ruler (obj.θ); r = side of TCP y the push goes to.
+    push_yaw = _tcp_x_yaw(rect.long_yaw_rad, flip) - 0.5 * math.pi
+    y_push = np.array([math.cos(push_yaw), math.sin(push_yaw)])
+    r = 1 if float(y_push @ normal) >= 0.0 else -1
+    T_push = rotate_about_tcp_axis(
+        top_down(x_m=0.0, y_m=0.0, z_m=0.0, yaw_rad=push_yaw), "x", -r * PUSH_ROLL_RAD)
+    fingertip_tcp = np.array([0.0, -r * FINGERTIP_LATERAL_M, -FINGERTIP_RISE_M])
+    T_push[:3, 3] = np.array([p_p[0], p_p[1], obj_z_m]) - T_push[:3, :3] @ fingertip_tcp
+    travel = contact_gap + shift
+    T_push_end = translated(T_push, [travel * normal[0], travel * normal[1], 0.0])
+    # Grasp: TCP x along the edge, the ruler yaw turned by at most 45° onto it.
+    axis_yaw = edge_yaw if abs(wrap_angle(edge_yaw - obj_yaw_rad)) <= 0.5 * math.pi \
+        else edge_yaw + math.pi
+    grasp_yaw = _tcp_x_yaw(wrap_angle(axis_yaw), flip) - 0.5 * math.pi
+    y_grasp = np.array([math.cos(grasp_yaw), math.sin(grasp_yaw)])
+    r_g = 1 if float(y_grasp @ normal) >= 0.0 else -1
+    T_grasp = rotate_about_tcp_axis(
+        top_down(x_m=float(p_g[0]), y_m=float(p_g[1]), z_m=obj_z_m - GRASP_TCP_DROP_M,
+                 yaw_rad=grasp_yaw), "x", r_g * GRASP_ROLL_RAD)
+    low = lowest_fingertip_z_m(T_grasp)
+    if low < floor_z_m + FLOOR_CLEARANCE_M:
+        T_grasp[2, 3] += floor_z_m + FLOOR_CLEARANCE_M - low
+    return PushGraspPoses(
+        edge_index=edge_index, p_g_xy_m=p_g, p_p_xy_m=p_p, push_dir_xy=normal,
+        rotation_sign=r, push_on_centroid_line=hit is None, push_start=T_push,
+        push_end=T_push_end, grasp=T_grasp,
+        lift=translated(T_grasp, [0.0, 0.0, LIFT_M]), contact_gap_m=contact_gap,
+        ruler_shift_m=shift, push_closing_yaw_rad=wrap_angle(push_yaw),
+        grasp_closing_yaw_rad=wrap_angle(grasp_yaw))
+
+
+def book_edge_indices(*, book_m: Polygon, book_yaw_rad: float, obj_yaw_rad: float,
+                      position_xy_m: ArrayLike) -> list[int]:
+    """The book edges Algorithm 1 may push against, nearest first.
+
+    PushDirection against the book's yaw: its long edges when d < 45° or d > 135°, else
+    its short edges; an edge is long when it runs along the book's yaw. Only edges whose
+    foot of the perpendicular from ``position_xy_m`` lies on the edge are kept.
+    """
+    d = push_direction_deg(obj_yaw_rad, book_yaw_rad)
+    want_long = d < PUSH_DIRECTION_LIMIT_DEG or d > 180.0 - PUSH_DIRECTION_LIMIT_DEG
+    outline = as_ccw(book_m)
+    found: list[tuple[float, int]] = []
+    for k in range(len(outline)):
+        a, b = outline[k], outline[(k + 1) % len(outline)]
+        e = b - a
+        yaw = math.atan2(float(e[1]), float(e[0]))
+        is_long = abs(math.sin(yaw - book_yaw_rad)) < math.sin(math.radians(1.0))
+        if is_long != want_long:
+            continue
+        foot, t = edge_foot(position_xy_m, a, b)
+        if 0.0 <= t <= 1.0:
+            found.append((float(np.hypot(*(foot - np.asarray(position_xy_m)))), k))
+    return [k for _, k in sorted(found)]

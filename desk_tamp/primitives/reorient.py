@@ -1,0 +1,203 @@
+"""Reorientation of a sheet (paper or book) by pushing a corner along an arc (``reorient``).
+
+The original's reorientation: the closed gripper, used as a compact pusher, pushes the
+object at a corner of a long edge along an arc about the object's centre whose radius is
+half the diagonal; the sweep is 1.5 × |yaw error| in ``ARC_WAYPOINTS`` = 10 waypoints.
+The extra half of the sweep makes up for the slip of a pushed sheet; ``result_scene``
+holds the intended effect, the object turned about its centre by exactly the yaw error.
+
+The yaw error is the smallest rotation that squares the object's edges with the desk
+(``table.axis_yaw_rad``, modulo 90°) when it lies on the table, or with the sheet below
+it (modulo 180°) when it lies on a sheet, as :func:`desk_tamp.symbolic.grounding.is_neat`
+judges neatness.
+
+Which corners: turning by δ with sign s, the arc's tangent at a corner ``(±L/2, ±W/2)``
+(object frame) presses into the corner's *long* edge only where ``sign(x·y) = -s``: two
+diagonally opposite corners, the alternatives. The pusher comes down on the arc short of
+the corner, outside the long edge by ``PUSHER_CLEARANCE_M``, and its waypoints run from
+the corner's angle to 1.5·δ beyond it.
+
+Frames: every pose is ``T_base_tcp`` (UR5e base frame, metres); see
+:mod:`desk_tamp.primitives.base`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from desk_tamp.collision.allowed import AllowedContacts
+from desk_tamp.errors import DeskTampError
+from desk_tamp.geometry import Pose2D, wrap_angle
+from desk_tamp.primitives.base import (
+    Grip,
+    MoveLinear,
+    MoveTo,
+    Sketch,
+    SketchStep,
+    moved_object,
+    top_down,
+)
+from desk_tamp.scene.model import HOLDER, TABLE, Category, Scene, SceneObject
+from desk_tamp.symbolic.grounding import Grounding
+from desk_tamp.symbolic.planner import PlanStep
+
+SWEEP_FACTOR = 1.5
+"""Arc sweep per radian of yaw error (the original's 1.5 × |yaw|)."""
+ARC_WAYPOINTS = 10
+"""Waypoints along the pushing arc (the original's 10)."""
+PUSH_HEIGHT_FRACTION = 0.5
+"""Fingertip height above the object's support, as a fraction of its height (for paper
+that is a twentieth of a millimetre: the fingertips touch the support beside the edge)."""
+PUSHER_CLEARANCE_M = 0.03
+"""How far outside the long edge the TCP comes down: the rigid finger model reaches
+23 mm from the TCP (15 mm half spacing + 8 mm radius), plus a margin."""
+APPROACH_HEIGHT_M = 0.10
+"""Approach and withdraw distance above the pushing height (the original's 0.10 m)."""
+SQUARE_TOL_RAD = 1e-6
+"""A yaw error below this needs no push."""
+
+
+class ReorientError(DeskTampError):
+    """A reorient step names a missing object or one that is not a sheet on a surface."""
+
+
+@dataclass(frozen=True)
+class PushArc:
+    """One reorienting push: arc centre, radius, start and waypoint angles (base frame).
+
+    ``start_angle_rad`` is where the pusher comes down; ``waypoint_angles_rad`` are the
+    ``ARC_WAYPOINTS`` angles it pushes through, the last ``SWEEP_FACTOR``·δ past the
+    corner's angle ``corner_angle_rad``.
+    """
+
+    centre_xy_m: NDArray[np.float64]
+    radius_m: float
+    corner_angle_rad: float
+    start_angle_rad: float
+    waypoint_angles_rad: tuple[float, ...]
+
+    def point(self, angle_rad: float) -> NDArray[np.float64]:
+        """The arc point at ``angle_rad`` (base frame, m)."""
+        return self.centre_xy_m + self.radius_m * np.array([math.cos(angle_rad),
+                                                            math.sin(angle_rad)])
+
+
+def yaw_error_rad(scene: Scene, obj: SceneObject) -> float:
+    """The rotation (rad, counter-clockwise positive) that squares ``obj``'s edges.
+
+    With the desk axis modulo 90° on the table; with the sheet below modulo 180°.
+    """
+    if obj.support == TABLE:
+        return -wrap_angle(4.0 * (obj.pose.yaw_rad - scene.table.axis_yaw_rad)) / 4.0
+    if obj.support == HOLDER:
+        raise ReorientError(f"{obj.id!r} stands in the holder; only a sheet is reoriented")
+    below = scene.get(obj.support)
+    return -wrap_angle(2.0 * (obj.pose.yaw_rad - below.pose.yaw_rad)) / 2.0
+
+
+def push_arcs(obj: SceneObject, rotation_rad: float) -> list[PushArc]:
+    """The two corner pushes that turn ``obj`` by ``rotation_rad``, nearer the base first."""
+    sign = 1.0 if rotation_rad >= 0.0 else -1.0
+    half_l, half_w = 0.5 * obj.size.length_m, 0.5 * obj.size.width_m
+    radius = math.hypot(half_l, half_w)
+    # Back-off along the arc so the TCP is PUSHER_CLEARANCE_M outside the long edge.
+    reach = min(1.0, (half_w + PUSHER_CLEARANCE_M) / radius)
+    backoff = min(math.asin(reach) - math.asin(half_w / radius), math.atan2(half_l, half_w))
+    sweep = SWEEP_FACTOR * abs(rotation_rad)
+    arcs: list[PushArc] = []
+    for cx, cy in ((half_l, -sign * half_w), (-half_l, sign * half_w)):
+        corner = math.atan2(cy, cx) + obj.pose.yaw_rad
+        arcs.append(PushArc(
+            centre_xy_m=obj.pose.xy, radius_m=radius, corner_angle_rad=corner,
+            start_angle_rad=corner - sign * backoff,
+            waypoint_angles_rad=tuple(corner + sign * sweep * k / ARC_WAYPOINTS
+                                      for k in range(1, ARC_WAYPOINTS + 1))))
+    arcs.sort(key=lambda a: float(np.linalg.norm(a.point(a.corner_angle_rad))))
+    return arcs
+
+
+def reorient(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+    """Sketches for ``reorient ?x``: push a corner of sheet ?x until its edges are square.
+
+    Alternatives, best first: the two long-edge corners that turn it the right way
+    (nearer the robot base first), each with the wrist turned the least, then both with
+    the wrist turned 90° further. A sheet already square yields one sketch without steps.
+    """
+    del grounding
+    obj = _object(scene, step.args[0])
+    if obj.category is not Category.DEFORMABLE:
+        raise ReorientError(f"reorient turns a paper or book; {obj.id!r} is a {obj.kind}")
+    rotation = yaw_error_rad(scene, obj)
+    result = moved_object(scene, obj.id, pose=Pose2D(obj.pose.x_m, obj.pose.y_m,
+                                                     obj.pose.yaw_rad + rotation))
+    if abs(rotation) < SQUARE_TOL_RAD:
+        yield Sketch(action=step, variant="already square: no push", steps=(),
+                     result_scene=result)
+        return
+    arcs = push_arcs(obj, rotation)
+    for extra_turn in (0.0, math.pi / 2):
+        for rank, arc in enumerate(arcs):
+            mid = arc.point(arc.waypoint_angles_rad[ARC_WAYPOINTS // 2])
+            # The closed 2 × 2 finger bundle is symmetric under quarter turns: pick the
+            # quarter turn of the object's yaw nearest the arm's natural wrist yaw.
+            yaw = min((obj.pose.yaw_rad + k * math.pi / 2 for k in range(4)),
+                      key=lambda y: _wrist_turn_rad(mid, y)) + extra_turn
+            yield Sketch(
+                action=step,
+                variant=(f"push the {'nearer' if rank == 0 else 'farther'} long-edge corner "
+                         f"{math.degrees(rotation):+.1f}° (sweep "
+                         f"{math.degrees(SWEEP_FACTOR * rotation):+.1f}°)"
+                         + (", wrist turned 90°" if extra_turn else "")),
+                steps=_push_steps(obj, arc, yaw_rad=yaw),
+                result_scene=result,
+            )
+
+
+def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float) -> tuple[SketchStep, ...]:
+    """Close, come down beside the edge, push along the arc, go back up."""
+    z_push = obj.z_m + PUSH_HEIGHT_FRACTION * obj.size.height_m
+
+    def pose(angle_rad: float, z_m: float) -> NDArray[np.float64]:
+        x, y = (float(v) for v in arc.point(angle_rad))
+        return top_down(x_m=x, y_m=y, z_m=z_m, yaw_rad=yaw_rad)
+
+    fingers = "finger_*"
+    beside = AllowedContacts.of((fingers, obj.support))
+    pushing = AllowedContacts.of((fingers, obj.id), (fingers, obj.support))
+    last = arc.waypoint_angles_rad[-1]
+    steps: list[SketchStep] = [
+        Grip("close", label="close into a compact pusher"),
+        MoveTo(pose(arc.start_angle_rad, z_push + APPROACH_HEIGHT_M),
+               label="above the pushing corner"),
+        MoveLinear(pose(arc.start_angle_rad, z_push), label="down beside the long edge",
+                   allowed=beside),
+    ]
+    steps += [MoveLinear(pose(angle, z_push), label=f"push along the arc ({k}/{ARC_WAYPOINTS})",
+                         allowed=pushing)
+              for k, angle in enumerate(arc.waypoint_angles_rad, start=1)]
+    steps.append(MoveLinear(pose(last, z_push + APPROACH_HEIGHT_M), label="withdraw up",
+                            allowed=pushing))
+    return tuple(steps)
+
+
+def _object(scene: Scene, pddl_name: str) -> SceneObject:
+    """The scene object whose id is ``pddl_name`` ignoring case."""
+    for obj in scene.objects:
+        if obj.id.lower() == pddl_name.lower():
+            return obj
+    raise ReorientError(f"no object {pddl_name!r} in scene {scene.name!r}")
+
+
+def _wrist_turn_rad(xy_m: NDArray[np.float64], yaw_rad: float) -> float:
+    """How far a top-down closing yaw is from the arm's natural one at ``xy_m`` (rad).
+
+    At the home posture the fingers close toward the base axis; turning the shoulder to
+    face ``xy_m`` keeps that, so the natural closing yaw there is the inward radial one.
+    """
+    natural = math.atan2(float(xy_m[1]), float(xy_m[0])) + math.pi
+    return abs(wrap_angle(yaw_rad - natural))

@@ -1,0 +1,275 @@
+"""Algorithm 1's pure geometry: MinRect, rays, PushDirection and the push-grasp poses."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from desk_tamp.geometry import (
+    Pose2D,
+    centroid,
+    contains_point,
+    point_segment_distance,
+    rectangle,
+    right_triangle,
+    signed_area,
+)
+from desk_tamp.primitives.algorithm1 import (
+    CENTROID_BACKSET_M,
+    FINGERTIP_LATERAL_M,
+    FINGERTIP_RISE_M,
+    GRASP_ROLL_RAD,
+    LIFT_M,
+    PUSH_EXTENSION_FRACTION,
+    PUSH_ROLL_RAD,
+    book_edge_indices,
+    is_parallel_enough,
+    lowest_fingertip_z_m,
+    min_area_rect,
+    push_direction_deg,
+    push_grasp_poses,
+    ray_polygon_interval,
+)
+from desk_tamp.primitives.base import rotate_about_tcp_axis, top_down
+from desk_tamp.symbolic.push_paths import PUSH_OVERHANG_M
+
+RULERS = {  # (length, width, triangle?)
+    "ruler15": (0.15, 0.025, False),
+    "ruler30": (0.30, 0.035, False),
+    "tri30": (0.18, 0.18 * math.tan(math.radians(30)), True),
+    "tri45": (0.15, 0.15, True),
+}
+BOOKS = {"a5": (0.21, 0.148, 0.0065), "l": (0.26, 0.185, 0.012)}
+
+
+def footprint(kind: str, pose: Pose2D) -> np.ndarray:
+    """A ruler's footprint at ``pose``."""
+    length, width, tri = RULERS[kind]
+    return pose.to_world(right_triangle(length, width) if tri else rectangle(length, width))
+
+
+def roll_rad(T: np.ndarray) -> float:
+    """How far the TCP's z axis leans from straight down."""
+    return math.acos(max(-1.0, min(1.0, -float(T[2, 2]))))
+
+
+def lowered_side(T: np.ndarray, direction_xy: np.ndarray) -> int:
+    """+1 when the TCP's side towards ``direction_xy`` is the lower one, else -1."""
+    y = T[:3, 1]
+    toward = 1.0 if float(y[:2] @ direction_xy) > 0 else -1.0
+    return 1 if toward * float(y[2]) < 0 else -1
+
+
+def test_min_area_rect_of_a_rectangle_is_itself():
+    pose = Pose2D(0.4, -0.1, 2.5)
+    rect = min_area_rect(pose.to_world(rectangle(0.2, 0.03)), prefer_yaw_rad=pose.yaw_rad)
+    assert rect.length_m == pytest.approx(0.2) and rect.width_m == pytest.approx(0.03)
+    assert np.allclose(rect.centre_xy_m, pose.xy)
+    assert rect.long_yaw_rad == pytest.approx(2.5)
+
+
+def test_min_area_rect_of_a_right_triangle_prefers_the_objects_frame():
+    pose = Pose2D(0.5, 0.0, 0.7)
+    tri = pose.to_world(right_triangle(0.18, 0.10))
+    rect = min_area_rect(tri, prefer_yaw_rad=pose.yaw_rad)
+    assert rect.length_m * rect.width_m == pytest.approx(0.18 * 0.10)
+    assert rect.long_yaw_rad == pytest.approx(0.7)
+    assert np.allclose(rect.centre_xy_m, pose.xy)
+
+
+@given(st.floats(-math.pi, math.pi), st.sampled_from(sorted(RULERS)))
+@settings(max_examples=30, deadline=None)
+def test_min_area_rect_is_minimal(yaw, kind):
+    pts = footprint(kind, Pose2D(0.0, 0.0, yaw))
+    rect = min_area_rect(pts, prefer_yaw_rad=yaw)
+    for a in np.linspace(0.0, math.pi, 181):
+        u = np.array([math.cos(a), math.sin(a)])
+        v = np.array([-u[1], u[0]])
+        area = float(np.ptp(pts @ u) * np.ptp(pts @ v))
+        assert rect.length_m * rect.width_m <= area + 1e-12
+    assert rect.length_m >= rect.width_m
+
+
+def test_ray_polygon_interval():
+    square = rectangle(0.2, 0.2)
+    assert ray_polygon_interval([-0.3, 0.0], [1.0, 0.0], square) == pytest.approx((0.2, 0.4))
+    assert ray_polygon_interval([0.0, 0.0], [0.0, 1.0], square) == pytest.approx((0.0, 0.1))
+    assert ray_polygon_interval([-0.3, 0.5], [1.0, 0.0], square) is None
+    assert ray_polygon_interval([0.3, 0.0], [1.0, 0.0], square) is None
+
+
+@given(st.floats(-10, 10), st.floats(-10, 10))
+def test_push_direction_is_wrapped_to_half_turn(a, b):
+    d = push_direction_deg(a, b)
+    assert 0.0 <= d < 180.0
+    assert is_parallel_enough(a, b) == (d < 45.0 or d > 135.0)
+    assert push_direction_deg(a + math.pi, b) == pytest.approx(d, abs=1e-6) or abs(
+        push_direction_deg(a + math.pi, b) - d) == pytest.approx(180.0, abs=1e-6)
+
+
+def test_lowest_fingertip_of_a_straight_top_down_pose_is_the_tcp():
+    T = top_down(x_m=0.4, y_m=0.0, z_m=0.05, yaw_rad=0.3)
+    assert lowest_fingertip_z_m(T) == pytest.approx(0.05)
+    assert lowest_fingertip_z_m(rotate_about_tcp_axis(T, "x", 0.2)) < 0.05
+
+
+@st.composite
+def ruler_on_book(draw):
+    """(book outline, book yaw, book top, ruler kind, ruler pose) with the ruler's centre on it."""
+    bl, bw, bh = BOOKS[draw(st.sampled_from(sorted(BOOKS)))]
+    book = Pose2D(draw(st.floats(0.35, 0.65)), draw(st.floats(-0.2, 0.2)),
+                  draw(st.floats(-math.pi, math.pi)))
+    kind = draw(st.sampled_from(sorted(RULERS)))
+    u, v = draw(st.floats(-0.4, 0.4)), draw(st.floats(-0.4, 0.4))
+    c, s = math.cos(book.yaw_rad), math.sin(book.yaw_rad)
+    x, y = book.x_m + c * u * bl - s * v * bw, book.y_m + s * u * bl + c * v * bw
+    pose = Pose2D(x, y, draw(st.floats(-math.pi, math.pi)))
+    return book.to_world(rectangle(bl, bw)), book.yaw_rad, bh, kind, pose
+
+
+@given(ruler_on_book())
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_algorithm1_on_books(case):
+    book_m, book_yaw, book_top, kind, pose = case
+    ruler_m = footprint(kind, pose)
+    position = centroid(ruler_m)
+    edges = book_edge_indices(book_m=book_m, book_yaw_rad=book_yaw, obj_yaw_rad=pose.yaw_rad,
+                              position_xy_m=position)
+    assert len(edges) <= 2
+    # PushDirection: long edges when d < 45 or d > 135, else short ones.
+    d = push_direction_deg(pose.yaw_rad, book_yaw)
+    long_wanted = d < 45.0 or d > 135.0
+    dists = []
+    for k in edges:
+        a, b = book_m[k], book_m[(k + 1) % 4]
+        is_long = float(np.hypot(*(b - a))) > 0.5 * (float(np.hypot(*(book_m[1] - book_m[0])))
+                                                     + float(np.hypot(*(book_m[2] - book_m[1]))))
+        assert is_long == long_wanted
+        dists.append(point_segment_distance(position, a, b))
+    assert dists == sorted(dists)
+    for k in edges:
+        poses = push_grasp_poses(footprint_xy_m=ruler_m, obj_yaw_rad=pose.yaw_rad,
+                                 obj_z_m=book_top, surface_m=book_m, edge_index=k, floor_z_m=0.0)
+        assert poses is not None
+        check_poses(poses, ruler_m=ruler_m, yaw=pose.yaw_rad, obj_z=book_top, surface_m=book_m,
+                    floor_z=0.0)
+
+
+@given(st.floats(0.37, 0.63), st.floats(-0.29, 0.29), st.floats(-math.pi, math.pi),
+       st.sampled_from(sorted(RULERS)))
+@settings(max_examples=60, deadline=None)
+def test_algorithm1_on_the_table(x, y, yaw, kind):
+    table = np.array([[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]])
+    ruler_m = footprint(kind, Pose2D(x, y, yaw))
+    usable = []
+    for k in range(4):
+        poses = push_grasp_poses(footprint_xy_m=ruler_m, obj_yaw_rad=yaw, obj_z_m=0.0,
+                                 surface_m=table, edge_index=k)
+        e = table[(k + 1) % 4] - table[k]
+        parallel = is_parallel_enough(yaw, math.atan2(e[1], e[0]))
+        if not parallel:
+            assert poses is None
+            continue
+        assert poses is not None
+        usable.append(k)
+        check_poses(poses, ruler_m=ruler_m, yaw=yaw, obj_z=0.0, surface_m=table,
+                    floor_z=-math.inf)
+    assert len(usable) in (2, 4)  # a parallel pair (both pairs at exactly 45°)
+
+
+def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
+    """The properties Algorithm 1's poses must have for one edge."""
+    k = p.edge_index
+    a, b = surface_m[k], surface_m[(k + 1) % len(surface_m)]
+    edge = (b - a) / float(np.hypot(*(b - a)))
+    normal = p.push_dir_xy
+    # p_g lies on the edge, at the foot from the ruler's centroid; the edge is usable.
+    assert point_segment_distance(p.p_g_xy_m, a, b) < 1e-9
+    assert abs(float(edge @ normal)) < 1e-9
+    assert not contains_point(surface_m, p.p_g_xy_m + 1e-4 * normal)
+    pos = centroid(ruler_m)
+    assert abs(float((p.p_g_xy_m - pos) @ edge)) < 1e-9
+    assert is_parallel_enough(yaw, math.atan2(edge[1], edge[0]))
+    # p_p: the MinRect long-edge centre farther from p_g, moved out by 10 % of the width
+    # (straight rulers always; a triangle turned far from the edge is pushed behind its
+    # centroid instead, where that push would miss it).
+    rect = min_area_rect(ruler_m, prefer_yaw_rad=yaw)
+    extension = PUSH_EXTENSION_FRACTION * rect.width_m
+    if p.push_on_centroid_line:
+        assert len(ruler_m) == 3
+        assert abs(float((p.p_p_xy_m - pos) @ edge)) < 1e-9
+        back = ray_polygon_interval(pos, -normal, ruler_m)[1]
+        assert float((pos - p.p_p_xy_m) @ normal) == pytest.approx(back + extension)
+    else:
+        mids = rect.long_edge_centres_m
+        far = max(mids, key=lambda m: float(np.hypot(*(m - p.p_g_xy_m))))
+        assert float(np.hypot(*(p.p_p_xy_m - far))) == pytest.approx(extension, abs=1e-9)
+        assert float(np.hypot(*(p.p_p_xy_m - rect.centre_xy_m))) == pytest.approx(
+            0.5 * rect.width_m + extension, abs=1e-9)
+    # Push start: rolled 7.5° about the TCP's x (along the ruler), the rear side lowered,
+    # the splayed fingertip (not the TCP) on p_p at the ruler's underside height.
+    T = p.push_start
+    assert roll_rad(T) == pytest.approx(PUSH_ROLL_RAD, abs=1e-9)
+    assert abs(float(T[2, 0])) < 1e-9
+    assert abs(float(T[:2, 0] @ rect.long_axis)) == pytest.approx(1.0, abs=1e-9)
+    assert lowered_side(T, normal) == -1
+    r = p.rotation_sign
+    assert r * float(T[:2, 1] @ normal) > 0
+    tip = T[:3, :3] @ np.array([0.0, -r * FINGERTIP_LATERAL_M, -FINGERTIP_RISE_M]) + T[:3, 3]
+    assert np.allclose(tip, [p.p_p_xy_m[0], p.p_p_xy_m[1], obj_z], atol=1e-9)
+    # Push end: same orientation, moved along the outward normal by the push travel.
+    assert np.allclose(p.push_end[:3, :3], T[:3, :3])
+    move = p.push_end[:3, 3] - T[:3, 3]
+    assert np.allclose(move, np.r_[p.push_travel_m * normal, 0.0], atol=1e-9)
+    # The ruler meets the fingertip after the gap and ends overhanging, centroid kept on S.
+    hit = ray_polygon_interval(p.p_p_xy_m, normal, ruler_m)
+    assert hit is not None and hit[0] == pytest.approx(p.contact_gap_m)
+    pushed = ruler_m + p.ruler_shift_m * normal
+    behind = float((p.p_g_xy_m - (pos + p.ruler_shift_m * normal)) @ normal)
+    assert behind >= CENTROID_BACKSET_M - 1e-9 or p.ruler_shift_m == 0.0
+    ahead = ray_polygon_interval(pos + p.ruler_shift_m * normal, normal, pushed)
+    if p.ruler_shift_m > 0.0:
+        overhang = ahead[1] - behind
+        assert overhang == pytest.approx(min(PUSH_OVERHANG_M, ahead[1] - CENTROID_BACKSET_M),
+                                         abs=1e-9)
+    # Grasp: at p_g, x along the edge, rolled 10° the other way (outer side lowered).
+    G = p.grasp
+    assert np.allclose(G[:2, 3], p.p_g_xy_m)
+    assert roll_rad(G) == pytest.approx(GRASP_ROLL_RAD, abs=1e-9)
+    assert abs(float(G[:2, 0] @ edge)) == pytest.approx(1.0, abs=1e-9)
+    assert float(G[:2, 0] @ np.array([math.cos(yaw), math.sin(yaw)])) >= math.cos(
+        math.radians(45.0)) - 1e-9
+    assert lowered_side(G, normal) == +1
+    assert G[2, 3] <= obj_z  # the outer fingers start below the surface top
+    assert lowest_fingertip_z_m(G) >= floor_z + 0.001 - 1e-9
+    # Lift 0.25 m straight up.
+    assert np.allclose(p.lift[:3, 3] - G[:3, 3], [0.0, 0.0, LIFT_M])
+    assert np.allclose(p.lift[:3, :3], G[:3, :3])
+
+
+def test_flipped_wrist_is_the_same_hand_turned_about_the_vertical():
+    ruler_m = footprint("ruler30", Pose2D(0.5, 0.1, 0.3))
+    table = np.array([[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]])
+    assert signed_area(table) > 0
+    a = push_grasp_poses(footprint_xy_m=ruler_m, obj_yaw_rad=0.3, obj_z_m=0.0, surface_m=table,
+                         edge_index=2)
+    b = push_grasp_poses(footprint_xy_m=ruler_m, obj_yaw_rad=0.3, obj_z_m=0.0, surface_m=table,
+                         edge_index=2, flip=True)
+    for Ta, Tb in ((a.push_start, b.push_start), (a.grasp, b.grasp)):
+        assert np.allclose(Ta[:3, 3], Tb[:3, 3])
+        assert np.allclose(Ta[:3, 2], Tb[:3, 2])  # same finger direction
+        assert np.allclose(Ta[:3, 1], -Tb[:3, 1])
+    assert a.rotation_sign == -b.rotation_sign
+
+
+def test_grasp_under_a_thin_book_keeps_off_the_floor():
+    book = Pose2D(0.5, 0.0, 0.0).to_world(rectangle(0.21, 0.148))
+    ruler_m = footprint("ruler15", Pose2D(0.5, 0.02, 0.05))
+    p = push_grasp_poses(footprint_xy_m=ruler_m, obj_yaw_rad=0.05, obj_z_m=0.003, surface_m=book,
+                         edge_index=2, floor_z_m=0.0)
+    assert p is not None
+    assert lowest_fingertip_z_m(p.grasp) == pytest.approx(0.001)
