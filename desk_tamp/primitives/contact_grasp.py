@@ -1,0 +1,148 @@
+"""Contact grasp of a small object (pen, eraser, lead case), then into the pen holder.
+
+The paper's contact grasp (after Eppner et al.): open the soft fingers over the object,
+closing across its width; lower them until the fingertips touch the surface it lies
+on; close while the fingertips slide on that surface under the object; lift; then put
+the object upright into the holder (:mod:`desk_tamp.primitives.holder_place`).
+
+Alternatives, best first: the grasp wrist (closing yaw = object yaw ± 90°, the same
+geometry with the wrist turned half a turn), then the horizontal direction the tool
+points in over the holder. The wrist whose closing direction points more nearly at
+the robot base comes first (the UR5e's natural top-down wrist, as at home).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+
+from desk_tamp.collision.allowed import AllowedContacts
+from desk_tamp.errors import InputError
+from desk_tamp.geometry import wrap_angle
+from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch, top_down
+from desk_tamp.primitives.holder_place import holder_place_steps, in_holder
+from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
+from desk_tamp.symbolic.grounding import Grounding
+from desk_tamp.symbolic.planner import PlanStep
+
+APPROACH_HEIGHT_M = 0.10
+"""Pre-grasp TCP height above the object's top (the paper's 0.10 m)."""
+GRASP_DEPTH_FACTOR = 1.5
+"""Grasp depth below the object's top, in object heights (the paper's contact grasp: 1.5)."""
+LIFT_HEIGHT_M = 0.15
+"""Lift after closing (the paper's 0.15 m)."""
+PEN_LIFT_HEIGHT_M = 0.20
+"""Lift after closing on a pen (the paper's 0.20 m: a pen is long enough to drag)."""
+THIN_SUPPORT_M = 0.002
+"""A support this thin (a sheet) is pressed through: what lies under it is touched too."""
+HOLDER_YAW_OFFSETS_RAD = tuple(math.radians(a) for a in (60.0, -60.0, 90.0, -90.0))
+"""Holder carry directions tried, relative to the tool reaching radially out over the cup.
+
+Straight out is the worst choice for a holder near the base (at (0.3, 0.36) m no IK
+branch of it is collision-free: the wrist comes over the arm's base); ±60° to ±90° off it
+is collision-free on most branches for holders near and far (checked with the FCL world).
+"""
+FINGERS = "finger_*"
+"""Link pattern of the four soft fingers."""
+
+
+def object_for(scene: Scene, pddl_name: str) -> SceneObject:
+    """The scene object whose id, lower-cased, is the PDDL name ``pddl_name``."""
+    for obj in scene.objects:
+        if obj.id.lower() == pddl_name.lower():
+            return obj
+    valid = ", ".join(o.id.lower() for o in scene.objects)
+    raise InputError("step.args", f"{pddl_name!r} names no object of the scene; valid: {valid}")
+
+
+def support_top_z_m(scene: Scene, obj: SceneObject) -> float:
+    """Height (m, base frame) of the top face of the surface ``obj`` rests on."""
+    if obj.support == TABLE:
+        return scene.table.top_z_m
+    if obj.support == HOLDER:
+        raise InputError("step.args", f"{obj.id} is already in the holder")
+    return scene.get(obj.support).top_z_m
+
+
+def pressed_surfaces(scene: Scene, obj: SceneObject, *, fingertip_z_m: float) -> tuple[str, ...]:
+    """Ids of the surfaces under ``obj`` that fingertips at ``fingertip_z_m`` (m) press on.
+
+    The direct support, and below it any surface within ``THIN_SUPPORT_M`` of the
+    fingertips (the table under a sheet of paper).
+    """
+    chain = scene.supports_chain(obj.id)
+    pressed = [chain[0]]
+    for surface in chain[1:]:
+        top = scene.table.top_z_m if surface == TABLE else scene.get(surface).top_z_m
+        if fingertip_z_m - top <= THIN_SUPPORT_M:
+            pressed.append(surface)
+    return tuple(pressed)
+
+
+def natural_closing_yaw_rad(x_m: float, y_m: float) -> float:
+    """The closing direction (rad) of the UR5e's natural top-down wrist at (x, y): at the base."""
+    return math.atan2(-y_m, -x_m)
+
+
+def grasp_wrist_yaws_rad(obj: SceneObject) -> tuple[float, float]:
+    """The two closing yaws across ``obj``'s width (rad), the natural wrist first."""
+    natural = natural_closing_yaw_rad(obj.pose.x_m, obj.pose.y_m)
+    yaws = (wrap_angle(obj.pose.yaw_rad + math.pi / 2), wrap_angle(obj.pose.yaw_rad - math.pi / 2))
+    first, second = sorted(yaws, key=lambda yaw: abs(wrap_angle(yaw - natural)))
+    return first, second
+
+
+def holder_yaws_rad(scene: Scene) -> tuple[float, ...]:
+    """Closing yaws (rad) over the holder, best first (``HOLDER_YAW_OFFSETS_RAD``).
+
+    After :func:`holder_place_steps` pitches the TCP, the tool points along yaw + 90°.
+    """
+    reach_out = math.atan2(scene.holder.y_m, scene.holder.x_m)
+    return tuple(wrap_angle(reach_out - math.pi / 2 + offset) for offset in HOLDER_YAW_OFFSETS_RAD)
+
+
+def contact_grasp(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+    """Sketches for ``contact-grasp ?x ?s ?n ?m``: grasp small ``?x`` off ``?s``, into the holder.
+
+    Steps: open; free motion to ``APPROACH_HEIGHT_M`` above the object, fingers closing
+    across its width; straight descent until the fingertips reach the support's top
+    (the grasp depth 1.5 × height below the object's top, clamped at the support:
+    the soft fingers press on it); close; straight lift by ``LIFT_HEIGHT_M``
+    (``PEN_LIFT_HEIGHT_M`` for a pen); the holder-place steps. Up to 8 sketches: 2
+    grasp wrists × 4 holder carry directions, interleaved so that both wrists are
+    tried before the next holder direction.
+    """
+    del grounding  # the scene holds everything this primitive needs
+    obj = object_for(scene, step.args[0])
+    if obj.category is not Category.SMALL:
+        raise InputError("step.args", f"{obj.id} is a {obj.kind.value}, not a small object")
+    if len(step.args) > 1 and step.args[1] != obj.support.lower():
+        raise InputError("step.args", f"{obj.id} rests on {obj.support}, not on {step.args[1]}")
+    support_top = support_top_z_m(scene, obj)
+    grasp_z = max(obj.top_z_m - GRASP_DEPTH_FACTOR * obj.size.height_m, support_top)
+    lift_m = PEN_LIFT_HEIGHT_M if obj.kind is Kind.PEN else LIFT_HEIGHT_M
+    surfaces = pressed_surfaces(scene, obj, fingertip_z_m=grasp_z)
+    descend = AllowedContacts.of(*((FINGERS, s) for s in surfaces), (FINGERS, obj.id))
+    holding = AllowedContacts.of((FINGERS, obj.id))
+    result = in_holder(scene, obj)
+    x, y = obj.pose.x_m, obj.pose.y_m
+    wrists = grasp_wrist_yaws_rad(obj)
+    for h_index, holder_yaw in enumerate(holder_yaws_rad(scene)):
+        for w_index, yaw in enumerate(wrists):
+            T_above = top_down(x_m=x, y_m=y, z_m=obj.top_z_m + APPROACH_HEIGHT_M, yaw_rad=yaw)
+            T_grasp = top_down(x_m=x, y_m=y, z_m=grasp_z, yaw_rad=yaw)
+            T_lift = top_down(x_m=x, y_m=y, z_m=grasp_z + lift_m, yaw_rad=yaw)
+            steps = (
+                Grip("open", label="open the fingers"),
+                MoveTo(T_above, label=f"above {obj.id}, closing across it"),
+                MoveLinear(T_grasp, label=f"fingertips down onto {obj.support}",
+                           allowed=descend),
+                Grip("close", label=f"close on {obj.id}, fingertips sliding on {obj.support}"),
+                MoveLinear(T_lift, label=f"lift {obj.id} {lift_m:.2f} m", allowed=holding),
+                *holder_place_steps(scene, obj, yaw_rad=holder_yaw),
+            )
+            variant = (f"grasp wrist {'natural' if w_index == 0 else 'turned'} "
+                       f"(closing yaw {math.degrees(yaw):+.0f}°), holder direction "
+                       f"{h_index + 1} (yaw {math.degrees(holder_yaw):+.0f}°)")
+            yield Sketch(action=step, variant=variant, steps=steps, result_scene=result,
+                         carried=obj.id)

@@ -1,0 +1,455 @@
+"""Separating pushes: push one object clear of another, or slide a ruler off its paper.
+
+The pusher is the closed soft gripper pointing down, its fingertips at half the pushed
+object's height above the surface it slides on. The TCP's x axis is along the push, so
+the leading face is one finger of each pair (the pairs close along the TCP's y, which
+does not move the face along the push): in the collision model of straight fingers it
+lies ``PUSHER_HALF_DEPTH_M`` ahead of the TCP and spans ±``PUSHER_HALF_WIDTH_M``
+across. The push line runs through the object's footprint centroid, so a sliding
+object translates rather than turns; the sketch intends exactly that translation.
+
+The fingers are closed first (``Grip("close")``): pressurised fingers are stiffer than
+relaxed ones, and their tips meet, so a narrow object pushed end-on cannot slip into
+the gap between a pair. Closing moves the fingertips along the TCP's y only, so the
+face's distance ahead of the TCP, and hence the push length, is the same as in the
+straight-finger collision model the refiner checks.
+
+Every push is checked here in the plane before it is offered: the pushed footprint
+stays on its support, sweeps through no other object (at its heights) nor the holder,
+and the pusher's footprint (from its pre-push pose to the end of the push, grown by
+``PUSHER_CLEARANCE_M``) meets nothing that reaches up to its fingertips. Sheets of
+paper under the pusher are declared as contacts (the fingertips hover a millimetre or
+so above them). Nothing here simulates the push: the result scene is the intended
+outcome.
+
+A limit of the straight-finger model: the pusher is 46 mm square, so it never fits
+between two objects less than 4 cm apart (the pairs a push-apart separates) unless the
+neighbour is low enough to pass over (a ruler). Push-apart then turns the push (the
+pusher comes in from an end or a corner) or offers nothing; see :func:`push_apart`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from desk_tamp.collision.allowed import AllowedContacts
+from desk_tamp.errors import InputError
+from desk_tamp.geometry import (
+    Polygon,
+    Pose2D,
+    centroid,
+    contains_polygon,
+    convex_hull,
+    frozen_array,
+    penetration_depth,
+    polygon_distance,
+    wrap_angle,
+)
+from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch, moved_object, top_down
+from desk_tamp.primitives.contact_grasp import FINGERS, natural_closing_yaw_rad, object_for
+from desk_tamp.robot.gripper import (
+    FINGER_LENGTH_M,
+    FINGER_PAIR_PITCH_M,
+    FINGER_RADIUS_M,
+    FINGER_SPACING_M,
+)
+from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene, SceneObject
+from desk_tamp.symbolic.grounding import NEIGHBOUR_DISTANCE_M, Grounding, ground, pddl_name
+from desk_tamp.symbolic.planner import PlanStep
+
+PUSH_APART_GAP_M = 0.06
+"""Footprint gap a push-apart leaves (≥ 0.05 m; the interference threshold is 0.04 m)."""
+SLIDE_OFF_GAP_M = 0.01
+"""How far the ruler's footprint ends up clear of the paper's."""
+PUSH_HEIGHT_FRACTION = 0.5
+"""Fingertip height above the sliding surface, in heights of the pushed object."""
+PUSH_HEIGHT_MAX_FRACTION = 0.85
+"""Highest fingertips (in object heights) when raised to pass over a low object."""
+PRE_PUSH_CLEARANCE_M = 0.01
+"""Gap between the pusher's face and the object before the push (the refiner keeps 5 mm)."""
+APPROACH_HEIGHT_M = 0.05
+"""The free motion ends this far above the pushing height; a straight descent follows."""
+RETREAT_HEIGHT_M = 0.08
+"""Straight lift after the push."""
+PUSHER_HALF_DEPTH_M = FINGER_PAIR_PITCH_M / 2 + FINGER_RADIUS_M
+"""TCP to the pusher's leading face, along the push (straight-finger model)."""
+PUSHER_HALF_WIDTH_M = FINGER_SPACING_M / 2 + FINGER_RADIUS_M
+"""Half the pusher's width across the push (straight-finger model)."""
+PUSHER_CLEARANCE_M = 0.007
+"""Clearance kept around the pusher's footprint to anything it must not touch (the refiner
+inflates the robot by 5 mm)."""
+PUSHER_VERTICAL_CLEARANCE_M = 0.006
+"""Clearance kept between the fingertips and an object they pass over."""
+SUPPORT_MARGIN_M = 0.01
+"""A pushed footprint on the table stays this far inside the table's outline."""
+PUSH_STEP_M = 0.0025
+"""Resolution of the push-distance search."""
+MAX_PUSH_M = 0.20
+"""Longest push-apart considered."""
+MAX_SLIDE_M = 0.35
+"""Longest slide off a paper considered."""
+DIRECTION_OFFSETS_RAD = tuple(math.radians(a) for a in
+                              (0, 30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180))
+"""Push-apart directions tried, relative to the direction straight away from the neighbour."""
+DEVIATION_COST_M_PER_RAD = 0.05
+"""Ranking: each radian away from the straight-away direction counts as this much more push."""
+CROWDING_COST_M = 0.5
+"""Ranking: a push that leaves the object near a third one counts as this much more push."""
+MAX_PUSH_DIRECTIONS = 4
+"""At most this many directions are offered (two wrists each)."""
+
+
+@dataclass(frozen=True)
+class PlannedPush:
+    """One checked push in the plane (base frame, m).
+
+    ``start_xy_m`` / ``end_xy_m`` are the TCP before and after the push at
+    ``fingertip_z_m``; the object moves by ``distance_m`` along ``direction_rad``;
+    ``sheets`` are papers the pusher passes over; ``crowding`` is set when the object
+    ends within the interference distance of a third object.
+    """
+
+    direction_rad: float
+    distance_m: float
+    start_xy_m: NDArray[np.float64]
+    end_xy_m: NDArray[np.float64]
+    fingertip_z_m: float
+    sheets: tuple[str, ...]
+    crowding: bool
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start_xy_m", frozen_array(self.start_xy_m))
+        object.__setattr__(self, "end_xy_m", frozen_array(self.end_xy_m))
+
+    @property
+    def vector_m(self) -> NDArray[np.float64]:
+        """The object's planar displacement (m)."""
+        return self.distance_m * _unit(self.direction_rad)
+
+
+def _unit(angle_rad: float) -> NDArray[np.float64]:
+    return np.array([math.cos(angle_rad), math.sin(angle_rad)])
+
+
+def _clip_half_plane(poly: Polygon, normal: NDArray[np.float64], offset: float) -> Polygon:
+    """The part of convex ``poly`` where ``p · normal <= offset``."""
+    out: list[NDArray[np.float64]] = []
+    for i, p in enumerate(poly):
+        q = poly[(i + 1) % len(poly)]
+        fp, fq = float(p @ normal) - offset, float(q @ normal) - offset
+        if fp <= 0.0:
+            out.append(p)
+        if fp * fq < 0.0:
+            out.append(p + (fp / (fp - fq)) * (q - p))
+    return np.array(out).reshape(-1, 2)
+
+
+def back_extent_m(poly: Polygon, origin: NDArray[np.float64], u: NDArray[np.float64],
+                  half_width_m: float) -> float:
+    """How far ``poly`` reaches behind ``origin`` (against ``u``) within a strip along ``u``.
+
+    The strip is ``half_width_m`` either side of the line through ``origin`` along ``u``.
+    """
+    n = np.array([-u[1], u[0]])
+    local = np.asarray(poly, dtype=np.float64) - origin
+    strip = _clip_half_plane(_clip_half_plane(local, n, half_width_m), -n, half_width_m)
+    return float(np.max(-(strip @ u))) if len(strip) else 0.0
+
+
+def pusher_footprint(tcp_xy_m: NDArray[np.float64], u: NDArray[np.float64], *,
+                     grow_m: float) -> Polygon:
+    """The pusher's footprint around ``tcp_xy_m`` with its face along ``u``, grown by ``grow_m``."""
+    n = np.array([-u[1], u[0]])
+    a, b = PUSHER_HALF_DEPTH_M + grow_m, PUSHER_HALF_WIDTH_M + grow_m
+    return np.array([tcp_xy_m + a * u + b * n, tcp_xy_m - a * u + b * n,
+                     tcp_xy_m - a * u - b * n, tcp_xy_m + a * u - b * n])
+
+
+def _sweep(poly: Polygon, vector_m: NDArray[np.float64]) -> Polygon:
+    p = np.asarray(poly, dtype=np.float64)
+    if float(np.hypot(*vector_m)) < 1e-9:
+        return p
+    return convex_hull(np.vstack([p, p + vector_m]))
+
+
+def _z_overlap(obj: SceneObject, low_m: float, high_m: float) -> bool:
+    return obj.z_m < high_m and obj.top_z_m > low_m
+
+
+def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_m: float,
+              support: str, neighbour: str | None = None,
+              sweep_through: Iterable[str] = ()) -> PlannedPush | None:
+    """Check a push of ``obj`` by ``distance_m`` along ``direction_rad``; None if it is unfit.
+
+    ``support`` is the surface the object must end on ("table" or an id); ``neighbour``
+    is the object it is pushed away from (not counted as crowding it at the end);
+    ``sweep_through`` names objects the pushed footprint may sweep through (a
+    neighbour it overlaps to begin with). Objects resting on ``obj`` ride along.
+    The fingertips are at ``PUSH_HEIGHT_FRACTION`` of the object's height, raised up
+    to ``PUSH_HEIGHT_MAX_FRACTION`` to pass ``PUSHER_VERTICAL_CLEARANCE_M`` over a low
+    object.
+    """
+    u = _unit(direction_rad)
+    origin = centroid(obj.footprint)
+    wide = back_extent_m(obj.footprint, origin, u, PUSHER_HALF_WIDTH_M + PUSHER_CLEARANCE_M)
+    face = back_extent_m(obj.footprint, origin, u, PUSHER_HALF_WIDTH_M)
+    start = origin - (wide + PUSHER_HALF_DEPTH_M + PRE_PUSH_CLEARANCE_M) * u
+    end = origin - (face + PUSHER_HALF_DEPTH_M) * u + distance_m * u
+    pusher = _sweep(pusher_footprint(start, u, grow_m=PUSHER_CLEARANCE_M), end - start)
+    moved = np.asarray(obj.footprint) + distance_m * u
+    swept = _sweep(obj.footprint, distance_m * u)
+
+    if support == TABLE:
+        on_support = contains_polygon(scene.table.outline_m, moved, tol_m=-SUPPORT_MARGIN_M)
+    else:
+        on_support = contains_polygon(scene.get(support).footprint, moved)
+    holder = scene.holder.footprint
+    if not on_support or penetration_depth(swept, holder) > 0.0 \
+            or penetration_depth(pusher, holder) > 0.0:
+        return None
+    below = set(scene.supports_chain(obj.id)) | {support}
+    others = [o for o in scene.objects
+              if o.id != obj.id and o.id not in below and o.support != HOLDER]
+    riders = {o.id for o in others if obj.id in scene.supports_chain(o.id)}
+    sheets = tuple(o.id for o in others if o.kind is Kind.PAPER and o.top_z_m <= obj.z_m
+                   and penetration_depth(pusher, o.footprint) > 0.0)
+    under_pusher = [o for o in others if o.id not in sheets
+                    and penetration_depth(pusher, o.footprint) > 0.0]
+    fingertip_z = obj.z_m + PUSH_HEIGHT_FRACTION * obj.size.height_m
+    highest = max((o.top_z_m for o in under_pusher if o.z_m < obj.top_z_m), default=-math.inf)
+    raised = highest + PUSHER_VERTICAL_CLEARANCE_M
+    if raised <= obj.z_m + PUSH_HEIGHT_MAX_FRACTION * obj.size.height_m:
+        fingertip_z = max(fingertip_z, raised)
+    reach = (fingertip_z - PUSHER_VERTICAL_CLEARANCE_M, fingertip_z + FINGER_LENGTH_M)
+    if any(_z_overlap(o, *reach) for o in under_pusher):
+        return None
+    skip = set(sweep_through) | riders
+    crowding = False
+    for other in others:
+        if other.id in skip:
+            continue
+        if _z_overlap(other, obj.z_m, obj.top_z_m) \
+                and penetration_depth(swept, other.footprint) > 0.0:
+            return None
+        if other.kind is not Kind.PAPER and other.id != neighbour \
+                and obj.id not in scene.supports_chain(other.id) \
+                and other.id not in scene.supports_chain(obj.id) \
+                and polygon_distance(moved, other.footprint) < NEIGHBOUR_DISTANCE_M:
+            crowding = True
+    return PlannedPush(direction_rad=wrap_angle(direction_rad), distance_m=distance_m,
+                       start_xy_m=start, end_xy_m=end, fingertip_z_m=fingertip_z,
+                       sheets=sheets, crowding=crowding)
+
+
+def push_steps(scene: Scene, obj: SceneObject, push: PlannedPush, *,
+               yaw_rad: float) -> tuple[Grip | MoveTo | MoveLinear, ...]:
+    """Close, go behind ``obj``, descend, push, lift: the motion of one ``push``.
+
+    ``yaw_rad`` is the TCP's closing direction (push direction ± 90°: two wrists).
+    """
+    z = push.fingertip_z_m
+    (xs, ys), (xe, ye) = push.start_xy_m, push.end_xy_m
+    surfaces = (*scene.supports_chain(obj.id), *push.sheets)
+    sliding = AllowedContacts.of(*((FINGERS, s) for s in surfaces))
+    pushing = sliding | AllowedContacts.of((FINGERS, obj.id))
+    return (
+        Grip("close", label="close the fingers into a pusher"),
+        MoveTo(top_down(x_m=xs, y_m=ys, z_m=z + APPROACH_HEIGHT_M, yaw_rad=yaw_rad),
+               label=f"above the pre-push pose behind {obj.id}"),
+        MoveLinear(top_down(x_m=xs, y_m=ys, z_m=z, yaw_rad=yaw_rad),
+                   label="down to pushing height", allowed=sliding),
+        MoveLinear(top_down(x_m=xe, y_m=ye, z_m=z, yaw_rad=yaw_rad),
+                   label=f"push {obj.id} {push.distance_m:.3f} m", allowed=pushing),
+        MoveLinear(top_down(x_m=xe, y_m=ye, z_m=z + RETREAT_HEIGHT_M, yaw_rad=yaw_rad),
+                   label="lift clear", allowed=pushing),
+    )
+
+
+def pusher_wrist_yaws_rad(push: PlannedPush) -> tuple[float, float]:
+    """The two closing yaws that put the TCP's x axis along ±push, the natural wrist first."""
+    natural = natural_closing_yaw_rad(*push.start_xy_m)
+    yaws = (wrap_angle(push.direction_rad - math.pi / 2),
+            wrap_angle(push.direction_rad + math.pi / 2))
+    first, second = sorted(yaws, key=lambda yaw: abs(wrap_angle(yaw - natural)))
+    return first, second
+
+
+def _pushed(scene: Scene, obj: SceneObject, push: PlannedPush, *, support: str,
+            z_m: float) -> Scene:
+    xy = obj.pose.xy + push.vector_m
+    return moved_object(scene, obj.id, pose=Pose2D(float(xy[0]), float(xy[1]), obj.pose.yaw_rad),
+                        support=support, z_m=z_m)
+
+
+def _sketches(step: PlanStep, scene: Scene, obj: SceneObject, push: PlannedPush,
+              result: Scene, what: str) -> Iterator[Sketch]:
+    for index, yaw in enumerate(pusher_wrist_yaws_rad(push)):
+        variant = (f"{what} {push.distance_m:.3f} m toward "
+                   f"{math.degrees(push.direction_rad):+.0f}°, "
+                   f"wrist {'natural' if index == 0 else 'turned'}")
+        yield Sketch(action=step, variant=variant, steps=push_steps(scene, obj, push, yaw_rad=yaw),
+                     result_scene=result, carried=None)
+
+
+def _closest_direction(a: Polygon, b: Polygon) -> NDArray[np.float64]:
+    """Unit direction from convex ``a`` to convex ``b`` along which they separate fastest."""
+    if penetration_depth(a, b) > 0.0 or polygon_distance(a, b) < 1e-9:
+        # Overlapping or touching: the separating-axis normal of least overlap, a to b.
+        best, axis = math.inf, centroid(b) - centroid(a)
+        for poly in (a, b):
+            for i, p in enumerate(poly):
+                edge = poly[(i + 1) % len(poly)] - p
+                normal = np.array([-edge[1], edge[0]]) / float(np.hypot(*edge))
+                pa, pb = a @ normal, b @ normal
+                overlap = min(pa.max(), pb.max()) - max(pa.min(), pb.min())
+                if overlap < best:
+                    best, axis = overlap, normal
+        toward = centroid(b) - centroid(a)
+        return axis if float(axis @ toward) >= 0.0 else -axis
+    best, vector = math.inf, centroid(b) - centroid(a)
+    for first, second, sign in ((a, b, 1.0), (b, a, -1.0)):
+        for v in first:
+            for i, p in enumerate(second):
+                q = second[(i + 1) % len(second)]
+                pq = q - p
+                t = min(1.0, max(0.0, float((v - p) @ pq) / float(pq @ pq)))
+                d = p + t * pq - v
+                if float(np.hypot(*d)) < best:
+                    best, vector = float(np.hypot(*d)), sign * d
+    return vector / float(np.hypot(*vector))
+
+
+def _keep_out(grounding: Grounding, a: SceneObject, b: SceneObject) -> Polygon:
+    """``a``'s footprint, or the region its push to a table edge sweeps when ``b`` blocks it."""
+    path = grounding.push_paths.get(a.id)
+    if path is not None and penetration_depth(path.swept_m, b.footprint) > 0.0:
+        return np.asarray(path.swept_m)
+    return np.asarray(a.footprint)
+
+
+def first_clearing_distance_m(clears: Callable[[float], bool], max_m: float) -> float | None:
+    """The shortest push (multiple of ``PUSH_STEP_M``, ≤ ``max_m``) for which ``clears`` holds.
+
+    Scans in steps of four ``PUSH_STEP_M``, then refines the first step that clears.
+    """
+    coarse = 4 * PUSH_STEP_M
+    for k in range(1, math.ceil(max_m / coarse) + 1):
+        if clears(min(k * coarse, max_m)):
+            for j in range(1, 5):
+                d = (k - 1) * coarse + j * PUSH_STEP_M
+                if d <= max_m and clears(d):
+                    return d
+            return min(k * coarse, max_m)
+    return None
+
+
+def _separating_distance(k_x: Polygon, k_y: Polygon, u: NDArray[np.float64]) -> float | None:
+    """The shortest push of ``k_y`` along ``u`` leaving ``PUSH_APART_GAP_M`` to ``k_x``."""
+    return first_clearing_distance_m(
+        lambda d: polygon_distance(k_x, k_y + d * u) >= PUSH_APART_GAP_M, MAX_PUSH_M)
+
+
+def push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+    """Sketches for ``push-apart ?x ?y ...``: push ``?y`` until it is clear of ``?x``.
+
+    Clear: the footprints are ``PUSH_APART_GAP_M`` apart, and, where one of them is a
+    ruler whose push to a table edge the other blocks, the other is that far from the
+    push's swept region. Directions: straight away from ``?x`` (the direction of the
+    footprints' least distance) and turned by ±30° … 180°; each gets the shortest push
+    that clears, and is kept when it passes :func:`plan_push`. Ranked by push length,
+    turn and whether ``?y`` ends near a third object; each result scene is re-grounded
+    and kept only if ``?x`` and ``?y`` no longer interfere. Up to
+    ``MAX_PUSH_DIRECTIONS`` directions × 2 wrists. (The original pushes the target
+    0.05 m, or the neighbour 0.10 m; here the length follows from the gap.)
+
+    Yields nothing when every direction fails: typically two small objects lying side
+    by side 1–2 cm apart, where the pusher would land on ``?x`` whichever way it comes.
+    """
+    x = object_for(scene, step.args[0])
+    y = object_for(scene, step.args[1])
+    if y.support == HOLDER:
+        raise InputError("step.args", f"{y.id} is in the holder; it cannot be pushed")
+    k_x, k_y = _keep_out(grounding, x, y), _keep_out(grounding, y, x)
+    away = _closest_direction(k_x, k_y)
+    away_rad = math.atan2(away[1], away[0])
+    disjoint = penetration_depth(x.footprint, y.footprint) == 0.0
+    ignore = () if disjoint else (x.id,)
+    ranked: list[tuple[float, PlannedPush]] = []
+    for offset in DIRECTION_OFFSETS_RAD:
+        direction = away_rad + offset
+        distance = _separating_distance(k_x, k_y, _unit(direction))
+        if distance is None:
+            continue
+        push = plan_push(scene, y, direction_rad=direction, distance_m=distance,
+                         support=y.support, neighbour=x.id, sweep_through=ignore)
+        if push is None:
+            continue
+        cost = distance + DEVIATION_COST_M_PER_RAD * abs(offset)
+        ranked.append((cost + (CROWDING_COST_M if push.crowding else 0.0), push))
+    ranked.sort(key=lambda item: item[0])
+    offered = 0
+    pair = ("interferes", pddl_name(x.id), pddl_name(y.id))
+    for _, push in ranked:
+        if offered >= MAX_PUSH_DIRECTIONS:
+            return
+        result = _pushed(scene, y, push, support=y.support, z_m=y.z_m)
+        if pair in ground(result).init:
+            continue
+        offered += 1
+        yield from _sketches(step, scene, y, push, result, f"push {y.id} away from {x.id}")
+
+
+def _slide_distance(paper: SceneObject, ruler: SceneObject, u: NDArray[np.float64]) -> float | None:
+    """The shortest slide of ``ruler`` along ``u`` leaving it ``SLIDE_OFF_GAP_M`` off ``paper``."""
+    footprint = np.asarray(ruler.footprint)
+    return first_clearing_distance_m(
+        lambda d: polygon_distance(paper.footprint, footprint + d * u) >= SLIDE_OFF_GAP_M,
+        MAX_SLIDE_M)
+
+
+def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+    """Sketches for ``slide-off-paper ?r ?p``: push ruler ``?r`` sideways off paper ``?p``.
+
+    The ruler is pushed across its long side, toward the side where its later push to
+    a table edge goes (``grounding.push_paths[?r].foot_xy_m``), until its footprint is
+    ``SLIDE_OFF_GAP_M`` clear of the paper's; the pusher meets the middle of the long
+    side away from that destination (Algorithm 1's push point), fingertips half the
+    ruler's height above the paper. The other side is the alternative when the first
+    slide would leave the table, hit an object or break the later push. It ends on
+    the table, its push path re-checked by grounding the result. Two wrists each.
+    """
+    ruler = object_for(scene, step.args[0])
+    paper = object_for(scene, step.args[1])
+    if ruler.support != paper.id:
+        raise InputError("step.args", f"{ruler.id} rests on {ruler.support}, not on {paper.id}")
+    if paper.support != TABLE:
+        raise InputError("step.args", f"{paper.id} is not on the table")
+    side = _unit(ruler.pose.yaw_rad + math.pi / 2)
+    path = grounding.push_paths.get(ruler.id)
+    origin = centroid(ruler.footprint)
+    if path is not None:
+        toward = 1.0 if float((np.asarray(path.foot_xy_m) - origin) @ side) >= 0.0 else -1.0
+        directions = [toward * side, -toward * side]
+    else:
+        directions = sorted((side, -side),
+                            key=lambda u: _slide_distance(paper, ruler, u) or math.inf)
+    ranked: list[tuple[float, int, PlannedPush]] = []
+    for index, u in enumerate(directions):
+        distance = _slide_distance(paper, ruler, u)
+        if distance is None:
+            continue
+        push = plan_push(scene, ruler, direction_rad=math.atan2(u[1], u[0]),
+                         distance_m=distance, support=TABLE)
+        if push is not None:
+            ranked.append((CROWDING_COST_M if push.crowding else 0.0, index, push))
+    name = pddl_name(ruler.id)
+    for _, _, push in sorted(ranked, key=lambda item: item[:2]):
+        result = _pushed(scene, ruler, push, support=TABLE, z_m=scene.table.top_z_m)
+        if not any(atom[:2] == ("push-ready", name) for atom in ground(result).init):
+            continue
+        yield from _sketches(step, scene, ruler, push, result, f"slide {ruler.id} off {paper.id}")

@@ -1,0 +1,290 @@
+"""Separating pushes: push-apart and slide-off-paper sketches, their geometry and results."""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+from typing import Any
+
+import numpy as np
+import pytest
+
+from desk_tamp.geometry import (
+    centroid,
+    contains_polygon,
+    penetration_depth,
+    polygon_distance,
+)
+from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
+from desk_tamp.primitives.separating_push import (
+    APPROACH_HEIGHT_M,
+    PRE_PUSH_CLEARANCE_M,
+    PUSH_HEIGHT_FRACTION,
+    PUSH_HEIGHT_MAX_FRACTION,
+    PUSHER_CLEARANCE_M,
+    PUSHER_HALF_DEPTH_M,
+    PUSHER_VERTICAL_CLEARANCE_M,
+    RETREAT_HEIGHT_M,
+    SLIDE_OFF_GAP_M,
+    SUPPORT_MARGIN_M,
+    push_apart,
+    pusher_footprint,
+    slide_off_paper,
+)
+from desk_tamp.robot import IkStatus, ik_closest_tcp
+from desk_tamp.scene import Scene, scene_from_dict
+from desk_tamp.scene.builtin import builtin_scene
+from desk_tamp.scene.io import scene_to_dict
+from desk_tamp.scene.model import TABLE
+from desk_tamp.symbolic.grounding import ground
+from desk_tamp.symbolic.planner import PlanStep
+from desk_tamp.symbolic.solve import plan_scene
+
+Q_HOME_RAD = np.array([0.0, -1.571, 1.571, -1.571, -1.571, 0.0])
+TOL_M = 1e-9
+FINGERS = "finger_*"
+
+
+def _obj(oid: str, kind: str, x: float, y: float, yaw: float = 0.0, *,
+         size: tuple[float, float, float]) -> dict[str, Any]:
+    length, width, height = size
+    return {"id": oid, "kind": kind, "pose": {"x_m": x, "y_m": y, "yaw_rad": yaw},
+            "size": {"length_m": length, "width_m": width, "height_m": height}}
+
+
+def _desk(*objects: dict[str, Any]) -> Scene:
+    return scene_from_dict({
+        "format": "desk-tamp-scene", "version": 1, "name": "push-test",
+        "table": {"top_z_m": 0.0,
+                  "outline_m": [[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]]},
+        "pen_holder": {"x_m": 0.3, "y_m": 0.36, "radius_m": 0.045, "height_m": 0.1},
+        "objects": list(objects),
+    })
+
+
+def _apart(scene: Scene, x: str, y: str) -> list[Sketch]:
+    step = PlanStep("push-apart", (x, y, "d1", "d0", "d1", "d0"))
+    return list(push_apart(step, scene, ground(scene)))
+
+
+@cache
+def _builtin_apart(name: str, x: str, y: str) -> tuple[Scene, tuple[Sketch, ...]]:
+    scene = builtin_scene(name)
+    return scene, tuple(_apart(scene, x, y))
+
+
+def _parts(sketch: Sketch) -> tuple[MoveTo, MoveLinear, MoveLinear, MoveLinear]:
+    close, above, down, push, lift = sketch.steps
+    assert isinstance(close, Grip) and close.command == "close"
+    assert isinstance(above, MoveTo)
+    assert all(isinstance(m, MoveLinear) for m in (down, push, lift))
+    return above, down, push, lift
+
+
+def _ik_feasible(sketch: Sketch) -> bool:
+    return all(ik_closest_tcp(m.T_base_tcp, Q_HOME_RAD).status is IkStatus.SOLVED
+               for m in sketch.steps if isinstance(m, MoveTo | MoveLinear))
+
+
+def _displacement(before: Scene, after: Scene, object_id: str) -> np.ndarray:
+    return after.get(object_id).pose.xy - before.get(object_id).pose.xy
+
+
+APART_CASES = [
+    ("C313", "ruler1", "pen1"),   # fingertips raised to pass over the 2 mm ruler
+    ("C222", "book1", "book2"),
+    ("C222", "book2", "book1"),
+    ("C223", "pen1", "book1"),
+    ("C342", "book2", "book1"),
+    ("demo", "book2", "book1"),   # book1 carries the eraser resting on it
+]
+
+
+@pytest.mark.parametrize(("name", "x", "y"), APART_CASES)
+def test_push_apart_leaves_a_5_cm_gap_on_the_same_support(name: str, x: str, y: str) -> None:
+    scene, sketches = _builtin_apart(name, x, y)
+    assert sketches, f"{name}: no push of {y} away from {x}"
+    assert any(_ik_feasible(s) for s in sketches)
+    before = scene.get(y)
+    for sketch in sketches:
+        result = sketch.result_scene
+        after = result.get(y)
+        assert polygon_distance(result.get(x).footprint, after.footprint) >= 0.05
+        assert result.get(x) == scene.get(x)
+        assert (after.support, after.z_m, after.pose.yaw_rad) == \
+            (before.support, before.z_m, before.pose.yaw_rad)
+        assert contains_polygon(scene.table.outline_m, after.footprint, tol_m=-SUPPORT_MARGIN_M)
+        assert sketch.carried is None
+        assert ("interferes", x, y) not in ground(result).init
+        for other in scene.objects:  # nothing else moves, unless it rides on y
+            if other.id != y and other.support != y:
+                assert result.get(other.id) == other
+
+
+@pytest.mark.parametrize(("name", "x", "y"), APART_CASES)
+def test_push_apart_motion_geometry(name: str, x: str, y: str) -> None:
+    scene, sketches = _builtin_apart(name, x, y)
+    obj = scene.get(y)
+    for sketch in sketches:
+        above, down, push, lift = _parts(sketch)
+        shift = _displacement(scene, sketch.result_scene, y)
+        u = shift / float(np.hypot(*shift))
+        start, end = down.T_base_tcp[:3, 3], push.T_base_tcp[:3, 3]
+        # Free motion to above the pre-push pose, straight down, push along u, straight up.
+        up = np.array([0.0, 0.0, 1.0])
+        np.testing.assert_allclose(above.T_base_tcp[:3, 3], start + APPROACH_HEIGHT_M * up)
+        np.testing.assert_allclose(lift.T_base_tcp[:3, 3], end + RETREAT_HEIGHT_M * up)
+        travel = end - start
+        assert abs(travel[2]) < TOL_M
+        np.testing.assert_allclose(travel[:2] / float(np.hypot(*travel[:2])), u, atol=1e-9)
+        assert float(np.hypot(*travel[:2])) >= float(np.hypot(*shift)) + PRE_PUSH_CLEARANCE_M
+        for m in (above, down, push, lift):  # pointing down, the pusher face along the push
+            np.testing.assert_allclose(m.T_base_tcp[:3, 2], [0, 0, -1], atol=TOL_M)
+            assert abs(abs(float(m.T_base_tcp[:2, 0] @ u)) - 1.0) < 1e-9
+        # The pusher starts clear behind y and ends with its face against y's moved back side.
+        pusher = pusher_footprint(start[:2], u, grow_m=0.0)
+        assert polygon_distance(pusher, obj.footprint) >= PUSHER_CLEARANCE_M - TOL_M
+        moved = sketch.result_scene.get(y).footprint
+        face = end[:2] + PUSHER_HALF_DEPTH_M * u
+        assert penetration_depth(pusher_footprint(end[:2], u, grow_m=0.001), moved) > 0.0
+        assert float(np.min((moved - face) @ u)) > -1e-3 - PUSHER_HALF_DEPTH_M
+        # Fingertips at half y's height above its support, raised only to clear a low object.
+        height = start[2] - obj.z_m
+        assert PUSH_HEIGHT_FRACTION * obj.size.height_m - TOL_M <= height
+        assert height <= PUSH_HEIGHT_MAX_FRACTION * obj.size.height_m + TOL_M
+
+
+def test_fingertips_pass_over_a_low_neighbour() -> None:
+    scene, sketches = _builtin_apart("C313", "ruler1", "pen1")
+    ruler = scene.get("ruler1")
+    sketch = sketches[0]
+    _, down, _, _ = _parts(sketch)
+    assert down.T_base_tcp[2, 3] >= ruler.top_z_m + PUSHER_VERTICAL_CLEARANCE_M - TOL_M
+    # Straight away from the ruler: across the pen's long side.
+    shift = _displacement(scene, sketch.result_scene, "pen1")
+    pen_axis = np.array([math.cos(scene.get("pen1").pose.yaw_rad),
+                         math.sin(scene.get("pen1").pose.yaw_rad)])
+    assert abs(float(shift @ pen_axis)) < 0.1 * float(np.hypot(*shift))
+
+
+@pytest.mark.parametrize(("name", "x", "y"), APART_CASES)
+def test_push_apart_declares_only_finger_support_and_pushed_object_contacts(
+        name: str, x: str, y: str) -> None:
+    scene, sketches = _builtin_apart(name, x, y)
+    surfaces = {(FINGERS, s) for s in scene.supports_chain(y)}
+    sheets = {(FINGERS, o.id) for o in scene.objects if o.kind.value == "paper"}
+    for sketch in sketches:
+        above, down, push, lift = _parts(sketch)
+        assert not above.allowed
+        assert surfaces <= down.allowed.pairs <= surfaces | sheets
+        assert push.allowed.pairs == down.allowed.pairs | {(FINGERS, y)}
+        assert lift.allowed == push.allowed
+        assert (FINGERS, x) not in push.allowed.pairs
+
+
+def test_push_apart_clears_a_rulers_push_path() -> None:
+    # ruler2 lies across the strip ruler1 sweeps on its way to the edge y = -0.45 m.
+    scene = _desk(_obj("ruler1", "ruler", 0.45, -0.2, size=(0.20, 0.03, 0.002)),
+                  _obj("ruler2", "ruler", 0.54, -0.35, math.pi / 2, size=(0.15, 0.025, 0.002)))
+    swept = ground(scene).push_paths["ruler1"].swept_m
+    assert penetration_depth(swept, scene.get("ruler2").footprint) > 0.0
+    sketches = _apart(scene, "ruler1", "ruler2")
+    assert sketches and any(_ik_feasible(s) for s in sketches)
+    for sketch in sketches:
+        assert polygon_distance(swept, sketch.result_scene.get("ruler2").footprint) >= 0.05
+        assert ("interferes", "ruler1", "ruler2") not in ground(sketch.result_scene).init
+
+
+def test_push_apart_never_pushes_off_the_table() -> None:
+    # The pen lies 2.5 cm from the edge with a ruler on its inner side: away is off the desk.
+    scene = _desk(_obj("ruler1", "ruler", 0.5, -0.36, size=(0.30, 0.035, 0.002)),
+                  _obj("pen1", "pen", 0.5, -0.385, size=(0.14, 0.01, 0.01)))
+    for sketch in _apart(scene, "ruler1", "pen1"):
+        assert contains_polygon(scene.table.outline_m, sketch.result_scene.get("pen1").footprint,
+                                tol_m=-SUPPORT_MARGIN_M)
+
+
+def test_push_apart_turns_aside_when_straight_away_is_blocked() -> None:
+    # Books 2 cm apart: no room for the pusher between them, so the push goes round.
+    scene, sketches = _builtin_apart("C222", "book1", "book2")
+    for sketch in sketches:
+        shift = _displacement(scene, sketch.result_scene, "book2")
+        away = centroid(scene.get("book2").footprint) - centroid(scene.get("book1").footprint)
+        cos = float(shift @ away) / float(np.hypot(*shift) * np.hypot(*away))
+        assert cos < math.cos(math.radians(20.0))
+
+
+def _slide_step(name: str) -> tuple[Scene, PlanStep, Any]:
+    scene = builtin_scene(name)
+    planned = plan_scene(scene)
+    step = next(s for s in planned.result.plan if s.action == "slide-off-paper")
+    return scene, step, planned.grounding
+
+
+@pytest.mark.parametrize("name", ["C311", "C411"])
+def test_slide_off_paper_leaves_the_ruler_on_the_table_toward_its_push_path(name: str) -> None:
+    scene, step, grounding = _slide_step(name)
+    ruler_id, paper_id = step.args
+    ruler, paper = scene.get(ruler_id), scene.get(paper_id)
+    sketches = list(slide_off_paper(step, scene, grounding))
+    assert sketches and any(_ik_feasible(s) for s in sketches)
+    foot = np.asarray(grounding.push_paths[ruler_id].foot_xy_m)
+    across = np.array([-math.sin(ruler.pose.yaw_rad), math.cos(ruler.pose.yaw_rad)])
+    for index, sketch in enumerate(sketches):
+        moved = sketch.result_scene.get(ruler_id)
+        assert (moved.support, moved.z_m) == (TABLE, scene.table.top_z_m)
+        assert moved.pose.yaw_rad == ruler.pose.yaw_rad
+        assert polygon_distance(paper.footprint, moved.footprint) >= SLIDE_OFF_GAP_M - TOL_M
+        assert contains_polygon(scene.table.outline_m, moved.footprint, tol_m=-SUPPORT_MARGIN_M)
+        assert sketch.result_scene.get(paper_id) == paper
+        assert sketch.carried is None
+        shift = moved.pose.xy - ruler.pose.xy
+        assert abs(float(shift @ across)) == pytest.approx(float(np.hypot(*shift)))  # sideways
+        toward = float(shift @ (foot - ruler.pose.xy)) > 0.0
+        if index < 2:  # the preferred slide (two wrists) goes toward the push path's foot
+            assert toward
+            assert np.hypot(*(foot - moved.pose.xy)) < np.hypot(*(foot - ruler.pose.xy))
+    assert any(float((s.result_scene.get(ruler_id).pose.xy - ruler.pose.xy)
+                     @ (foot - ruler.pose.xy)) < 0.0 for s in sketches), "no opposite slide"
+
+
+@pytest.mark.parametrize("name", ["C311", "C411"])
+def test_slide_off_paper_pushes_the_far_long_side_just_above_the_paper(name: str) -> None:
+    scene, step, grounding = _slide_step(name)
+    ruler_id, paper_id = step.args
+    ruler = scene.get(ruler_id)
+    allowed = {(FINGERS, ruler_id), (FINGERS, paper_id), (FINGERS, TABLE)}
+    for sketch in slide_off_paper(step, scene, grounding):
+        above, down, push, lift = _parts(sketch)
+        shift = sketch.result_scene.get(ruler_id).pose.xy - ruler.pose.xy
+        u = shift / float(np.hypot(*shift))
+        start = down.T_base_tcp[:3, 3]
+        # On the line through the ruler's centre, the face PRE_PUSH_CLEARANCE_M behind the
+        # midpoint of the long side away from the destination.
+        far_mid = ruler.pose.xy - 0.5 * ruler.size.width_m * u
+        offset = start[:2] - far_mid
+        assert abs(float(offset @ np.array([-u[1], u[0]]))) < 1e-9
+        assert float(-(offset @ u)) == pytest.approx(PUSHER_HALF_DEPTH_M + PRE_PUSH_CLEARANCE_M)
+        assert start[2] == pytest.approx(ruler.z_m + 0.5 * ruler.size.height_m)
+        assert not above.allowed
+        for m in (down, push, lift):
+            assert m.allowed.pairs <= allowed
+        assert (FINGERS, ruler_id) in push.allowed.pairs
+
+
+def test_slide_off_paper_goes_the_other_way_when_an_object_is_in_the_way() -> None:
+    data = scene_to_dict(builtin_scene("C311"))
+    data["objects"].append(_obj("eraser1", "eraser", 0.66, -0.20, 0.45,
+                                size=(0.05, 0.02, 0.01)))
+    scene = scene_from_dict(data)
+    grounding = ground(scene)
+    ruler = scene.get("ruler1")
+    foot = np.asarray(grounding.push_paths["ruler1"].foot_xy_m)
+    step = PlanStep("slide-off-paper", ("ruler1", "paper1"))
+    sketches = list(slide_off_paper(step, scene, grounding))
+    assert sketches
+    for sketch in sketches:
+        moved = sketch.result_scene.get("ruler1")
+        assert float((moved.pose.xy - ruler.pose.xy) @ (foot - ruler.pose.xy)) < 0.0
+        swept_end = moved.footprint
+        assert penetration_depth(swept_end, scene.get("eraser1").footprint) == 0.0
