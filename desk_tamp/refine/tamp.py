@@ -87,10 +87,11 @@ def plan_and_refine(
                         time_limit_s=time_limit_s, excluded=frozenset(excluded))
         symbolic.append(sp.result)
         if not sp.result.solved:
-            why = sp.result.reason
             if failures:
-                why = f"{why}; after: {failures[-1].summary()}"
-            return result(TampStatus.NO_SYMBOLIC_PLAN, why)
+                return result(TampStatus.REFINEMENT_FAILED,
+                              f"{failures[-1].summary()}; no other plan avoids the failed "
+                              f"actions ({sp.result.reason})")
+            return result(TampStatus.NO_SYMBOLIC_PLAN, sp.result.reason)
         refined = refine_plan(current, sp.result.plan, limits=limits,
                               speed_fraction=speed_fraction, seed=seed, q_start_rad=q)
         offset = len(actions)
