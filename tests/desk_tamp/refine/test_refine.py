@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -65,7 +67,7 @@ def test_first_free_motion_is_collision_free_at_fine_resolution(refined):
     world = CollisionWorld.from_scene(scene)  # no margin: the true geometry
     q = np.asarray(free.q_rad)
     assert np.allclose(q[0], HOME_Q_RAD)
-    for a, b in zip(q[:-1], q[1:], strict=True):
+    for a, b in itertools.pairwise(q):
         steps = max(1, int(np.ceil(np.max(np.abs(b - a)) / 0.002)))
         for s in np.linspace(0.0, 1.0, steps + 1):
             assert not world.in_collision(a + s * (b - a)).collides
@@ -87,5 +89,6 @@ def test_speed_fraction_slows_the_motion():
     fast = plan_and_refine(builtin_scene("C221"))
     slow = plan_and_refine(builtin_scene("C221"), speed_fraction=0.5)
     assert slow.status is TampStatus.SOLVED
-    assert slow.trajectory().duration_s > 1.5 * fast.trajectory().duration_s - 1e-6 or \
-        slow.trajectory().duration_s > fast.trajectory().duration_s
+    # Velocity scales by f and acceleration by f², so every motion takes 1/f as long; the
+    # gripper dwells do not scale.
+    assert slow.trajectory().duration_s > 1.5 * fast.trajectory().duration_s
