@@ -92,8 +92,14 @@ def build_parser() -> argparse.ArgumentParser:
                           help="random desks per size (default: 3)")
     planning.add_argument("--planners", nargs="+", choices=PLANNER_NAMES,
                           default=list(PLANNER_NAMES), help="backends to compare")
-    planning.add_argument("--time-limit", type=_positive_float, default=60.0, metavar="SECONDS")
+    planning.add_argument("--time-limit", type=_positive_float, default=10.0, metavar="SECONDS",
+                          help="planner time limit per call (default: 10)")
     planning.add_argument("--json", action="store_true", help="print the records as JSON")
+    refinement = bench_sub.add_parser("refinement",
+                                      help="scene -> timed trajectories; motion time")
+    refinement.add_argument("scenes", nargs="*", help="built-in scenes (default: the 36 paper "
+                                                      "scenes)")
+    refinement.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
     return parser
 
 
@@ -241,6 +247,15 @@ def cmd_scenes(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """``desk-tamp bench ...``: run a benchmark and print its figures."""
+    if args.bench == "refinement":
+        from desk_tamp.bench.refinement import run_refinement_bench
+        from desk_tamp.scene.builtin import BUILTIN_NAMES
+
+        unknown = [n for n in args.scenes if n not in BUILTIN_NAMES]
+        if unknown:
+            raise InputError("scenes", f"{unknown[0]!r} is not a built-in scene; see "
+                                       "'desk-tamp scenes'")
+        return run_refinement_bench(names=args.scenes or None, seed=args.seed)
     from desk_tamp.bench.planning import run_planning_bench
 
     return run_planning_bench(runs=args.runs, sizes=args.sizes, seeds=args.seeds,

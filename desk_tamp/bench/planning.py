@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import statistics
+import sys
 from dataclasses import asdict, dataclass
 
 from desk_tamp.scene.model import Scene
@@ -117,8 +118,15 @@ def run_planning_bench(
 
     for p in planners:
         make_planner(p)  # fail early, in one line, if a backend is missing
-    records = [measure(label, scene, planner=p, runs=runs, time_limit_s=time_limit_s)
-               for label, scene in _problems(sizes, seeds) for p in planners]
+    records = []
+    for label, scene in _problems(sizes, seeds):
+        for p in planners:
+            record = measure(label, scene, planner=p, runs=runs, time_limit_s=time_limit_s)
+            records.append(record)
+            if not as_json:
+                print(f"  {label:<16} {p:<10} {record.status:<10} "
+                      f"{1000 * record.plan_time_s:9.1f} ms  length {record.plan_length}",
+                      file=sys.stderr, flush=True)
     if as_json:
         print(json.dumps([asdict(r) for r in records], indent=2))
         return 0

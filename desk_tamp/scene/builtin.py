@@ -176,14 +176,14 @@ _LAYOUTS: tuple[tuple[str, str, tuple[Row, ...]], ...] = (
         ("book1", "book_b5", 0.60, 0.16, -0.25), ("paper1", "a4_100", 0.517, -0.046, -0.25),
         ("triangle1", "tri45", 0.40, -0.34, 1.00), ("pen1", "pen", 0.70, -0.28, 0.60),
         ("eraser1", "eraser_s", 0.684, -0.256, 0.60))),
-    ("demo", "busy desk: 2 books, paper, 2 touching pens, eraser and ruler on the books, "
-             "ruler on the paper, triangle on the table", (
+    ("demo", "busy desk: 2 books, paper, 2 pens 3.5 cm apart, eraser and ruler on books, "
+             "ruler on paper, triangle on table", (
         ("book1", "book_a5", 0.35, -0.30, 0.25), ("eraser1", "eraser", 0.35, -0.29, -0.50, "book1"),
         ("book2", "book_l", 0.64, -0.22, -0.30),
         ("ruler1", "ruler20", 0.64, -0.215, -0.25, "book2"),
         ("paper1", "a4", 0.55, 0.08, 0.15), ("ruler2", "ruler15", 0.56, 0.09, 1.30, "paper1"),
         ("triangle1", "tri30", 0.55, 0.33, 0.10), ("pen1", "pen", 0.27, 0.02, 1.35),
-        ("pen2", "pen_l", 0.295, 0.03, 1.45))),
+        ("pen2", "pen_l", 0.315, 0.03, 1.45))),
 )
 
 BUILTIN_NAMES: tuple[str, ...] = tuple(name for name, _, _ in _LAYOUTS)

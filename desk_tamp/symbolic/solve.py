@@ -37,6 +37,8 @@ def plan_scene(
     ``excluded`` lists ground actions (see ``PlanStep.key``) the plan must avoid.
     """
     backend = make_planner(planner) if isinstance(planner, str) else planner
+    import scipy.spatial  # noqa: F401  (loaded once here so grounding_time_s is grounding's)
+
     start = time.perf_counter()
     grounding = ground(scene)
     grounding_time_s = time.perf_counter() - start

@@ -15,7 +15,7 @@ from desk_tamp.scene.builtin import BUILTIN_NAMES, builtin_scene
 
 # Two items lie 6-15 mm apart: the gripper's fingers (16 mm thick, 30 mm apart) cannot get
 # between them to push them apart, so the separating push has no collision-free sketch.
-TIGHT_PAIRS = {"C213", "C323", "C343", "C413", "C423", "C443", "C513", "demo"}
+TIGHT_PAIRS = {"C213", "C323", "C343", "C413", "C423", "C443", "C513"}
 
 
 @pytest.fixture(scope="module")
