@@ -110,3 +110,16 @@ def test_plans_do_not_depend_on_python_hash_seed():
                              env=env, check=True).stdout
         plans.add(json.dumps(json.loads(out)["plan"]))
     assert len(plans) == 1
+
+
+def test_emit_pddl_writes_a_domain_and_problem_pyperplan_reads(tmp_path, capsys):
+    from desk_tamp.cli import main
+    from desk_tamp.symbolic.pyperplan_backend import _parse
+
+    out = tmp_path / "pddl"
+    assert main(["plan", "C331", "--symbolic-only", "--emit-pddl", str(out)]) == 0
+    domain, problem = (out / "domain.pddl").read_text(), (out / "problem.pddl").read_text()
+    assert "(define (domain desk)" in domain and "(:domain desk)" in problem
+    parsed = _parse(domain, problem)
+    assert "ruler1" in parsed.objects
+    assert "push-grasp-book-edge" in capsys.readouterr().out
