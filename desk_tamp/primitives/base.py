@@ -26,7 +26,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from desk_tamp.collision.allowed import NO_CONTACTS, AllowedContacts
-from desk_tamp.geometry import Pose2D, frozen_array
+from desk_tamp.errors import DeskTampError
+from desk_tamp.geometry import Pose2D, frozen_array, wrap_angle
 from desk_tamp.scene.model import Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
@@ -92,6 +93,30 @@ class Primitive(Protocol):
     def __call__(self, step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
         """Sketches for ``step`` in ``scene``; ``grounding`` is the scene's grounding."""
         ...
+
+
+class PrimitiveError(DeskTampError):
+    """A primitive cannot make sense of its action (unknown object, impossible geometry)."""
+
+
+def object_named(scene: Scene, pddl_name: str) -> SceneObject:
+    """The scene object a PDDL argument names (ids compared ignoring case)."""
+    for obj in scene.objects:
+        if obj.id.lower() == pddl_name.lower():
+            return obj
+    valid = ", ".join(o.id for o in scene.objects)
+    raise PrimitiveError(f"no object {pddl_name!r} in scene {scene.name!r}; objects: {valid}")
+
+
+def wrist_turn_rad(xy_m: ArrayLike, yaw_rad: float) -> float:
+    """How far a top-down closing yaw is from the arm's natural one at ``xy_m`` (rad).
+
+    At the home posture the fingers close toward the base axis; turning the shoulder to
+    face ``xy_m`` keeps that, so the natural closing yaw there is the inward radial one.
+    """
+    xy = np.asarray(xy_m, dtype=np.float64)
+    natural = math.atan2(float(xy[1]), float(xy[0])) + math.pi
+    return abs(wrap_angle(yaw_rad - natural))
 
 
 def top_down(*, x_m: float, y_m: float, z_m: float, yaw_rad: float) -> NDArray[np.float64]:

@@ -19,7 +19,7 @@ from collections.abc import Iterator
 from desk_tamp.collision.allowed import AllowedContacts
 from desk_tamp.errors import InputError
 from desk_tamp.geometry import wrap_angle
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch, top_down
+from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch, object_named, top_down
 from desk_tamp.primitives.holder_place import holder_place_steps, in_holder
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
@@ -44,15 +44,6 @@ is collision-free on most branches for holders near and far (checked with the FC
 """
 FINGERS = "finger_*"
 """Link pattern of the four soft fingers."""
-
-
-def object_for(scene: Scene, pddl_name: str) -> SceneObject:
-    """The scene object whose id, lower-cased, is the PDDL name ``pddl_name``."""
-    for obj in scene.objects:
-        if obj.id.lower() == pddl_name.lower():
-            return obj
-    valid = ", ".join(o.id.lower() for o in scene.objects)
-    raise InputError("step.args", f"{pddl_name!r} names no object of the scene; valid: {valid}")
 
 
 def support_top_z_m(scene: Scene, obj: SceneObject) -> float:
@@ -113,7 +104,7 @@ def contact_grasp(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterato
     tried before the next holder direction.
     """
     del grounding  # the scene holds everything this primitive needs
-    obj = object_for(scene, step.args[0])
+    obj = object_named(scene, step.args[0])
     if obj.category is not Category.SMALL:
         raise InputError("step.args", f"{obj.id} is a {obj.kind.value}, not a small object")
     if len(step.args) > 1 and step.args[1] != obj.support.lower():

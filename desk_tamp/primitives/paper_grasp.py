@@ -55,7 +55,9 @@ from desk_tamp.primitives.base import (
     Sketch,
     SketchStep,
     moved_object,
+    object_named,
     top_down,
+    wrist_turn_rad,
 )
 from desk_tamp.scene.model import (
     BASE_KEEPOUT_M,
@@ -114,7 +116,7 @@ def paper_grasps(paper: SceneObject) -> list[PaperGrasp]:
         point = edge - PAPER_GRASP_POSITION_M * normal
         yaw = math.atan2(normal[1], normal[0])
         for wrist_yaw in (yaw, wrap_angle(yaw + math.pi)):
-            grasps.append((float(np.linalg.norm(edge)), _wrist_turn_rad(point, wrist_yaw),
+            grasps.append((float(np.linalg.norm(edge)), wrist_turn_rad(point, wrist_yaw),
                            PaperGrasp(point, wrist_yaw, normal)))
     grasps.sort(key=lambda g: (round(g[0], 9), g[1]))
     return [g for _, _, g in grasps]
@@ -127,8 +129,8 @@ def place_paper(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[
     rotations that achieve it). Alternatives: both long edges, each with both wrists.
     """
     del grounding
-    paper = _object(scene, step.args[0])
-    target = _object(scene, step.args[2])
+    paper = object_named(scene, step.args[0])
+    target = object_named(scene, step.args[2])
     if paper.kind is not Kind.PAPER or target.kind not in (Kind.PAPER, Kind.BOOK):
         raise PaperGraspError(f"place-paper moves a paper onto a paper or book; got "
                               f"{paper.kind} {paper.id!r} onto {target.kind} {target.id!r}")
@@ -148,7 +150,7 @@ def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding) -> Itera
     both wrists at every spot, then the other edge. Yields nothing without a free spot.
     """
     del grounding
-    paper = _object(scene, step.args[0])
+    paper = object_named(scene, step.args[0])
     if paper.kind is not Kind.PAPER:
         raise PaperGraspError(f"set-paper-aside moves a paper; {paper.id!r} is a {paper.kind}")
     spots = aside_spots(scene, paper)
@@ -264,21 +266,3 @@ def _grasp_name(paper: SceneObject, grasp: PaperGrasp) -> str:
                              - math.atan2(grasp.edge_normal_xy[1], grasp.edge_normal_xy[0]))) > 1
     return (f"grasp {PAPER_GRASP_POSITION_M * 1000:.0f} mm in from the {side} long edge, "
             f"wrist {'turned 180°' if flipped else 'as built'}")
-
-
-def _object(scene: Scene, pddl_name: str) -> SceneObject:
-    """The scene object whose id is ``pddl_name`` ignoring case."""
-    for obj in scene.objects:
-        if obj.id.lower() == pddl_name.lower():
-            return obj
-    raise PaperGraspError(f"no object {pddl_name!r} in scene {scene.name!r}")
-
-
-def _wrist_turn_rad(xy_m: NDArray[np.float64], yaw_rad: float) -> float:
-    """How far a top-down closing yaw is from the arm's natural one at ``xy_m`` (rad).
-
-    At the home posture the fingers close toward the base axis; turning the shoulder to
-    face ``xy_m`` keeps that, so the natural closing yaw there is the inward radial one.
-    """
-    natural = math.atan2(float(xy_m[1]), float(xy_m[0])) + math.pi
-    return abs(wrap_angle(yaw_rad - natural))

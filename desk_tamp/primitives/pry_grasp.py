@@ -39,7 +39,16 @@ from numpy.typing import NDArray
 from desk_tamp.collision.allowed import AllowedContacts
 from desk_tamp.errors import DeskTampError
 from desk_tamp.geometry import Pose2D, wrap_angle
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch, SketchStep, moved_object
+from desk_tamp.primitives.base import (
+    Grip,
+    MoveLinear,
+    MoveTo,
+    Sketch,
+    SketchStep,
+    moved_object,
+    object_named,
+    wrist_turn_rad,
+)
 from desk_tamp.scene.model import Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
@@ -122,8 +131,8 @@ def pry_and_stack(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterato
     with the wrist as built and turned 180° about the TCP axis (less wrist turn first).
     """
     del grounding  # the geometry is all in the scene
-    book = _object(scene, step.args[0])
-    target = _object(scene, step.args[2])
+    book = object_named(scene, step.args[0])
+    target = object_named(scene, step.args[2])
     for obj in (book, target):
         if obj.kind is not Kind.BOOK:
             raise PryGraspError(f"pry-and-stack needs books; {obj.id!r} is a {obj.kind}")
@@ -132,7 +141,7 @@ def pry_and_stack(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterato
                           support=target.id, z_m=target.top_z_m)
     for rank, geometry in enumerate(pry_geometries(book, target)):
         yaw = math.atan2(geometry.edge_normal_xy[1], geometry.edge_normal_xy[0])
-        wrists = sorted((1.0, -1.0), key=lambda w: _wrist_turn_rad(
+        wrists = sorted((1.0, -1.0), key=lambda w: wrist_turn_rad(
             geometry.edge_midpoint_xy_m, yaw if w > 0 else yaw + math.pi))
         for wrist in wrists:
             yield Sketch(
@@ -228,21 +237,3 @@ def _pry_steps(book: SceneObject, target: SceneObject, g: PryGeometry, *,
         MoveLinear(T_up, label="withdraw up", allowed=pulling),
     ]
     return tuple(steps)
-
-
-def _object(scene: Scene, pddl_name: str) -> SceneObject:
-    """The scene object whose id is ``pddl_name`` ignoring case."""
-    for obj in scene.objects:
-        if obj.id.lower() == pddl_name.lower():
-            return obj
-    raise PryGraspError(f"no object {pddl_name!r} in scene {scene.name!r}")
-
-
-def _wrist_turn_rad(xy_m: NDArray[np.float64], yaw_rad: float) -> float:
-    """How far a top-down closing yaw is from the arm's natural one at ``xy_m`` (rad).
-
-    At the home posture the fingers close toward the base axis; turning the shoulder to
-    face ``xy_m`` keeps that, so the natural closing yaw there is the inward radial one.
-    """
-    natural = math.atan2(float(xy_m[1]), float(xy_m[0])) + math.pi
-    return abs(wrap_angle(yaw_rad - natural))

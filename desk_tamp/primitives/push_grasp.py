@@ -40,7 +40,15 @@ from desk_tamp.primitives.algorithm1 import (
     lowest_fingertip_z_m,
     push_grasp_poses,
 )
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch, SketchStep, translated
+from desk_tamp.primitives.base import (
+    Grip,
+    MoveLinear,
+    MoveTo,
+    Sketch,
+    SketchStep,
+    object_named,
+    translated,
+)
 from desk_tamp.primitives.holder_place import holder_place_steps, in_holder
 from desk_tamp.scene.model import TABLE, Category, Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
@@ -104,7 +112,7 @@ def push_grasp_book_edge(step: PlanStep, scene: Scene, grounding: Grounding) -> 
     """
     del grounding
     ruler = _ruler(scene, step.args[0])
-    book = _object(scene, step.args[1])
+    book = object_named(scene, step.args[1])
     if book.kind is not Kind.BOOK or ruler.support != book.id:
         raise PushGraspError(f"{step}: {ruler.id!r} does not lie on a book {book.id!r} "
                              f"(it rests on {ruler.support!r})")
@@ -115,16 +123,8 @@ def push_grasp_book_edge(step: PlanStep, scene: Scene, grounding: Grounding) -> 
                          edges=edges, floor_z_m=book.z_m, floor_id=book.support)
 
 
-def _object(scene: Scene, name: str) -> SceneObject:
-    for obj in scene.objects:
-        if obj.id.lower() == name.lower():
-            return obj
-    raise PushGraspError(f"no object {name!r} in scene {scene.name!r}; objects: "
-                         f"{', '.join(o.id for o in scene.objects)}")
-
-
 def _ruler(scene: Scene, name: str) -> SceneObject:
-    obj = _object(scene, name)
+    obj = object_named(scene, name)
     if obj.category is not Category.RIGID:
         raise PushGraspError(f"{obj.id!r} is a {obj.kind}, not a ruler or triangle ruler")
     return obj

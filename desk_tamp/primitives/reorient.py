@@ -40,7 +40,9 @@ from desk_tamp.primitives.base import (
     Sketch,
     SketchStep,
     moved_object,
+    object_named,
     top_down,
+    wrist_turn_rad,
 )
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
@@ -129,7 +131,7 @@ def reorient(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Ske
     the wrist turned 90° further. A sheet already square yields one sketch without steps.
     """
     del grounding
-    obj = _object(scene, step.args[0])
+    obj = object_named(scene, step.args[0])
     if obj.category is not Category.DEFORMABLE:
         raise ReorientError(f"reorient turns a paper or book; {obj.id!r} is a {obj.kind}")
     rotation = yaw_error_rad(scene, obj)
@@ -146,7 +148,7 @@ def reorient(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Ske
             # The closed 2 × 2 finger bundle is symmetric under quarter turns: pick the
             # quarter turn of the object's yaw nearest the arm's natural wrist yaw.
             yaw = min((obj.pose.yaw_rad + k * math.pi / 2 for k in range(4)),
-                      key=lambda y: _wrist_turn_rad(mid, y)) + extra_turn
+                      key=lambda y: wrist_turn_rad(mid, y)) + extra_turn
             yield Sketch(
                 action=step,
                 variant=(f"push the {'nearer' if rank == 0 else 'farther'} long-edge corner "
@@ -183,21 +185,3 @@ def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float) -> tuple[Sket
     steps.append(MoveLinear(pose(last, z_push + APPROACH_HEIGHT_M), label="withdraw up",
                             allowed=pushing))
     return tuple(steps)
-
-
-def _object(scene: Scene, pddl_name: str) -> SceneObject:
-    """The scene object whose id is ``pddl_name`` ignoring case."""
-    for obj in scene.objects:
-        if obj.id.lower() == pddl_name.lower():
-            return obj
-    raise ReorientError(f"no object {pddl_name!r} in scene {scene.name!r}")
-
-
-def _wrist_turn_rad(xy_m: NDArray[np.float64], yaw_rad: float) -> float:
-    """How far a top-down closing yaw is from the arm's natural one at ``xy_m`` (rad).
-
-    At the home posture the fingers close toward the base axis; turning the shoulder to
-    face ``xy_m`` keeps that, so the natural closing yaw there is the inward radial one.
-    """
-    natural = math.atan2(float(xy_m[1]), float(xy_m[0])) + math.pi
-    return abs(wrap_angle(yaw_rad - natural))

@@ -50,8 +50,16 @@ from desk_tamp.geometry import (
     polygon_distance,
     wrap_angle,
 )
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch, moved_object, top_down
-from desk_tamp.primitives.contact_grasp import FINGERS, natural_closing_yaw_rad, object_for
+from desk_tamp.primitives.base import (
+    Grip,
+    MoveLinear,
+    MoveTo,
+    Sketch,
+    moved_object,
+    object_named,
+    top_down,
+)
+from desk_tamp.primitives.contact_grasp import FINGERS, natural_closing_yaw_rad
 from desk_tamp.robot.gripper import (
     FINGER_LENGTH_M,
     FINGER_PAIR_PITCH_M,
@@ -370,8 +378,8 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[S
     Yields nothing when every direction fails: typically two small objects lying side
     by side 1–2 cm apart, where the pusher would land on ``?x`` whichever way it comes.
     """
-    x = object_for(scene, step.args[0])
-    y = object_for(scene, step.args[1])
+    x = object_named(scene, step.args[0])
+    y = object_named(scene, step.args[1])
     if y.support == HOLDER:
         raise InputError("step.args", f"{y.id} is in the holder; it cannot be pushed")
     k_x, k_y = _keep_out(grounding, x, y), _keep_out(grounding, y, x)
@@ -423,8 +431,8 @@ def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding) -> Itera
     slide would leave the table, hit an object or break the later push. It ends on
     the table, its push path re-checked by grounding the result. Two wrists each.
     """
-    ruler = object_for(scene, step.args[0])
-    paper = object_for(scene, step.args[1])
+    ruler = object_named(scene, step.args[0])
+    paper = object_named(scene, step.args[1])
     if ruler.support != paper.id:
         raise InputError("step.args", f"{ruler.id} rests on {ruler.support}, not on {paper.id}")
     if paper.support != TABLE:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from desk_tamp.errors import InputError
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
+from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, PrimitiveError, Sketch
 from desk_tamp.primitives.contact_grasp import (
     APPROACH_HEIGHT_M,
     LIFT_HEIGHT_M,
@@ -174,5 +174,5 @@ def test_rejects_objects_that_are_not_small_or_not_there() -> None:
     with pytest.raises(InputError):
         next(contact_grasp(PlanStep("contact-grasp", ("ruler1", "paper1")), scene,
                            ground(scene)))
-    with pytest.raises(InputError):
+    with pytest.raises(PrimitiveError, match="no object 'pen9'"):
         next(contact_grasp(PlanStep("contact-grasp", ("pen9", "table")), scene, ground(scene)))
