@@ -87,8 +87,10 @@ def _summary(records: list[PlanningRecord], planners: list[str]) -> None:
         mine = [r for r in records if r.planner == p]
         paper = [r.plan_time_s for r in mine if r.problem.startswith("C")]
         if paper:
+            solved = [r for r in mine if r.status == "solved"]
             print(f"  {p:<10} paper scenes: median {1000 * statistics.median(paper):.1f} ms, "
-                  f"max {1000 * max(paper):.1f} ms; all valid: {all(r.valid for r in mine)}")
+                  f"max {1000 * max(paper):.1f} ms; every plan found replays to the goal: "
+                  f"{all(r.valid for r in solved)} ({len(solved)} plans)")
         sizes = sorted({r.objects for r in mine if r.problem.startswith("random")})
         for n in sizes:
             times = [r.plan_time_s + r.grounding_time_s for r in mine
