@@ -25,7 +25,9 @@ outcome.
 A limit of the straight-finger model: the pusher is 46 mm square, so it never fits
 between two objects less than 4 cm apart (the pairs a push-apart separates) unless the
 neighbour is low enough to pass over (a ruler). Push-apart then turns the push (the
-pusher comes in from an end or a corner) or offers nothing; see :func:`push_apart`.
+pusher comes in from an end or a corner), and after those it offers lengthwise pushes
+by a tilted single fingertip (:mod:`desk_tamp.primitives.tilted_push`); see
+:func:`push_apart` and :func:`tilted_push_apart`.
 """
 
 from __future__ import annotations
@@ -58,8 +60,12 @@ from desk_tamp.primitives.base import (
     moved_object,
     object_named,
     top_down,
+    translated,
 )
 from desk_tamp.primitives.contact_grasp import FINGERS, natural_closing_yaw_rad
+from desk_tamp.primitives.tilted_push import APPROACH_HEIGHT_M as TILTED_APPROACH_HEIGHT_M
+from desk_tamp.primitives.tilted_push import RETREAT_HEIGHT_M as TILTED_RETREAT_HEIGHT_M
+from desk_tamp.primitives.tilted_push import TiltedPusher, plan_tilted_pushes
 from desk_tamp.robot.gripper import (
     FINGER_LENGTH_M,
     FINGER_PAIR_PITCH_M,
@@ -110,6 +116,8 @@ CROWDING_COST_M = 0.5
 """Ranking: a push that leaves the object near a third one counts as this much more push."""
 MAX_PUSH_DIRECTIONS = 4
 """At most this many directions are offered (two wrists each)."""
+MAX_TILTED_WRISTS = 2
+"""At most this many tilted pushers (wrist, roll side) per tilted push."""
 
 
 @dataclass(frozen=True)
@@ -189,6 +197,46 @@ def _z_overlap(obj: SceneObject, low_m: float, high_m: float) -> bool:
     return obj.z_m < high_m and obj.top_z_m > low_m
 
 
+def object_push_outcome(scene: Scene, obj: SceneObject, *, direction_rad: float,
+                        distance_m: float, support: str, neighbour: str | None = None,
+                        sweep_through: Iterable[str] = ()) -> bool | None:
+    """Check where ``obj`` goes when pushed, whatever pushes it; None if it is unfit.
+
+    Unfit: the moved footprint leaves ``support`` (the table's outline less
+    ``SUPPORT_MARGIN_M``), or the swept footprint meets the holder or an object at the
+    object's heights (other than ``sweep_through`` and objects riding on it). Otherwise
+    returns whether it ends within the interference distance of a third object (not
+    ``neighbour``, papers, nor its supports or riders).
+    """
+    u = _unit(direction_rad)
+    moved = np.asarray(obj.footprint) + distance_m * u
+    swept = _sweep(obj.footprint, distance_m * u)
+    if support == TABLE:
+        on_support = contains_polygon(scene.table.outline_m, moved, tol_m=-SUPPORT_MARGIN_M)
+    else:
+        on_support = contains_polygon(scene.get(support).footprint, moved)
+    if not on_support or penetration_depth(swept, scene.holder.footprint) > 0.0:
+        return None
+    below = set(scene.supports_chain(obj.id)) | {support}
+    others = [o for o in scene.objects
+              if o.id != obj.id and o.id not in below and o.support != HOLDER]
+    riders = {o.id for o in others if obj.id in scene.supports_chain(o.id)}
+    skip = set(sweep_through) | riders
+    crowding = False
+    for other in others:
+        if other.id in skip:
+            continue
+        if _z_overlap(other, obj.z_m, obj.top_z_m) \
+                and penetration_depth(swept, other.footprint) > 0.0:
+            return None
+        if other.kind is not Kind.PAPER and other.id != neighbour \
+                and obj.id not in scene.supports_chain(other.id) \
+                and other.id not in scene.supports_chain(obj.id) \
+                and polygon_distance(moved, other.footprint) < NEIGHBOUR_DISTANCE_M:
+            crowding = True
+    return crowding
+
+
 def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_m: float,
               support: str, neighbour: str | None = None,
               sweep_through: Iterable[str] = ()) -> PlannedPush | None:
@@ -209,21 +257,14 @@ def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_
     start = origin - (wide + PUSHER_HALF_DEPTH_M + PRE_PUSH_CLEARANCE_M) * u
     end = origin - (face + PUSHER_HALF_DEPTH_M) * u + distance_m * u
     pusher = _sweep(pusher_footprint(start, u, grow_m=PUSHER_CLEARANCE_M), end - start)
-    moved = np.asarray(obj.footprint) + distance_m * u
-    swept = _sweep(obj.footprint, distance_m * u)
-
-    if support == TABLE:
-        on_support = contains_polygon(scene.table.outline_m, moved, tol_m=-SUPPORT_MARGIN_M)
-    else:
-        on_support = contains_polygon(scene.get(support).footprint, moved)
-    holder = scene.holder.footprint
-    if not on_support or penetration_depth(swept, holder) > 0.0 \
-            or penetration_depth(pusher, holder) > 0.0:
+    crowding = object_push_outcome(scene, obj, direction_rad=direction_rad,
+                                   distance_m=distance_m, support=support,
+                                   neighbour=neighbour, sweep_through=sweep_through)
+    if crowding is None or penetration_depth(pusher, scene.holder.footprint) > 0.0:
         return None
     below = set(scene.supports_chain(obj.id)) | {support}
     others = [o for o in scene.objects
               if o.id != obj.id and o.id not in below and o.support != HOLDER]
-    riders = {o.id for o in others if obj.id in scene.supports_chain(o.id)}
     sheets = tuple(o.id for o in others if o.kind is Kind.PAPER and o.top_z_m <= obj.z_m
                    and penetration_depth(pusher, o.footprint) > 0.0)
     under_pusher = [o for o in others if o.id not in sheets
@@ -236,19 +277,6 @@ def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_
     reach = (fingertip_z - PUSHER_VERTICAL_CLEARANCE_M, fingertip_z + FINGER_LENGTH_M)
     if any(_z_overlap(o, *reach) for o in under_pusher):
         return None
-    skip = set(sweep_through) | riders
-    crowding = False
-    for other in others:
-        if other.id in skip:
-            continue
-        if _z_overlap(other, obj.z_m, obj.top_z_m) \
-                and penetration_depth(swept, other.footprint) > 0.0:
-            return None
-        if other.kind is not Kind.PAPER and other.id != neighbour \
-                and obj.id not in scene.supports_chain(other.id) \
-                and other.id not in scene.supports_chain(obj.id) \
-                and polygon_distance(moved, other.footprint) < NEIGHBOUR_DISTANCE_M:
-            crowding = True
     return PlannedPush(direction_rad=wrap_angle(direction_rad), distance_m=distance_m,
                        start_xy_m=start, end_xy_m=end, fingertip_z_m=fingertip_z,
                        sheets=sheets, crowding=crowding)
@@ -375,8 +403,9 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[S
     ``MAX_PUSH_DIRECTIONS`` directions × 2 wrists. (The original pushes the target
     0.05 m, or the neighbour 0.10 m; here the length follows from the gap.)
 
-    Yields nothing when every direction fails: typically two small objects lying side
-    by side 1–2 cm apart, where the pusher would land on ``?x`` whichever way it comes.
+    When the upright pusher fits nowhere (typically two small objects lying side by side
+    1–2 cm apart), the tilted single-fingertip pushes of :func:`tilted_push_apart`
+    follow, after any upright ones.
     """
     x = object_named(scene, step.args[0])
     y = object_named(scene, step.args[1])
@@ -404,12 +433,96 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[S
     pair = ("interferes", pddl_name(x.id), pddl_name(y.id))
     for _, push in ranked:
         if offered >= MAX_PUSH_DIRECTIONS:
-            return
+            break
         result = _pushed(scene, y, push, support=y.support, z_m=y.z_m)
         if pair in ground(result).init:
             continue
         offered += 1
         yield from _sketches(step, scene, y, push, result, f"push {y.id} away from {x.id}")
+    yield from tilted_push_apart(step, scene, grounding)
+
+
+def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+    """Push-apart alternatives with a tilted single fingertip (:mod:`.tilted_push`).
+
+    For two objects too close for the upright pusher: either object of the pair (``?y``
+    first) is pushed lengthwise, along its long axis either way, until the footprints
+    (or the keep-out regions of :func:`push_apart`) are ``PUSH_APART_GAP_M`` apart.
+    Each push must pass :func:`object_push_outcome` and have a tilted pusher that
+    passes :func:`desk_tamp.primitives.tilted_push.check_tilted_push`; its result
+    scene, re-grounded, must no longer have the pair interfering. Ranked by push
+    length (+ ``CROWDING_COST_M`` when the object ends near a third one); up to
+    ``MAX_PUSH_DIRECTIONS`` pushes, ``MAX_TILTED_WRISTS`` pushers each.
+    """
+    x = object_named(scene, step.args[0])
+    y = object_named(scene, step.args[1])
+    pair = ("interferes", pddl_name(x.id), pddl_name(y.id))
+    ranked: list[tuple[float, int, SceneObject, float, float]] = []
+    for order, (pushed, other) in enumerate(((y, x), (x, y))):
+        if pushed.support == HOLDER:
+            continue
+        k_other, k_pushed = _keep_out(grounding, other, pushed), _keep_out(grounding, pushed, other)
+        for direction in (pushed.pose.yaw_rad, pushed.pose.yaw_rad + math.pi):
+            distance = _separating_distance(k_other, k_pushed, _unit(direction))
+            if distance is None:
+                continue
+            crowding = object_push_outcome(scene, pushed, direction_rad=direction,
+                                           distance_m=distance, support=pushed.support,
+                                           neighbour=other.id)
+            if crowding is None:
+                continue
+            cost = distance + (CROWDING_COST_M if crowding else 0.0)
+            ranked.append((cost, order, pushed, direction, distance))
+    ranked.sort(key=lambda item: item[:2])
+    offered = 0
+    for _, _, pushed, direction, distance in ranked:
+        if offered >= MAX_PUSH_DIRECTIONS:
+            return
+        xy = pushed.pose.xy + distance * _unit(direction)
+        result = moved_object(scene, pushed.id,
+                              pose=Pose2D(float(xy[0]), float(xy[1]), pushed.pose.yaw_rad))
+        if pair in ground(result).init:
+            continue
+        start_xy = pushed.pose.xy - 0.05 * _unit(direction)
+        natural = natural_closing_yaw_rad(*start_xy)
+        yaws = sorted((wrap_angle(direction - math.pi / 2), wrap_angle(direction + math.pi / 2)),
+                      key=lambda yaw: abs(wrap_angle(yaw - natural)))
+        pushers = plan_tilted_pushes(scene, pushed, direction_rad=direction,
+                                     distance_m=distance, yaws_rad=yaws)
+        if not pushers:
+            continue
+        offered += 1
+        other = x if pushed is y else y
+        for pusher in pushers[:MAX_TILTED_WRISTS]:
+            variant = (f"tilted fingertip ({pusher.finger}, "
+                       f"{math.degrees(pusher.tilt_rad):.0f}°) pushes {pushed.id} "
+                       f"{distance:.3f} m lengthwise toward {math.degrees(direction):+.0f}°, "
+                       f"clear of {other.id}")
+            yield Sketch(action=step, variant=variant,
+                         steps=tilted_push_steps(scene, pushed, pusher, distance_m=distance),
+                         result_scene=result, carried=None)
+
+
+def tilted_push_steps(scene: Scene, obj: SceneObject, pusher: TiltedPusher, *,
+                      distance_m: float) -> tuple[Grip | MoveTo | MoveLinear, ...]:
+    """Relax, go above the tilted pre-push pose, descend, push, lift: one tilted push.
+
+    The fingers are relaxed (straight, as in the collision model): the single low
+    fingertip does the pushing, the others stay clear of everything.
+    """
+    surfaces = (*scene.supports_chain(obj.id), *pusher.sheets)
+    sliding = AllowedContacts.of(*((FINGERS, s) for s in surfaces))
+    pushing = sliding | AllowedContacts.of((FINGERS, obj.id))
+    return (
+        Grip("relax", label="relax the fingers straight for a single-fingertip push"),
+        MoveTo(translated(pusher.T_start, (0.0, 0.0, TILTED_APPROACH_HEIGHT_M)),
+               label=f"above the tilted pre-push pose behind {obj.id}"),
+        MoveLinear(pusher.T_start, label="down to pushing height", allowed=sliding),
+        MoveLinear(pusher.T_end, label=f"push {obj.id} {distance_m:.3f} m with {pusher.finger}",
+                   allowed=pushing),
+        MoveLinear(translated(pusher.T_end, (0.0, 0.0, TILTED_RETREAT_HEIGHT_M)),
+                   label="lift clear", allowed=pushing),
+    )
 
 
 def _slide_distance(paper: SceneObject, ruler: SceneObject, u: NDArray[np.float64]) -> float | None:

@@ -288,3 +288,89 @@ def test_slide_off_paper_goes_the_other_way_when_an_object_is_in_the_way() -> No
         assert float((moved.pose.xy - ruler.pose.xy) @ (foot - ruler.pose.xy)) < 0.0
         swept_end = moved.footprint
         assert penetration_depth(swept_end, scene.get("eraser1").footprint) == 0.0
+
+
+# --- Tilted single-fingertip pushes for tight pairs -------------------------------------
+
+TIGHT = [("C213", "pen1", "pen2"), ("C323", "eraser1", "pen1"), ("C423", "lead_case1", "pen1")]
+
+
+def _tilted(name: str, x: str, y: str):
+    from desk_tamp.primitives.separating_push import tilted_push_apart
+
+    scene = builtin_scene(name)
+    step = PlanStep("push-apart", (x, y, "d1", "d0", "d1", "d0"))
+    return scene, list(tilted_push_apart(step, scene, ground(scene)))
+
+
+@pytest.mark.parametrize(("name", "x", "y"), TIGHT)
+def test_tight_pair_gets_tilted_pushes_only_after_upright_ones(name, x, y):
+    _, sketches = _builtin_apart(name, x, y)
+    assert sketches and all(s.variant.startswith("tilted fingertip") for s in sketches)
+    assert [s.variant for s in sketches] == [s.variant for s in _tilted(name, x, y)[1]]
+
+
+@pytest.mark.parametrize(("name", "x", "y"), TIGHT)
+def test_tilted_pusher_geometry(name, x, y):
+    from desk_tamp.primitives.tilted_push import (
+        TILTED_CLEARANCE_M,
+        check_tilted_push,
+        finger_tips_m,
+        object_prism,
+        robot_samples_m,
+        sweep_hits,
+    )
+    from desk_tamp.robot.gripper import FINGER_RADIUS_M
+
+    scene, sketches = _tilted(name, x, y)
+    assert sketches
+    for sketch in sketches:
+        relax, above, down, push, lift = sketch.steps
+        assert isinstance(relax, Grip) and relax.command == "relax"
+        moved = next(o for o in sketch.result_scene.objects
+                     if not np.allclose(o.pose.xy, scene.get(o.id).pose.xy))
+        other = scene.get(y) if moved.id.lower() == x.lower() else scene.get(x)
+        obj = scene.get(moved.id)
+        tips = finger_tips_m(down.T_base_tcp)
+        pusher = min(tips, key=lambda f: tips[f][2])
+        tip_z = tips[pusher][2] - obj.z_m
+        # The pushing fingertip's centre is at half the object's height or a little
+        # above, its lowest rim above the surface.
+        assert 0.45 * obj.size.height_m <= tip_z <= 0.75 * obj.size.height_m
+        tilt = math.acos(-float(down.T_base_tcp[2, 2]))
+        assert tip_z - FINGER_RADIUS_M * math.sin(tilt) > 0.0
+        # The raised fingers are well above the neighbour's top, by more than the margin.
+        raised = sorted(p[2] for p in tips.values())[2:]
+        lowest_rim = min(raised) - FINGER_RADIUS_M * math.sin(tilt)
+        assert lowest_rim > other.top_z_m + TILTED_CLEARANCE_M
+        # Nothing of the grown robot meets the neighbour on the way down, pushing or up.
+        vector = push.T_base_tcp[:3, 3] - down.T_base_tcp[:3, 3]
+        assert abs(vector[2]) < 1e-12
+        prism = object_prism(other)
+        for points in robot_samples_m(down.T_base_tcp, grow_m=TILTED_CLEARANCE_M).values():
+            assert not sweep_hits(points, above.T_base_tcp[:3, 3] - down.T_base_tcp[:3, 3],
+                                  prism)
+            assert not sweep_hits(points, vector, prism)
+        for points in robot_samples_m(push.T_base_tcp, grow_m=TILTED_CLEARANCE_M).values():
+            assert not sweep_hits(points, lift.T_base_tcp[:3, 3] - push.T_base_tcp[:3, 3],
+                                  prism)
+        assert check_tilted_push(scene, obj, T_start=down.T_base_tcp, push_m=vector) is not None
+        # The push is along the object's long axis and leaves the pair >= 0.05 m apart.
+        shift = moved.pose.xy - obj.pose.xy
+        along = np.array([math.cos(obj.pose.yaw_rad), math.sin(obj.pose.yaw_rad)])
+        assert abs(float(along[0] * shift[1] - along[1] * shift[0])) < 1e-9
+        assert polygon_distance(moved.footprint, other.footprint) >= 0.05
+        assert contains_polygon(scene.table.outline_m, moved.footprint, tol_m=-SUPPORT_MARGIN_M)
+        pair = ("interferes", x.lower(), y.lower())
+        assert pair not in ground(sketch.result_scene).init
+
+
+def test_sweep_hits_a_prism_only_when_the_swept_points_enter_it():
+    from desk_tamp.primitives.tilted_push import Prism, sweep_hits
+
+    box = Prism("b", np.array([[0.0, 0.0], [0.1, 0.0], [0.1, 0.1], [0.0, 0.1]]), 0.0, 0.01)
+    point = np.array([[-0.05, 0.05, 0.005]])
+    assert sweep_hits(point, np.array([0.1, 0.0, 0.0]), box)
+    assert not sweep_hits(point, np.array([0.04, 0.0, 0.0]), box)
+    assert not sweep_hits(point + np.array([0.0, 0.0, 0.01]), np.array([0.2, 0.0, 0.0]), box)
+    assert sweep_hits(np.array([[0.05, 0.05, -0.02]]), np.array([0.0, 0.0, 0.05]), box)

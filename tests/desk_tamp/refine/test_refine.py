@@ -13,9 +13,10 @@ from desk_tamp.refine.tamp import TampStatus, plan_and_refine
 from desk_tamp.robot import JointLimits
 from desk_tamp.scene.builtin import BUILTIN_NAMES, builtin_scene
 
-# Two items lie 6-15 mm apart: the gripper's fingers (16 mm thick, 30 mm apart) cannot get
-# between them to push them apart, so the separating push has no collision-free sketch.
-TIGHT_PAIRS = {"C213", "C323", "C343", "C413", "C423", "C443", "C513"}
+# Scenes whose separating push has no collision-free sketch. C213, C323, C343, C413, C423,
+# C443 and C513 (two items 6-15 mm apart, too close for the upright pusher) now refine with
+# the tilted single-fingertip push, so none is expected to fail: every built-in must solve.
+TIGHT_PAIRS: set[str] = set()
 
 
 @pytest.fixture(scope="module")
