@@ -20,6 +20,10 @@ own consistency, not the robot's. ``robot_margin_m`` inflates each robot cylinde
 nominal bodies, because adjacent-but-one links come within 0.4 mm of each other
 (shoulder/forearm) in legal configurations.
 
+:meth:`CollisionWorld.joint_clearances` adds, per clearance, bounds on how far the
+points involved lie from each joint axis: what conservative advancement
+(:mod:`desk_tamp.motion.clearance`) needs to certify whole joint-space segments.
+
 Queries cull pairs by axis-aligned bounds in numpy, then call ``fcl.collide`` /
 ``fcl.distance`` on the remaining pairs. The robot's FCL objects are scratch state of one
 world instance: a world is not safe to query from several threads at once.
@@ -59,6 +63,10 @@ LinkPair = tuple[str, str]
 ALWAYS_ALLOWED = AllowedContacts.of(("base_link", TABLE))
 """Contacts no query counts: the base is mounted at the table's plane."""
 _MAX_CACHED_MASKS = 64
+DISTANCE_ERROR_ALLOWANCE_M = 2e-3
+"""What to subtract from a :meth:`CollisionWorld.min_distance` / :meth:`~CollisionWorld.
+joint_clearances` distance before trusting it as a lower bound (m): FCL's GJK over-estimates
+cylinder-side separations by up to ~0.7 mm seen (see :class:`DistanceReport`)."""
 
 
 class CollisionQueryError(DeskTampError):
@@ -229,9 +237,38 @@ class CollisionWorld:
         pairs = self_check_pairs(self._cylinders)
         self._self_i = np.array([i for i, _ in pairs], dtype=np.intp)
         self._self_j = np.array([j for _, j in pairs], dtype=np.intp)
+        # Rows of joint_clearances: the environment (every joint), then each self pair
+        # (joint k, 0-based, turns chain frame k + 1 and all after it), whose downstream
+        # cylinder is the one that moves in the other's frame.
+        f_i, f_j = self._frame_index[self._self_i], self._frame_index[self._self_j]
+        joints = np.arange(6)[None]
+        self._self_between = (joints >= np.minimum(f_i, f_j)[:, None]) & (
+            joints < np.maximum(f_i, f_j)[:, None]
+        )
+        self._self_moving = np.where(f_j >= f_i, self._self_j, self._self_i)
+        # A bounding sphere per cylinder (inflated: covers the environment checks too).
+        self._sphere_m = np.hypot(*self._env_dims)
+        self._centre_offset_m = np.linalg.norm(self._T_frame_cylinder[:, :3, 3], axis=1)
+        self._reach_max_m = self._constant_reach_m()
         self._masks: dict[AllowedContacts, NDArray[np.bool_]] = {}
         self._collision_request = fcl.CollisionRequest()
         self._distance_request = fcl.DistanceRequest(enable_signed_distance=True)
+
+    def _constant_reach_m(self) -> NDArray[np.float64]:
+        """(n_cylinders, 6): bound (m), any configuration, on each cylinder's distance from
+        each joint axis that moves it (0 elsewhere).
+
+        Joint k's axis passes through chain frame k + 1's origin; frame f's origin is at
+        most the fixed DH translations k .. f - 2 (tool0 included) from it; the cylinder
+        lies within its bounding sphere around its centre's offset in frame f.
+        """
+        step_m = np.linalg.norm(self._chain.F_fixed[:, :3, 3], axis=1)
+        reach = np.zeros((len(self._cylinders), 6))
+        for i, f in enumerate(self._frame_index):
+            local = self._centre_offset_m[i] + self._sphere_m[i]
+            for k in range(min(int(f), 6)):
+                reach[i, k] = float(np.sum(step_m[k : f - 1])) + local
+        return reach
 
     @classmethod
     def from_scene(cls, scene: Scene, *, robot_margin_m: float = 0.0) -> CollisionWorld:
@@ -380,20 +417,8 @@ class CollisionWorld:
         every pair with overlapping boxes is evaluated, so a penetration is the deepest one.
         """
         T = self._pose_robot(q_rad)
-        lo, hi = _cylinder_aabbs(T, *self._env_dims)
-        gaps = _gap(lo[:, None], hi[:, None], self._env_lo[None], self._env_hi[None])
-        gaps[self._allowed_mask(allowed)] = math.inf
-        env_best, env_pair = math.inf, None
-        for flat in np.argsort(gaps, axis=None):
-            i, k = divmod(int(flat), len(self._env_ids))
-            if _bounded_out(float(gaps[i, k]), env_best):  # allowed pairs have gap inf
-                break
-            pair = (self._link_of[i], self._env_ids[k])
-            d = self._distance(self._robot_env_objects[i], self._env_objects[k], pair)
-            if d < env_best:
-                env_best, env_pair = d, pair
-        if self._margin_m > 0.0:
-            lo, hi = _cylinder_aabbs(T, *self._nominal_dims)
+        env_best, env_pair = self._environment_min_distance(T, allowed)
+        lo, hi = _cylinder_aabbs(T, *self._nominal_dims)
         si, sj = self._self_i, self._self_j
         self_gaps = _gap(lo[si], hi[si], lo[sj], hi[sj])
         self_best, self_pair = math.inf, None
@@ -406,6 +431,73 @@ class CollisionWorld:
             if d < self_best:
                 self_best, self_pair = d, pair
         return DistanceReport(env_best, env_pair, self_best, self_pair)
+
+    def _environment_min_distance(
+        self, T: NDArray[np.float64], allowed: AllowedContacts
+    ) -> tuple[float, LinkPair | None]:
+        """Smallest robot-environment distance (m) and its pair, robot posed at ``T``."""
+        lo, hi = _cylinder_aabbs(T, *self._env_dims)
+        gaps = _gap(lo[:, None], hi[:, None], self._env_lo[None], self._env_hi[None])
+        gaps[self._allowed_mask(allowed)] = math.inf
+        env_best, env_pair = math.inf, None
+        for flat in np.argsort(gaps, axis=None):
+            i, k = divmod(int(flat), len(self._env_ids))
+            if _bounded_out(float(gaps[i, k]), env_best):  # allowed pairs have gap inf
+                break
+            pair = (self._link_of[i], self._env_ids[k])
+            d = self._distance(self._robot_env_objects[i], self._env_objects[k], pair)
+            if d < env_best:
+                env_best, env_pair = d, pair
+        return env_best, env_pair
+
+    def joint_clearances(
+        self,
+        q_rad: ArrayLike,
+        *,
+        allowed: AllowedContacts = NO_CONTACTS,
+        exact_below_m: float = 0.05,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Clearances (m) at ``q_rad`` (rad), each with how fast joint motion can eat it.
+
+        Returns ``(distance_m, reach_m, reach_max_m)``: k signed distances and, per
+        distance and joint, (k, 6) bounds (m) on how far the points that move relative to
+        each other in that distance lie from the joint's axis, now (``reach_m``) and in
+        any configuration (``reach_max_m``); 0 where the joint does not move them. Row 0
+        is the environment clearance (as :meth:`min_distance`, ``allowed`` pairs skipped),
+        with every cylinder moving. The other rows are the checked self pairs: a lower
+        bound on the pair's distance (FCL's when their bounding boxes are less than
+        ``exact_below_m`` apart, else the box gap), where only the downstream cylinder
+        moves, by the joints between the two links (seen from the upstream link).
+
+        FCL's distances carry the error of :class:`DistanceReport`
+        (:data:`DISTANCE_ERROR_ALLOWANCE_M`); box gaps do not. Reaches use each cylinder's
+        bounding sphere (inflated by the robot margin).
+        """
+        frames = self._chain.frames(q_rad)
+        T = self._pose_robot(q_rad)
+        env, _ = self._environment_min_distance(T, allowed)
+        lo, hi = _cylinder_aabbs(T, *self._nominal_dims)
+        si, sj = self._self_i, self._self_j
+        distance = np.empty(len(si) + 1)
+        distance[0] = env
+        distance[1:] = _gap(lo[si], hi[si], lo[sj], hi[sj])
+        for n in np.nonzero(distance[1:] < float(exact_below_m))[0]:
+            i, j = int(si[n]), int(sj[n])
+            pair = (self._link_of[i], self._link_of[j])
+            distance[n + 1] = self._distance(self._self_objects[i], self._self_objects[j], pair)
+        # Distance of each cylinder centre from each joint axis (frame k + 1's z through
+        # its origin), plus the bounding sphere; 0 for joints upstream of nothing.
+        v = T[:, None, :3, 3] - frames[None, 1:7, :3, 3]
+        z = frames[None, 1:7, :3, 2]
+        along = np.sum(v * z, axis=-1, keepdims=True)
+        off_axis = np.linalg.norm(v - along * z, axis=-1) + self._sphere_m[:, None]
+        now = np.where(self._reach_max_m > 0.0, np.minimum(off_axis, self._reach_max_m), 0.0)
+        moving = self._self_moving
+        reach = np.concatenate([now.max(axis=0)[None], now[moving] * self._self_between])
+        reach_max = np.concatenate(
+            [self._reach_max_m.max(axis=0)[None], self._reach_max_m[moving] * self._self_between]
+        )
+        return distance, reach, reach_max
 
     def environment_distances(
         self, q_rad: ArrayLike, *, environment_ids: Sequence[str] | None = None

@@ -7,6 +7,9 @@ only when a planner or the timing runs, so importing this package is cheap.
 
 * :func:`plan_free_motion` — straight line if valid, else RRTConnect + simplification,
   re-verified at fine resolution (:mod:`desk_tamp.motion.free_motion`).
+* :class:`CertifiedChecker` — conservative advancement: certifies straight joint-space
+  segments from clearance queries, for :func:`plan_free_motion`'s ``checker``
+  (:mod:`desk_tamp.motion.clearance`).
 * :func:`plan_cartesian` — straight TCP line by IK with branch-flip and collision checks
   (:mod:`desk_tamp.motion.cartesian`).
 * :func:`time_parameterize` — TOPP-RA under scaled joint limits, verified on dense
@@ -21,6 +24,7 @@ from desk_tamp.motion.cartesian import (
     interpolate_poses,
     plan_cartesian,
 )
+from desk_tamp.motion.clearance import CertifiedChecker, ClearanceFn, certified_length_rad
 from desk_tamp.motion.free_motion import FreeMotionResult, FreeMotionStatus, plan_free_motion
 from desk_tamp.motion.timing import (
     TimedSegment,
@@ -46,6 +50,8 @@ from desk_tamp.motion.validity import (
 __all__ = [
     "CartesianResult",
     "CartesianStatus",
+    "CertifiedChecker",
+    "ClearanceFn",
     "FreeMotionResult",
     "FreeMotionStatus",
     "GripperEvent",
@@ -57,6 +63,7 @@ __all__ = [
     "TrajectoryFileError",
     "TrajectorySegment",
     "ValidityFn",
+    "certified_length_rad",
     "densify_path",
     "first_invalid_state",
     "interpolate_poses",

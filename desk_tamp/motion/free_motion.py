@@ -6,14 +6,18 @@ the FCL collision world plugs in without this module knowing about it.
 
 1. The start and goal are checked (limits and validity).
 2. Fast path: if the straight joint-space segment is valid at ``resolution_rad``, it is
-   returned as a two-waypoint path and OMPL is not run.
+   returned as a two-waypoint path and OMPL is not run. With a ``checker``
+   (:class:`~desk_tamp.motion.clearance.CertifiedChecker`) the segment is certified by
+   conservative advancement instead of checked at every ``resolution_rad`` step: a few
+   clearance queries where the arm is clear, dense ``is_valid`` steps only where not.
 3. Otherwise OMPL's RRTConnect searches, with the space information's state-validity
    checking resolution set so motions are checked every <= ``resolution_rad`` (Euclidean,
    rad) and RRTConnect's range is ``rrt_range_rad``; the path is then shortened by
    OMPL's ``PathSimplifier`` (vertex reduction), step by step within the time limit.
-4. The returned path is re-verified at ``resolution_rad`` with the same callable,
-   independently of OMPL's own checks; if the simplified path fails, the unsimplified one
-   is tried, and SOLVED is only reported for a path that passes.
+4. The returned path is re-verified at ``resolution_rad`` with the same callable (or
+   the ``checker``), independently of OMPL's own (always dense) checks; if the
+   simplified path fails, the unsimplified one is tried, and SOLVED is only reported for
+   a path that passes.
 
 ompl 2.x notes: states come from ``space.allocState()`` / ``si.allocState()`` and are
 indexed ``state[i]`` or sliced with explicit bounds (``state[0:6]``; open slices such as
@@ -40,12 +44,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from desk_tamp.errors import InputError
+from desk_tamp.motion.clearance import CertifiedChecker
 from desk_tamp.motion.validity import (
     ValidityFn,
     check_resolution,
     first_invalid_state,
     frozen,
-    path_is_valid,
 )
 from desk_tamp.robot.ur5e import N_JOINTS, JointLimits, as_joint_vector
 
@@ -146,6 +150,7 @@ def plan_free_motion(
     seed: int | None = None,
     resolution_rad: float = 0.01,
     rrt_range_rad: float = DEFAULT_RRT_RANGE_RAD,
+    checker: CertifiedChecker | None = None,
 ) -> FreeMotionResult:
     """Plan a valid joint-space path from ``q_start`` to ``q_goal`` (both (6,), rad).
 
@@ -156,7 +161,10 @@ def plan_free_motion(
     one fine pass over the path). ``seed`` (0..2**32-2) makes OMPL's sampling repeatable;
     ``resolution_rad`` is the largest joint-space step (Euclidean, rad) between checked
     states, both in OMPL and in the final re-verification; ``rrt_range_rad`` is
-    RRTConnect's extension step (rad). See the module docstring.
+    RRTConnect's extension step (rad). ``checker`` (its ``is_valid`` the same criterion
+    as ``is_valid``) replaces the dense checks of the straight line and of the
+    re-verification by conservative advancement, at least as strict at ``resolution_rad``
+    and much cheaper in free space; OMPL's own checks stay dense. See the module docstring.
     """
     t0 = time.perf_counter()
     qs = as_joint_vector(q_start, field="q_start")
@@ -184,8 +192,13 @@ def plan_free_motion(
         if why is not None:
             return result(status, f"{name} {why}")
 
+    def first_invalid(path: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        if checker is not None:
+            return checker.first_invalid_state(path, resolution_rad=resolution)
+        return first_invalid_state(path, is_valid=is_valid, resolution_rad=resolution)
+
     straight = np.stack([qs, qg])
-    if path_is_valid(straight, is_valid=is_valid, resolution_rad=resolution):
+    if first_invalid(straight) is None:
         length = float(np.linalg.norm(qg - qs))
         return result(
             FreeMotionStatus.SOLVED,
@@ -207,7 +220,7 @@ def plan_free_motion(
     for candidate, what in ((simplified, "simplified"), (raw, "unsimplified")):
         if candidate is None:
             continue
-        bad = first_invalid_state(candidate, is_valid=is_valid, resolution_rad=resolution)
+        bad = first_invalid(candidate)
         if bad is None:
             return result(
                 FreeMotionStatus.SOLVED,

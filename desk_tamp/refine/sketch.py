@@ -16,8 +16,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.allowed import NO_CONTACTS, AllowedContacts
-from desk_tamp.collision.world import CollisionWorld
+from desk_tamp.collision.world import DISTANCE_ERROR_ALLOWANCE_M, CollisionWorld
 from desk_tamp.motion.cartesian import plan_cartesian
+from desk_tamp.motion.clearance import CertifiedChecker
 from desk_tamp.motion.free_motion import plan_free_motion
 from desk_tamp.motion.timing import time_parameterize
 from desk_tamp.motion.trajectory import Trajectory
@@ -64,6 +65,15 @@ def _validity(world: CollisionWorld, allowed: AllowedContacts):
         return not world.in_collision(q, allowed=allowed, stop_at_first=True).collides
 
     return is_valid
+
+
+def _checker(world: CollisionWorld, allowed: AllowedContacts) -> CertifiedChecker:
+    """Conservative-advancement path checks against ``world`` (same criterion as _validity)."""
+    def clearance(q: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
+        return world.joint_clearances(q, allowed=allowed)
+
+    return CertifiedChecker(is_valid=_validity(world, allowed), clearance=clearance,
+                            error_m=DISTANCE_ERROR_ALLOWANCE_M)
 
 
 def _ik_candidates(T_base_tcp: NDArray[np.float64], q_rad: NDArray[np.float64],
@@ -173,9 +183,10 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
         allowed = step.allowed | state.previous_allowed
         if isinstance(step, MoveTo):
             assert q_goal is not None
-            motion = plan_free_motion(state.q, q_goal, is_valid=_validity(state.world, allowed),
+            checker = _checker(state.world, allowed)
+            motion = plan_free_motion(state.q, q_goal, is_valid=checker.is_valid,
                                       limits=limits, time_limit_s=FREE_MOTION_TIME_LIMIT_S,
-                                      seed=seed)
+                                      seed=seed, checker=checker)
             state.ompl_s.append(motion.planning_time_s)
             if not motion.solved:
                 return f"{where}: free motion {motion.status.value}: {motion.detail}"
