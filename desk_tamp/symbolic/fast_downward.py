@@ -7,6 +7,9 @@ limit.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -72,19 +75,26 @@ class FastDownwardPlanner:
             (work / "problem.pddl").write_text(problem_pddl)
             cmd = [sys.executable, str(driver), "--plan-file", "plan", "--alias", self.alias,
                    "domain.pddl", "problem.pddl"]
+            # The driver starts the search binary as its own child: run it in a new
+            # session so a timeout can kill the whole group, not just the driver.
+            proc = subprocess.Popen(cmd, cwd=work, stdout=subprocess.PIPE,
+                                    stderr=subprocess.PIPE, text=True, start_new_session=True)
             try:
-                proc = subprocess.run(cmd, cwd=work, capture_output=True, text=True,
-                                      timeout=time_limit_s, check=False)
+                stdout, stderr = proc.communicate(timeout=time_limit_s)
             except subprocess.TimeoutExpired:
+                _kill_group(proc)
                 return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,
                                   time_s=time.perf_counter() - start,
                                   reason=f"no plan within the {time_limit_s:g} s limit")
+            except BaseException:
+                _kill_group(proc)
+                raise
             elapsed = time.perf_counter() - start
             if proc.returncode in _SOLVED:
                 lines = (work / "plan").read_text().splitlines()
                 steps = tuple(PlanStep.parse(line) for line in lines if line.startswith("("))
                 return PlanResult(status=PlanStatus.SOLVED, plan=steps, planner=self.name,
-                                  time_s=elapsed, expanded=_expanded(proc.stdout))
+                                  time_s=elapsed, expanded=_expanded(stdout))
             if proc.returncode in _UNSOLVABLE:
                 return PlanResult(status=PlanStatus.UNSOLVABLE, plan=(), planner=self.name,
                                   time_s=elapsed, reason="Fast Downward proved the task "
@@ -92,9 +102,16 @@ class FastDownwardPlanner:
             if proc.returncode in _OUT_OF_TIME:
                 return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,
                                   time_s=elapsed, reason="Fast Downward ran out of time")
-            tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
+            tail = (stderr or stdout).strip().splitlines()[-1:] or ["no output"]
             raise PlannerUnavailableError(
                 f"Fast Downward failed with exit {proc.returncode}: {tail[0]}")
+
+
+def _kill_group(proc: subprocess.Popen) -> None:
+    """Kill the driver and every process it started, then reap the driver."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.communicate()
 
 
 def _expanded(log: str) -> int | None:

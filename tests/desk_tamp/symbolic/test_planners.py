@@ -123,3 +123,18 @@ def test_emit_pddl_writes_a_domain_and_problem_pyperplan_reads(tmp_path, capsys)
     parsed = _parse(domain, problem)
     assert "ruler1" in parsed.objects
     assert "push-grasp-book-edge" in capsys.readouterr().out
+
+
+@pytest.mark.fd
+@needs_fd
+def test_fast_downward_timeout_leaves_no_search_process_behind():
+    import subprocess
+
+    def searches() -> int:
+        out = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
+        return sum("bin/downward" in line and "--search" in line for line in out.splitlines())
+
+    before = searches()
+    result = plan_scene(random_desk(80, seed=2), planner="fd", time_limit_s=1.0)
+    assert result.result.status is PlanStatus.TIMEOUT
+    assert searches() <= before
