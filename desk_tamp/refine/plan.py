@@ -72,7 +72,8 @@ class RefinementFailure:
 
     def summary(self) -> str:
         """A one-line description."""
-        why = self.reasons[0] if self.reasons else "no alternative to try"
+        why = self.reasons[0] if self.reasons else ("the primitive offered no alternative that "
+                                                      "passes its own geometric checks")
         return (f"action {self.index + 1} ({self.step}) failed on {', '.join(self.objects)}: "
                 f"{why}" + (f" (+{len(self.reasons) - 1} more alternatives)"
                             if len(self.reasons) > 1 else ""))

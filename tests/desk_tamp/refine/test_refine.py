@@ -13,11 +13,6 @@ from desk_tamp.refine.tamp import TampStatus, plan_and_refine
 from desk_tamp.robot import JointLimits
 from desk_tamp.scene.builtin import BUILTIN_NAMES, builtin_scene
 
-# Scenes whose separating push has no collision-free sketch. C213, C323, C343, C413, C423,
-# C443 and C513 (two items 6-15 mm apart, too close for the upright pusher) now refine with
-# the tilted single-fingertip push, so none is expected to fail: every built-in must solve.
-TIGHT_PAIRS: set[str] = set()
-
 
 @pytest.fixture(scope="module")
 def refined():
@@ -33,19 +28,14 @@ def refined():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", BUILTIN_NAMES)
-def test_builtin_scene_refines_or_fails_for_the_expected_reason(name, refined):
+def test_every_builtin_scene_refines(name, refined):
     result = refined(name)
-    if name in TIGHT_PAIRS:
-        assert result.status is TampStatus.REFINEMENT_FAILED
-        assert result.failures and all(f.step.action == "push-apart" for f in result.failures)
-        assert "push-apart" in result.reason
-        return
     assert result.status is TampStatus.SOLVED, result.reason
     assert result.actions and result.trajectory().duration_s > 0
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["C331", "C411", "C511"])
+@pytest.mark.parametrize("name", BUILTIN_NAMES)
 def test_trajectories_respect_joint_limits_when_sampled_densely(name, refined):
     limits = JointLimits.ur5e_default()
     for segment in refined(name).trajectory().segments:
@@ -93,3 +83,31 @@ def test_speed_fraction_slows_the_motion():
     # Velocity scales by f and acceleration by f², so every motion takes 1/f as long; the
     # gripper dwells do not scale.
     assert slow.trajectory().duration_s > 1.5 * fast.trajectory().duration_s
+
+
+@pytest.mark.slow
+def test_an_unrefinable_desk_reports_which_action_failed_and_why():
+    from desk_tamp.scene import scene_from_dict
+
+    wall = {"length_m": 0.30, "width_m": 0.05, "height_m": 0.30}
+    data = {
+        "format": "desk-tamp-scene", "version": 1, "name": "walled-in pen",
+        "table": {"top_z_m": 0.0,
+                  "outline_m": [[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]]},
+        "pen_holder": {"x_m": 0.3, "y_m": 0.36, "radius_m": 0.045, "height_m": 0.1},
+        "objects": [
+            {"id": "pen1", "kind": "pen", "pose": {"x_m": 0.5, "y_m": 0.0, "yaw_rad": 0.0},
+             "size": {"length_m": 0.14, "width_m": 0.01, "height_m": 0.01}},
+            # Two 30 cm tall "books" 2.5 cm either side: no finger fits, nothing can push.
+            {"id": "book1", "kind": "book", "size": wall,
+             "pose": {"x_m": 0.5, "y_m": 0.045, "yaw_rad": 0.0}},
+            {"id": "book2", "kind": "book", "size": wall,
+             "pose": {"x_m": 0.5, "y_m": -0.045, "yaw_rad": 0.0}},
+        ],
+        "goal": [["in-holder", "pen1"]],
+    }
+    result = plan_and_refine(scene_from_dict(data))
+    assert result.status is TampStatus.REFINEMENT_FAILED
+    assert result.failures and all("pen1" in f.objects for f in result.failures)
+    assert len(result.symbolic) == len(result.failures) + 1  # replanned after each failure
+    assert "push-apart" in result.reason and "no other plan" in result.reason
