@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any, NoReturn
@@ -276,6 +277,10 @@ def main(argv: list[str] | None = None) -> int:
     except DeskTampError as err:
         print(f"desk-tamp: {err}", file=sys.stderr)
         return EXIT_NO_PLAN
+    except BrokenPipeError:
+        # The reader went away (e.g. `| head`): stop quietly, as Unix tools do.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
 
 
 if __name__ == "__main__":
