@@ -120,11 +120,13 @@ def resolve_scene(name: str | None):
                               "see 'desk-tamp scenes'")
 
 
-def _display_args(args: tuple[str, ...]) -> list[str]:
+def _display_args(step: Any) -> list[str]:
     """The objects of a step, without the domain's counters and the `table` filler slots."""
-    import re
-
-    return [a for a in args if not re.fullmatch(r"l\d+|d\d+|many", a)]
+    args = list(step.key[1:])
+    if step.action == "push-grasp-table-edge":
+        # Its wait slots: `table` fills the unused ones.
+        args = [args[0], *(a for a in args[1:] if a != "table")]
+    return args
 
 
 def _plan_record(scene: Any, scene_plan: Any) -> dict[str, Any]:
@@ -139,7 +141,7 @@ def _plan_record(scene: Any, scene_plan: Any) -> dict[str, Any]:
         "grounding_time_s": scene_plan.grounding_time_s,
         "plan_length": len(result.plan),
         "plan": [{"action": s.action, "args": list(s.args),
-                  "objects": _display_args(s.args)} for s in result.plan],
+                  "objects": _display_args(s)} for s in result.plan],
         "valid": scene_plan.replay.goal_reached if scene_plan.replay else None,
         "notes": list(scene_plan.grounding.notes),
     }
@@ -199,7 +201,7 @@ def _print_plan(scene: Any, scene_plan: Any) -> None:
             f"(+ grounding {1000 * scene_plan.grounding_time_s:.1f} ms)")
     print(head + (f", {len(result.plan)} actions" if result.solved else ""))
     for i, step in enumerate(result.plan, start=1):
-        print(f"{i:3d}. {step.action:<22} {' '.join(_display_args(step.args))}")
+        print(f"{i:3d}. {step.action:<22} {' '.join(_display_args(step))}")
     for note in scene_plan.grounding.notes:
         print(f"note: {note}")
     if not result.solved:
@@ -214,7 +216,7 @@ def _refinement_record(tamp: Any) -> dict[str, Any]:
         "reason": tamp.reason,
         "time_s": tamp.time_s,
         "motion_duration_s": tamp.trajectory().duration_s,
-        "actions": [{"action": a.step.action, "objects": _display_args(a.step.args),
+        "actions": [{"action": a.step.action, "objects": _display_args(a.step),
                      "variant": a.variant, "segments": a.segments,
                      "duration_s": a.trajectory.duration_s, "planning_time_s": a.timing.total_s,
                      "alternatives_tried": a.sketches_tried} for a in tamp.actions],
@@ -227,7 +229,7 @@ def _print_refinement(tamp: Any) -> None:
     print(f"refinement: {tamp.status.value} in {tamp.time_s:.2f} s, motion "
           f"{tamp.trajectory().duration_s:.1f} s, {len(tamp.symbolic) - 1} replans")
     for i, a in enumerate(tamp.actions, start=1):
-        print(f"{i:3d}. {a.step.action:<22} {' '.join(_display_args(a.step.args)):<18} "
+        print(f"{i:3d}. {a.step.action:<22} {' '.join(_display_args(a.step)):<18} "
               f"{a.segments:2d} segments {a.trajectory.duration_s:6.2f} s motion "
               f"{1000 * a.timing.total_s:7.0f} ms planning  [{a.variant}]")
     for failure in tamp.failures:
