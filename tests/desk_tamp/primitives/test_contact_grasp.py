@@ -22,7 +22,8 @@ from desk_tamp.scene.model import HOLDER, TABLE, Category, Scene, SceneObject
 from desk_tamp.symbolic.grounding import ground
 from desk_tamp.symbolic.planner import PlanStep
 
-Q_HOME_RAD = np.array([0.0, -1.571, 1.571, -1.571, -1.571, 0.0])
+from .builders import Q_HOME_RAD
+
 TOL_M = 1e-9
 
 

@@ -18,37 +18,13 @@ from desk_tamp.primitives.paper_grasp import (
     set_paper_aside,
 )
 from desk_tamp.primitives.registry import primitive_for
-from desk_tamp.robot import IkStatus, ik_closest_tcp
-from desk_tamp.scene import Scene, scene_from_dict
+from desk_tamp.scene import Scene
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.symbolic.grounding import ground, is_neat
 from desk_tamp.symbolic.planner import PlanStep
 from desk_tamp.symbolic.solve import plan_scene
 
-Q_HOME = np.array([0.0, -1.571, 1.571, -1.571, -1.571, 0.0])
-
-
-def _obj(oid: str, kind: str, x: float, y: float, yaw: float,
-         size: tuple[float, float, float | None], **extra: object) -> dict:
-    dims = {"length_m": size[0], "width_m": size[1]}
-    if size[2] is not None:
-        dims["height_m"] = size[2]
-    data = {"id": oid, "kind": kind, "pose": {"x_m": x, "y_m": y, "yaw_rad": yaw}, "size": dims}
-    if kind == "paper":
-        data["gsm"] = 80
-    data.update(extra)
-    return data
-
-
-def _desk(*objects: dict) -> Scene:
-    return scene_from_dict({
-        "format": "desk-tamp-scene", "version": 1, "name": "paper-test",
-        "table": {"top_z_m": 0.0,
-                  "outline_m": [[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]]},
-        "pen_holder": {"x_m": 0.3, "y_m": 0.36, "radius_m": 0.045, "height_m": 0.1},
-        "objects": list(objects),
-    })
-
+from .builders import ik_feasible, make_desk, make_obj
 
 PAPER = (0.297, 0.21, None)
 
@@ -56,8 +32,8 @@ PAPER = (0.297, 0.21, None)
 @pytest.fixture
 def scene() -> Scene:
     """A sheet on the table beside a book (the stack's top)."""
-    return _desk(_obj("book1", "book", 0.48, 0.17, 0.35, (0.24, 0.17, 0.009)),
-                 _obj("paper1", "paper", 0.56, -0.2, -0.2, PAPER))
+    return make_desk(make_obj("book1", "book", 0.48, 0.17, 0.35, (0.24, 0.17, 0.009)),
+                 make_obj("paper1", "paper", 0.56, -0.2, -0.2, PAPER))
 
 
 PLACE = PlanStep("place-paper", ("paper1", "table", "book1", "many", "many"))
@@ -128,10 +104,10 @@ def test_place_centred_and_aligned_on_the_target(scene: Scene) -> None:
 @pytest.fixture
 def covered() -> Scene:
     """A sheet on a book that must go elsewhere, with more objects on the desk."""
-    return _desk(_obj("book1", "book", 0.40, -0.25, 0.2, (0.24, 0.17, 0.009)),
-                 _obj("paper1", "paper", 0.40, -0.25, 0.3, PAPER, on="book1"),
-                 _obj("book2", "book", 0.65, 0.28, -0.1, (0.26, 0.185, 0.012)),
-                 _obj("pen1", "pen", 0.3, 0.15, 0.4, (0.14, 0.01, 0.01)))
+    return make_desk(make_obj("book1", "book", 0.40, -0.25, 0.2, (0.24, 0.17, 0.009)),
+                 make_obj("paper1", "paper", 0.40, -0.25, 0.3, PAPER, on="book1"),
+                 make_obj("book2", "book", 0.65, 0.28, -0.1, (0.26, 0.185, 0.012)),
+                 make_obj("pen1", "pen", 0.3, 0.15, 0.4, (0.14, 0.01, 0.01)))
 
 
 ASIDE = PlanStep("set-paper-aside", ("paper1", "book1", "l1", "l0"))
@@ -171,13 +147,8 @@ def test_set_aside_lays_the_sheet_on_the_table_square_with_the_desk(covered: Sce
                 for s in sketches[:8]}) >= 2
 
 
-def _ik_feasible(sketch: Sketch) -> bool:
-    return all(ik_closest_tcp(s.T_base_tcp, Q_HOME).status is IkStatus.SOLVED
-               for s in sketch.steps if isinstance(s, MoveTo | MoveLinear))
-
-
 def test_set_aside_has_an_ik_feasible_sketch(covered: Scene) -> None:
-    assert any(_ik_feasible(s) for s in set_paper_aside(ASIDE, covered, ground(covered)))
+    assert any(ik_feasible(s) for s in set_paper_aside(ASIDE, covered, ground(covered)))
 
 
 @pytest.mark.parametrize("name", ["C351", "C352", "C353", "C441", "C513"])
@@ -186,7 +157,7 @@ def test_builtin_place_paper_has_an_ik_feasible_sketch(name: str) -> None:
     planned = plan_scene(scene)
     steps = [s for s in planned.result.plan if s.action == "place-paper"]
     assert steps, f"{name}: no place-paper in the plan"
-    assert any(_ik_feasible(s) for s in place_paper(steps[0], scene, planned.grounding))
+    assert any(ik_feasible(s) for s in place_paper(steps[0], scene, planned.grounding))
 
 
 @pytest.mark.slow

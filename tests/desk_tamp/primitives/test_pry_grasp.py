@@ -17,24 +17,13 @@ from desk_tamp.primitives.pry_grasp import (
     prying_angle_rad,
 )
 from desk_tamp.primitives.registry import primitive_for
-from desk_tamp.robot import IkStatus, ik_closest_tcp
-from desk_tamp.scene import Scene, scene_from_dict
+from desk_tamp.scene import Scene
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.symbolic.grounding import ground, is_neat
 from desk_tamp.symbolic.planner import PlanStep
 from desk_tamp.symbolic.solve import plan_scene
 
-Q_HOME = np.array([0.0, -1.571, 1.571, -1.571, -1.571, 0.0])
-
-
-def _desk(*objects: dict) -> Scene:
-    return scene_from_dict({
-        "format": "desk-tamp-scene", "version": 1, "name": "pry-test",
-        "table": {"top_z_m": 0.0,
-                  "outline_m": [[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]]},
-        "pen_holder": {"x_m": 0.3, "y_m": 0.36, "radius_m": 0.045, "height_m": 0.1},
-        "objects": list(objects),
-    })
+from .builders import ik_feasible, make_desk
 
 
 def _book(oid: str, x: float, y: float, yaw: float, size: tuple[float, float, float]) -> dict:
@@ -45,7 +34,7 @@ def _book(oid: str, x: float, y: float, yaw: float, size: tuple[float, float, fl
 @pytest.fixture
 def scene() -> Scene:
     """A 15 mm book (the mover) beside a larger book (the stack's base)."""
-    return _desk(_book("Book1", 0.45, -0.20, 0.2, (0.26, 0.185, 0.012)),
+    return make_desk(_book("Book1", 0.45, -0.20, 0.2, (0.26, 0.185, 0.012)),
                  _book("book2", 0.58, 0.16, -0.3, (0.24, 0.17, 0.015)))
 
 
@@ -172,11 +161,6 @@ def test_alternatives_nearest_edge_first_and_flipped_wrists(scene: Scene) -> Non
     assert d[0] < d[2] and d[2] == pytest.approx(d[3])
 
 
-def _ik_feasible(sketch: Sketch) -> bool:
-    return all(ik_closest_tcp(s.T_base_tcp, Q_HOME).status is IkStatus.SOLVED
-               for s in sketch.steps if isinstance(s, MoveTo | MoveLinear))
-
-
 @pytest.mark.parametrize("name", ["C221", "C222", "C223", "C341", "C342", "C343"])
 def test_builtin_pry_has_an_ik_feasible_sketch(name: str) -> None:
     scene = builtin_scene(name)
@@ -184,7 +168,7 @@ def test_builtin_pry_has_an_ik_feasible_sketch(name: str) -> None:
     steps = [s for s in planned.result.plan if s.action == "pry-and-stack"]
     assert steps, f"{name}: no pry-and-stack in the plan"
     sketches = list(pry_and_stack(steps[0], scene, planned.grounding))
-    assert any(_ik_feasible(s) for s in sketches)
+    assert any(ik_feasible(s) for s in sketches)
 
 
 @pytest.mark.slow

@@ -36,7 +36,8 @@ from desk_tamp.symbolic.grounding import ground
 from desk_tamp.symbolic.planner import PlanStep
 from desk_tamp.symbolic.solve import plan_scene
 
-Q_HOME = np.array([0.0, -1.571, 1.571, -1.571, -1.571, 0.0])
+from .builders import Q_HOME_RAD
+
 RULERS = {
     "ruler15": ("ruler", {"length_m": 0.15, "width_m": 0.025, "height_m": 0.002}, {}),
     "ruler30": ("ruler", {"length_m": 0.30, "width_m": 0.035, "height_m": 0.002}, {}),
@@ -245,7 +246,7 @@ RULER_SCENES = [n for n in BUILTIN_NAMES
 
 
 def _all_poses_solve(sketch: Sketch) -> bool:
-    return all(ik_closest_tcp(s.T_base_tcp, Q_HOME).status is IkStatus.SOLVED
+    return all(ik_closest_tcp(s.T_base_tcp, Q_HOME_RAD).status is IkStatus.SOLVED
                for s in sketch.steps if isinstance(s, MoveTo | MoveLinear))
 
 

@@ -17,37 +17,13 @@ from desk_tamp.primitives.reorient import (
     reorient,
     yaw_error_rad,
 )
-from desk_tamp.robot import IkStatus, ik_closest_tcp
-from desk_tamp.scene import Scene, scene_from_dict
+from desk_tamp.scene import Scene
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.symbolic.grounding import ground, is_neat
 from desk_tamp.symbolic.planner import PlanStep
 from desk_tamp.symbolic.solve import plan_scene
 
-Q_HOME = np.array([0.0, -1.571, 1.571, -1.571, -1.571, 0.0])
-
-
-def _obj(oid: str, kind: str, x: float, y: float, yaw: float,
-         size: tuple[float, float, float | None], **extra: object) -> dict:
-    dims = {"length_m": size[0], "width_m": size[1]}
-    if size[2] is not None:
-        dims["height_m"] = size[2]
-    data = {"id": oid, "kind": kind, "pose": {"x_m": x, "y_m": y, "yaw_rad": yaw}, "size": dims}
-    if kind == "paper":
-        data["gsm"] = 80
-    data.update(extra)
-    return data
-
-
-def _desk(*objects: dict) -> Scene:
-    return scene_from_dict({
-        "format": "desk-tamp-scene", "version": 1, "name": "reorient-test",
-        "table": {"top_z_m": 0.0,
-                  "outline_m": [[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]]},
-        "pen_holder": {"x_m": 0.3, "y_m": 0.36, "radius_m": 0.045, "height_m": 0.1},
-        "objects": list(objects),
-    })
-
+from .builders import ik_feasible, make_desk, make_obj
 
 PAPER = (0.297, 0.21, None)
 BOOK = (0.24, 0.17, 0.009)
@@ -74,7 +50,7 @@ def test_registry_maps_the_action_here() -> None:
 def test_arc_about_the_centre_half_diagonal_ten_waypoints_and_1_5_sweep(kind: str,
                                                                          yaw: float) -> None:
     size = PAPER if kind == "paper" else BOOK
-    scene = _desk(_obj("Sheet", kind, 0.5, 0.0, yaw, size))
+    scene = make_desk(make_obj("Sheet", kind, 0.5, 0.0, yaw, size))
     obj = scene.get("Sheet")
     error = yaw_error_rad(scene, obj)
     assert error == pytest.approx(-wrap_angle(4 * (yaw - scene.table.axis_yaw_rad)) / 4)
@@ -123,7 +99,7 @@ def _local(obj, xy: np.ndarray) -> np.ndarray:
 
 
 def test_result_is_square_with_the_desk_about_the_same_centre() -> None:
-    scene = _desk(_obj("paper1", "paper", 0.55, -0.05, 0.2, PAPER))
+    scene = make_desk(make_obj("paper1", "paper", 0.55, -0.05, 0.2, PAPER))
     paper = scene.get("paper1")
     assert not is_neat(scene, paper)
     for sketch in _sketches(scene, "paper1"):
@@ -136,7 +112,7 @@ def test_result_is_square_with_the_desk_about_the_same_centre() -> None:
 
 
 def test_allowed_contacts_are_the_sheet_and_its_support() -> None:
-    scene = _desk(_obj("book1", "book", 0.5, 0.0, 0.3, BOOK))
+    scene = make_desk(make_obj("book1", "book", 0.5, 0.0, 0.3, BOOK))
     sketch = _sketches(scene, "book1")[0]
     down = next(s for s in sketch.steps if isinstance(s, MoveLinear))
     assert down.allowed.allows("finger_1", "table")
@@ -150,8 +126,8 @@ def test_allowed_contacts_are_the_sheet_and_its_support() -> None:
 
 
 def test_paper_on_a_sheet_is_squared_with_the_sheet_below() -> None:
-    scene = _desk(_obj("book1", "book", 0.5, 0.0, 0.35, BOOK),
-                  _obj("paper1", "paper", 0.5, 0.0, 0.35 + 0.2 + math.pi, PAPER, on="book1"))
+    scene = make_desk(make_obj("book1", "book", 0.5, 0.0, 0.35, BOOK),
+                  make_obj("paper1", "paper", 0.5, 0.0, 0.35 + 0.2 + math.pi, PAPER, on="book1"))
     paper = scene.get("paper1")
     assert yaw_error_rad(scene, paper) == pytest.approx(-0.2)
     for sketch in _sketches(scene, "paper1"):
@@ -164,14 +140,9 @@ def test_paper_on_a_sheet_is_squared_with_the_sheet_below() -> None:
 
 
 def test_already_square_sheet_needs_no_push() -> None:
-    scene = _desk(_obj("paper1", "paper", 0.5, 0.0, math.pi / 2, PAPER))
+    scene = make_desk(make_obj("paper1", "paper", 0.5, 0.0, math.pi / 2, PAPER))
     (sketch,) = _sketches(scene, "paper1")
     assert sketch.steps == ()
-
-
-def _ik_feasible(sketch: Sketch) -> bool:
-    return all(ik_closest_tcp(s.T_base_tcp, Q_HOME).status is IkStatus.SOLVED
-               for s in sketch.steps if isinstance(s, MoveTo | MoveLinear))
 
 
 @pytest.mark.parametrize("name", ["C211", "C212", "C213", "C331", "C333", "C422"])
@@ -181,7 +152,7 @@ def test_builtin_reorient_has_an_ik_feasible_sketch(name: str) -> None:
     steps = [s for s in planned.result.plan if s.action == "reorient"]
     assert steps, f"{name}: no reorient in the plan"
     sketches = list(reorient(steps[0], scene, planned.grounding))
-    assert any(_ik_feasible(s) for s in sketches)
+    assert any(ik_feasible(s) for s in sketches)
     obj = next(o for o in scene.objects if o.id.lower() == steps[0].args[0])
     assert is_neat(sketches[0].result_scene, sketches[0].result_scene.get(obj.id))
 
@@ -194,7 +165,7 @@ def test_first_sketch_refines_into_a_trajectory() -> None:
     from desk_tamp.refine.sketch import refine_sketch
     from desk_tamp.robot import JointLimits
 
-    scene = _desk(_obj("book1", "book", 0.5, 0.0, 0.3, BOOK))
+    scene = make_desk(make_obj("book1", "book", 0.5, 0.0, 0.3, BOOK))
     sketch = _sketches(scene, "book1")[0]
     world = CollisionWorld.from_scene(scene, robot_margin_m=ROBOT_MARGIN_M)
     outcome = refine_sketch(sketch, world=world, q_start_rad=HOME_Q_RAD,

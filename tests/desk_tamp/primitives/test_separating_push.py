@@ -31,7 +31,6 @@ from desk_tamp.primitives.separating_push import (
     pusher_footprint,
     slide_off_paper,
 )
-from desk_tamp.robot import IkStatus, ik_closest_tcp
 from desk_tamp.scene import Scene, scene_from_dict
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.scene.io import scene_to_dict
@@ -40,26 +39,10 @@ from desk_tamp.symbolic.grounding import ground
 from desk_tamp.symbolic.planner import PlanStep
 from desk_tamp.symbolic.solve import plan_scene
 
-Q_HOME_RAD = np.array([0.0, -1.571, 1.571, -1.571, -1.571, 0.0])
+from .builders import ik_feasible, make_desk, make_obj
+
 TOL_M = 1e-9
 FINGERS = "finger_*"
-
-
-def _obj(oid: str, kind: str, x: float, y: float, yaw: float = 0.0, *,
-         size: tuple[float, float, float]) -> dict[str, Any]:
-    length, width, height = size
-    return {"id": oid, "kind": kind, "pose": {"x_m": x, "y_m": y, "yaw_rad": yaw},
-            "size": {"length_m": length, "width_m": width, "height_m": height}}
-
-
-def _desk(*objects: dict[str, Any]) -> Scene:
-    return scene_from_dict({
-        "format": "desk-tamp-scene", "version": 1, "name": "push-test",
-        "table": {"top_z_m": 0.0,
-                  "outline_m": [[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]]},
-        "pen_holder": {"x_m": 0.3, "y_m": 0.36, "radius_m": 0.045, "height_m": 0.1},
-        "objects": list(objects),
-    })
 
 
 def _apart(scene: Scene, x: str, y: str) -> list[Sketch]:
@@ -81,11 +64,6 @@ def _parts(sketch: Sketch) -> tuple[MoveTo, MoveLinear, MoveLinear, MoveLinear]:
     return above, down, push, lift
 
 
-def _ik_feasible(sketch: Sketch) -> bool:
-    return all(ik_closest_tcp(m.T_base_tcp, Q_HOME_RAD).status is IkStatus.SOLVED
-               for m in sketch.steps if isinstance(m, MoveTo | MoveLinear))
-
-
 def _displacement(before: Scene, after: Scene, object_id: str) -> np.ndarray:
     return after.get(object_id).pose.xy - before.get(object_id).pose.xy
 
@@ -104,7 +82,7 @@ APART_CASES = [
 def test_push_apart_leaves_a_5_cm_gap_on_the_same_support(name: str, x: str, y: str) -> None:
     scene, sketches = _builtin_apart(name, x, y)
     assert sketches, f"{name}: no push of {y} away from {x}"
-    assert any(_ik_feasible(s) for s in sketches)
+    assert any(ik_feasible(s) for s in sketches)
     before = scene.get(y)
     for sketch in sketches:
         result = sketch.result_scene
@@ -184,12 +162,12 @@ def test_push_apart_declares_only_finger_support_and_pushed_object_contacts(
 
 def test_push_apart_clears_a_rulers_push_path() -> None:
     # ruler2 lies across the strip ruler1 sweeps on its way to the edge y = -0.45 m.
-    scene = _desk(_obj("ruler1", "ruler", 0.45, -0.2, size=(0.20, 0.03, 0.002)),
-                  _obj("ruler2", "ruler", 0.54, -0.35, math.pi / 2, size=(0.15, 0.025, 0.002)))
+    scene = make_desk(make_obj("ruler1", "ruler", 0.45, -0.2, size=(0.20, 0.03, 0.002)),
+                  make_obj("ruler2", "ruler", 0.54, -0.35, math.pi / 2, size=(0.15, 0.025, 0.002)))
     swept = ground(scene).push_paths["ruler1"].swept_m
     assert penetration_depth(swept, scene.get("ruler2").footprint) > 0.0
     sketches = _apart(scene, "ruler1", "ruler2")
-    assert sketches and any(_ik_feasible(s) for s in sketches)
+    assert sketches and any(ik_feasible(s) for s in sketches)
     for sketch in sketches:
         assert polygon_distance(swept, sketch.result_scene.get("ruler2").footprint) >= 0.05
         assert ("interferes", "ruler1", "ruler2") not in ground(sketch.result_scene).init
@@ -197,8 +175,8 @@ def test_push_apart_clears_a_rulers_push_path() -> None:
 
 def test_push_apart_never_pushes_off_the_table() -> None:
     # The pen lies 2.5 cm from the edge with a ruler on its inner side: away is off the desk.
-    scene = _desk(_obj("ruler1", "ruler", 0.5, -0.36, size=(0.30, 0.035, 0.002)),
-                  _obj("pen1", "pen", 0.5, -0.385, size=(0.14, 0.01, 0.01)))
+    scene = make_desk(make_obj("ruler1", "ruler", 0.5, -0.36, size=(0.30, 0.035, 0.002)),
+                  make_obj("pen1", "pen", 0.5, -0.385, size=(0.14, 0.01, 0.01)))
     for sketch in _apart(scene, "ruler1", "pen1"):
         assert contains_polygon(scene.table.outline_m, sketch.result_scene.get("pen1").footprint,
                                 tol_m=-SUPPORT_MARGIN_M)
@@ -227,7 +205,7 @@ def test_slide_off_paper_leaves_the_ruler_on_the_table_toward_its_push_path(name
     ruler_id, paper_id = step.args
     ruler, paper = scene.get(ruler_id), scene.get(paper_id)
     sketches = list(slide_off_paper(step, scene, grounding))
-    assert sketches and any(_ik_feasible(s) for s in sketches)
+    assert sketches and any(ik_feasible(s) for s in sketches)
     foot = np.asarray(grounding.push_paths[ruler_id].foot_xy_m)
     across = np.array([-math.sin(ruler.pose.yaw_rad), math.cos(ruler.pose.yaw_rad)])
     for index, sketch in enumerate(sketches):
@@ -274,7 +252,7 @@ def test_slide_off_paper_pushes_the_far_long_side_just_above_the_paper(name: str
 
 def test_slide_off_paper_goes_the_other_way_when_an_object_is_in_the_way() -> None:
     data = scene_to_dict(builtin_scene("C311"))
-    data["objects"].append(_obj("eraser1", "eraser", 0.66, -0.20, 0.45,
+    data["objects"].append(make_obj("eraser1", "eraser", 0.66, -0.20, 0.45,
                                 size=(0.05, 0.02, 0.01)))
     scene = scene_from_dict(data)
     grounding = ground(scene)
