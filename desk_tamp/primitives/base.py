@@ -36,8 +36,8 @@ GripperCommand = Literal["open", "close", "relax"]
 
 
 @dataclass(frozen=True)
-class MoveTo:
-    """Free motion (joint space, collision-free) to a TCP pose; ``allowed`` applies at the goal."""
+class _MoveToPose:
+    """A motion that ends at a TCP pose (a read-only copy), with the contacts it may make."""
 
     T_base_tcp: NDArray[np.float64]
     label: str
@@ -48,15 +48,13 @@ class MoveTo:
 
 
 @dataclass(frozen=True)
-class MoveLinear:
+class MoveTo(_MoveToPose):
+    """Free motion (joint space, collision-free) to a TCP pose; ``allowed`` applies at the goal."""
+
+
+@dataclass(frozen=True)
+class MoveLinear(_MoveToPose):
     """A straight Cartesian move of the TCP to a pose, touching only what ``allowed`` names."""
-
-    T_base_tcp: NDArray[np.float64]
-    label: str
-    allowed: AllowedContacts = NO_CONTACTS
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "T_base_tcp", frozen_array(self.T_base_tcp))
 
 
 @dataclass(frozen=True)
