@@ -1,7 +1,8 @@
 """pyperplan in-process: GBFS with hFF and preferred operators, under an enforced time limit.
 
 pyperplan has no time limit of its own. Two mechanisms enforce one: a SIGALRM
-interval timer (main thread only) interrupts parsing, grounding and search alike,
+interval timer (main thread only, repeating until the planner stops, in case an
+interrupt lands where Python swallows it) interrupts parsing, grounding and search,
 and a deadline check inside every heuristic call stops search from any thread.
 
 pyperplan's preferred-operator mode prunes every non-preferred successor, which
@@ -87,21 +88,33 @@ class _DeadlineHeuristic:
             raise _DeadlineError
 
 
+ALARM_REPEAT_S = 0.02
+"""After the limit, the alarm fires again at this interval until the planner has stopped."""
+
+
 @contextmanager
 def _alarm(seconds: float):
-    """Raise _DeadlineError in the main thread after ``seconds``; a no-op in other threads."""
+    """Raise _DeadlineError in the main thread after ``seconds``; a no-op in other threads.
+
+    The signal can land where Python swallows exceptions (a gc callback, a ``__del__``,
+    a broad ``except`` in library code), so the timer keeps firing every ALARM_REPEAT_S
+    until the block is left; the first statement of the cleanup disarms it.
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    armed = [True]
 
     def on_alarm(signum: int, frame: Any) -> None:
-        raise _DeadlineError
+        if armed[0]:
+            raise _DeadlineError
 
     previous = signal.signal(signal.SIGALRM, on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, max(seconds, 1e-3))
+    signal.setitimer(signal.ITIMER_REAL, max(seconds, 1e-3), ALARM_REPEAT_S)
     try:
         yield
     finally:
+        armed[0] = False
         signal.setitimer(signal.ITIMER_REAL, 0.0)
         signal.signal(signal.SIGALRM, previous)
 

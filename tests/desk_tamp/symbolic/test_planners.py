@@ -138,3 +138,22 @@ def test_fast_downward_timeout_leaves_no_search_process_behind():
     result = plan_scene(random_desk(80, seed=2), planner="fd", time_limit_s=1.0)
     assert result.result.status is PlanStatus.TIMEOUT
     assert searches() <= before
+
+
+def test_time_limit_survives_a_swallowed_interrupt():
+    # A SIGALRM can land in a gc callback or a broad `except`, which swallows it; the
+    # alarm must fire again rather than let the planner run on.
+    from desk_tamp.symbolic.pyperplan_backend import _alarm, _DeadlineError
+
+    start = time.perf_counter()
+    swallowed = 0
+    with pytest.raises(_DeadlineError), _alarm(0.05):
+        while time.perf_counter() - start < 5.0:
+            try:
+                sum(range(1000))
+            except _DeadlineError:
+                swallowed += 1
+                if swallowed == 3:
+                    raise
+    assert swallowed == 3
+    assert time.perf_counter() - start < 1.0
