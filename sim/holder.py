@@ -15,6 +15,7 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from desk_tamp.scene.model import PenHolder
+from desk_tamp.sim.compound import PrimitiveShape, create_compound_body
 from desk_tamp.sim.materials import HOLDER_MATERIAL, apply_friction
 
 WALL_THICKNESS_M = 0.003
@@ -35,8 +36,9 @@ def holder_floor_z_m(holder: PenHolder, table_top_z_m: float) -> float:
     return table_top_z_m + BASE_THICKNESS_M
 
 
-def build_holder(bc: BulletClient, holder: PenHolder, *, table_top_z_m: float) -> int:
-    """Create the static cup standing on the table top; returns its body id."""
+def holder_shapes(holder: PenHolder) -> tuple[PrimitiveShape, ...]:
+    """The cup's shapes in its body frame (origin on the table top at the cup's axis, m):
+    the base disc, then the :data:`WALL_SEGMENTS` wall boxes."""
     r_out = holder.radius_m
     half_angle = math.pi / WALL_SEGMENTS
     r_mid = r_out - WALL_THICKNESS_M / 2.0
@@ -44,29 +46,27 @@ def build_holder(bc: BulletClient, holder: PenHolder, *, table_top_z_m: float) -
     # The walls reach down through the base and the base out to the walls' outer face:
     # no seam at the inside corner for a thin ruler's foot to slip through.
     wall_h = holder.height_m
-    types = [pybullet.GEOM_CYLINDER]
-    radii = [r_out]
-    lengths = [BASE_THICKNESS_M]
-    halves = [[0.0, 0.0, 0.0]]
-    positions = [[0.0, 0.0, BASE_THICKNESS_M / 2.0]]
-    orientations = [[0.0, 0.0, 0.0, 1.0]]
+    shapes = [PrimitiveShape(pybullet.GEOM_CYLINDER, (0.0, 0.0, BASE_THICKNESS_M / 2.0),
+                             radius_m=r_out, length_m=BASE_THICKNESS_M)]
     for i in range(WALL_SEGMENTS):
         a = 2.0 * half_angle * i
-        types.append(pybullet.GEOM_BOX)
-        radii.append(0.0)
-        lengths.append(0.0)
-        halves.append([WALL_THICKNESS_M / 2.0, tangential_half, wall_h / 2.0])
-        positions.append([r_mid * math.cos(a), r_mid * math.sin(a), wall_h / 2.0])
-        orientations.append([0.0, 0.0, math.sin(a / 2.0), math.cos(a / 2.0)])
-    col = bc.createCollisionShapeArray(shapeTypes=types, radii=radii, halfExtents=halves,
-                                       lengths=lengths, collisionFramePositions=positions,
-                                       collisionFrameOrientations=orientations)
-    vis = bc.createVisualShapeArray(shapeTypes=types, radii=radii, halfExtents=halves,
-                                    lengths=lengths, visualFramePositions=positions,
-                                    visualFrameOrientations=orientations)
-    body = bc.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=col,
-                              baseVisualShapeIndex=vis,
-                              basePosition=[holder.x_m, holder.y_m, table_top_z_m])
-    bc.changeVisualShape(body, -1, rgbaColor=HOLDER_COLOUR)
-    apply_friction(bc, body, -1, HOLDER_MATERIAL, scale=1.0)
+        shapes.append(PrimitiveShape(
+            pybullet.GEOM_BOX, (r_mid * math.cos(a), r_mid * math.sin(a), wall_h / 2.0),
+            orientation=(0.0, 0.0, math.sin(a / 2.0), math.cos(a / 2.0)),
+            half_extents_m=(WALL_THICKNESS_M / 2.0, tangential_half, wall_h / 2.0)))
+    return tuple(shapes)
+
+
+def build_holder(bc: BulletClient, holder: PenHolder, *, table_top_z_m: float) -> int:
+    """Create the static cup standing on the table top; returns its body id.
+
+    The 25 shapes are split over the base and one fixed link
+    (:func:`desk_tamp.sim.compound.create_compound_body`): pybullet keeps at most 16
+    shapes per compound, and the read-back count is checked there.
+    """
+    body = create_compound_body(bc, holder_shapes(holder),
+                                base_position_m=(holder.x_m, holder.y_m, table_top_z_m),
+                                rgba=HOLDER_COLOUR)
+    for link in range(-1, bc.getNumJoints(body)):
+        apply_friction(bc, body, link, HOLDER_MATERIAL, scale=1.0)
     return body

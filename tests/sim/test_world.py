@@ -11,7 +11,9 @@ import pytest
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.scene.model import Kind
 from desk_tamp.sim.book import GAP_RANGE_M, MIN_COVER_M
+from desk_tamp.sim.compound import PrimitiveShape, collision_shape_count, create_compound_body
 from desk_tamp.sim.config import SimConfig
+from desk_tamp.sim.holder import WALL_THICKNESS_M, holder_shapes
 from desk_tamp.sim.materials import MATERIAL_OF_KIND, TABLE_MATERIAL
 from desk_tamp.sim.simulation import Simulation, connect
 from desk_tamp.sim.world import FLOOR_DROP_M, build_world
@@ -114,6 +116,47 @@ def test_pen_holder_is_a_hollow_cup():
     assert hit[0] == world.holder_body
     assert holder.radius_m - 0.0005 <= hit[3][0] - holder.x_m <= holder.radius_m + 0.0005
     world.sim.close()
+
+
+def test_pen_holder_wall_is_closed_all_round_and_at_every_height():
+    world = _build("C211")
+    bc = world.sim.bc
+    holder = builtin_scene("C211").holder
+    inner = holder.radius_m - WALL_THICKNESS_M
+    for z in (0.01, 0.03, 0.05, 0.07, holder.height_m - 0.005):
+        for k in range(72):
+            a = 2.0 * math.pi * k / 72
+            d = np.array([math.cos(a), math.sin(a)])
+            start = [holder.x_m, holder.y_m, z]
+            end = [holder.x_m + 0.2 * d[0], holder.y_m + 0.2 * d[1], z]
+            hit = bc.rayTest(start, end)[0]
+            assert hit[0] == world.holder_body, f"no wall at {math.degrees(a):.0f}°, z {z} m"
+            r = math.hypot(hit[3][0] - holder.x_m, hit[3][1] - holder.y_m)
+            assert inner - 0.0005 <= r <= inner + 0.0005
+    world.sim.close()
+
+
+def test_every_compound_body_holds_every_shape_it_was_built_with():
+    world = _build("demo")
+    bc = world.sim.bc
+    assert collision_shape_count(bc, world.holder_body) == len(holder_shapes(world.scene.holder))
+    for so in world.objects.values():
+        obj = world.scene.get(so.id)
+        expected = {Kind.BOOK: 3, Kind.PAPER: len(so.link_indices)}.get(obj.kind, 1)
+        assert collision_shape_count(bc, so.body_id) == expected, so.id
+    world.sim.close()
+
+
+def test_a_compound_body_of_more_than_sixteen_shapes_keeps_them_all():
+    bc = connect()
+    shapes = [PrimitiveShape(pybullet.GEOM_BOX, (0.02 * i, 0.0, 0.0),
+                             half_extents_m=(0.005, 0.005, 0.005)) for i in range(40)]
+    body = create_compound_body(bc, shapes, base_position_m=(0.0, 0.0, 1.0))
+    assert collision_shape_count(bc, body) == 40
+    for i in (0, 15, 16, 39):  # the last box of the base, the first of a link, the last
+        hit = bc.rayTest([0.02 * i, 0.0, 2.0], [0.02 * i, 0.0, 0.0])[0]
+        assert hit[0] == body and hit[3][2] == pytest.approx(1.005, abs=1e-4)
+    bc.disconnect()
 
 
 def test_objects_rest_still_after_the_build():
