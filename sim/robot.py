@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from desk_tamp.robot.gripper import FINGER_ROOTS_XY_TOOL0_M
+from desk_tamp.robot.gripper import FINGER_NAMES, SOFT_GRIPPER, SoftGripper
 from desk_tamp.robot.ur5e import (
     ARM_JOINT_NAMES,
     JOINT_EFFORT_MAX_NM,
@@ -31,20 +31,22 @@ from desk_tamp.robot.ur5e import (
     as_joint_vector,
 )
 from desk_tamp.robot.urdf import compliant_finger_joint_names, ur5e_urdf
-from desk_tamp.sim.gripper_model import ARM_LINK_FRICTION, FINGERTIP_FRICTION, SoftGripperModel
+from desk_tamp.sim.gripper_model import ARM_LINK_FRICTION, SoftGripperModel
 from desk_tamp.sim.simulation import Simulation
 
 ARM_POSITION_GAIN = 0.2
 ARM_VELOCITY_GAIN = 1.0
-FINGER_NAMES: tuple[str, ...] = tuple(name for name, _, _ in FINGER_ROOTS_XY_TOOL0_M)
+__all__ = ["FINGER_NAMES", "SimRobot"]
 
 
 class SimRobot:
     """A loaded robot body: arm joint servo, gripper commands and link poses (world frame)."""
 
-    def __init__(self, sim: Simulation, *, body_id: int) -> None:
-        """Wrap an already loaded body; use :meth:`load` to create one."""
+    def __init__(self, sim: Simulation, *, body_id: int,
+                 gripper: SoftGripper = SOFT_GRIPPER) -> None:
+        """Wrap an already loaded body (built from ``gripper``); use :meth:`load` to create one."""
         self.sim = sim
+        self.gripper = gripper
         self.body_id = body_id
         bc = sim.bc
         joints: dict[str, int] = {}
@@ -59,19 +61,20 @@ class SimRobot:
         self.finger_link_indices: tuple[int, ...] = tuple(links[n] for n in FINGER_NAMES)
         finger_links = {links[n] for f in FINGER_NAMES for n in (f, f"{f}_base")}
         for link in range(-1, bc.getNumJoints(body_id)):
-            friction = FINGERTIP_FRICTION if link in finger_links else ARM_LINK_FRICTION
+            friction = gripper.fingertip_friction if link in finger_links else ARM_LINK_FRICTION
             bc.changeDynamics(body_id, link, lateralFriction=friction, rollingFriction=0.0,
                               spinningFriction=0.0)
         self._gripper = SoftGripperModel(
             bc, body_id=body_id,
             bend_joints=tuple(joints[compliant_finger_joint_names(f)[0]] for f in FINGER_NAMES),
             slide_joints=tuple(joints[compliant_finger_joint_names(f)[1]] for f in FINGER_NAMES),
-            dt_s=sim.dt_s,
+            dt_s=sim.dt_s, gripper=gripper,
         )
         sim.add_hook(self._gripper.apply_springs)
 
     @classmethod
-    def load(cls, sim: Simulation, *, q_rad: ArrayLike) -> SimRobot:
+    def load(cls, sim: Simulation, *, q_rad: ArrayLike,
+             gripper: SoftGripper = SOFT_GRIPPER) -> SimRobot:
         """Load the robot (fixed base at the world origin) with its arm at ``q_rad`` (rad).
 
         This is the only place joints are reset; afterwards the arm holds ``q_rad`` under
@@ -82,11 +85,12 @@ class SimRobot:
         bc = sim.bc
         with tempfile.TemporaryDirectory(prefix="desk_tamp_robot_") as folder:
             path = Path(folder) / "ur5e_compliant.urdf"
-            path.write_text(ur5e_urdf(compliant_fingers=True), encoding="utf-8")
+            path.write_text(ur5e_urdf(compliant_fingers=True, gripper=gripper),
+                            encoding="utf-8")
             body = bc.loadURDF(str(path), basePosition=(0.0, 0.0, 0.0), useFixedBase=True,
                                flags=bc.URDF_USE_INERTIA_FROM_FILE | bc.URDF_USE_SELF_COLLISION
                                | bc.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS)
-        robot = cls(sim, body_id=body)
+        robot = cls(sim, body_id=body, gripper=gripper)
         for j, angle in zip(robot.arm_joint_indices, q, strict=True):
             bc.resetJointState(body, j, float(angle), 0.0)
         robot.command_arm(q_rad=q, qd_rad_s=np.zeros(len(q)))

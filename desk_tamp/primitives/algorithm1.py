@@ -25,7 +25,7 @@ Conventions and the choices the paper leaves open:
   ruler's underside height. Our fingertip is a 16 mm disc: with its centre on p_p (only
   2.5 mm behind a 25 mm ruler) it landed on the ruler, pressed it (slide -6.9 mm, 2.9 N)
   and dragged the ruler *and the book* 8 mm, so the grasp missed. Now the tip's front rim
-  is on p_p (centre ``FINGER_RADIUS_M`` behind) and its lowest rim ``PUSH_TIP_CLEARANCE_M``
+  is on p_p (centre one finger radius behind) and its lowest rim ``PUSH_TIP_CLEARANCE_M``
   above S: it meets the ruler's 2 mm side, and neither presses nor drags S.
 - Deviation: the grasp TCP is ``GRASP_EDGE_OFFSET_M`` (2 mm) inward of p_g, and the push
   leaves the centroid ``CENTROID_BACKSET_M`` (3 mm) inside the edge (more overhang);
@@ -66,13 +66,7 @@ from desk_tamp.geometry import (
     wrap_angle,
 )
 from desk_tamp.primitives.base import rotate_about_tcp_axis, top_down, translated
-from desk_tamp.robot.gripper import (
-    FINGER_LENGTH_M,
-    FINGER_PAIR_PITCH_M,
-    FINGER_RADIUS_M,
-    FINGER_SPACING_M,
-)
-from desk_tamp.robot.urdf import FINGER_OPEN_BEND_RAD
+from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.symbolic.push_paths import PUSH_OVERHANG_M
 
 PUSH_ROLL_RAD = math.radians(7.5)
@@ -274,10 +268,10 @@ def lowest_fingertip_z_m(T_base_tcp: ArrayLike) -> float:
     """
     T = np.asarray(T_base_tcp, dtype=np.float64)
     tilt_sin = math.sqrt(max(0.0, 1.0 - float(T[2, 2]) ** 2))
-    tips = [(sx * FINGER_PAIR_PITCH_M / 2, sy * FINGER_SPACING_M / 2)
+    tips = [(sx * SOFT_GRIPPER.finger_pair_pitch_m / 2, sy * SOFT_GRIPPER.finger_spacing_m / 2)
             for sx in (-1, 1) for sy in (-1, 1)]
     lowest_centre = min(float(T[2, 3] + T[2, 0] * x + T[2, 1] * y) for x, y in tips)
-    return lowest_centre - FINGER_RADIUS_M * tilt_sin
+    return lowest_centre - SOFT_GRIPPER.finger_radius_m * tilt_sin
 
 
 def splayed_fingertip_tcp_m(rotation_sign: int) -> NDArray[np.float64]:
@@ -288,9 +282,9 @@ def splayed_fingertip_tcp_m(rotation_sign: int) -> NDArray[np.float64]:
     -0.0068) m, the paper's (0, ∓0.0473, +0.0085) m within 2 mm.
     """
     r = rotation_sign
-    beta = -FINGER_OPEN_BEND_RAD
-    lateral = 0.5 * FINGER_SPACING_M + FINGER_LENGTH_M * math.sin(beta)
-    rise = FINGER_LENGTH_M * (1.0 - math.cos(beta))
+    beta = -SOFT_GRIPPER.open_bend_rad
+    lateral = 0.5 * SOFT_GRIPPER.finger_spacing_m + SOFT_GRIPPER.finger_length_m * math.sin(beta)
+    rise = SOFT_GRIPPER.finger_length_m * (1.0 - math.cos(beta))
     return np.array([0.0, -r * lateral, -rise])
 
 
@@ -385,14 +379,14 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     # disc's rim reaches below the tip centre once rolled.
     # The pushing finger's axis (tip to root) in the TCP frame: splayed, or straight for a
     # triangle; and how far its tip disc's rim reaches below the tip centre once rolled.
-    beta = 0.0 if pair_yaw is not None else -FINGER_OPEN_BEND_RAD
+    beta = 0.0 if pair_yaw is not None else -SOFT_GRIPPER.open_bend_rad
     axis_base = T_push[:3, :3] @ np.array([0.0, r * math.sin(beta), -math.cos(beta)])
-    rim_drop = FINGER_RADIUS_M * math.sqrt(max(0.0, 1.0 - float(axis_base[2]) ** 2))
+    rim_drop = SOFT_GRIPPER.finger_radius_m * math.sqrt(max(0.0, 1.0 - float(axis_base[2]) ** 2))
     tip_tcp = splayed_fingertip_tcp_m(r) if pair_yaw is None else np.array(
-        [0.0, -r * 0.5 * FINGER_SPACING_M, 0.0])
+        [0.0, -r * 0.5 * SOFT_GRIPPER.finger_spacing_m, 0.0])
     # The tip's front rim on p_p, not its centre (a triangle: the pair's centre on the
     # centroid line, both rims the same gap from the met edge).
-    tip_xy = p_p - FINGER_RADIUS_M / (1.0 if pair_yaw is None else cos_a) * normal
+    tip_xy = p_p - SOFT_GRIPPER.finger_radius_m / (1.0 if pair_yaw is None else cos_a) * normal
     tip = np.array([tip_xy[0], tip_xy[1], obj_z_m + PUSH_TIP_CLEARANCE_M + rim_drop])
     T_push[:3, 3] = tip - T_push[:3, :3] @ tip_tcp
     travel = contact_gap + shift

@@ -45,13 +45,7 @@ from desk_tamp.collision.allowed import AllowedContacts
 from desk_tamp.geometry import Pose2D, point_segment_distance, wrap_angle
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, SketchStep, rotate_about_tcp_axis
 from desk_tamp.primitives.base import top_down as top_down_pose
-from desk_tamp.robot.gripper import (
-    FINGER_LENGTH_M,
-    FINGER_PAIR_PITCH_M,
-    FINGER_RADIUS_M,
-    FINGER_SPACING_M,
-    GRIPPER_BODY_RADIUS_M,
-)
+from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.scene.model import HOLDER, Category, Scene, SceneObject
 
 ENTRY_CLEARANCE_M = 0.03
@@ -64,11 +58,11 @@ WALL_GAP_M = 0.016
 """Gap between the held object's cross-section and the inside of the cup wall at the slot."""
 CUP_WALL_M = 0.003
 """Thickness of the cup wall (m): the scene gives the outer radius (a thin moulded cup)."""
-PITCHED_FINGER_DROP_M = FINGER_PAIR_PITCH_M / 2 + FINGER_RADIUS_M
+PITCHED_FINGER_DROP_M = SOFT_GRIPPER.finger_pair_pitch_m / 2 + SOFT_GRIPPER.finger_radius_m
 """How far the lowest finger reaches below the TCP once pitched (the lower pair plus radius)."""
-HAND_REACH_M = FINGER_LENGTH_M + GRIPPER_BODY_RADIUS_M
+HAND_REACH_M = SOFT_GRIPPER.finger_length_m + SOFT_GRIPPER.body_radius_m
 """Horizontal reach of fingers and hand behind the TCP considered for clearance (m)."""
-HAND_HALF_WIDTH_M = FINGER_SPACING_M / 2 + FINGER_RADIUS_M
+HAND_HALF_WIDTH_M = SOFT_GRIPPER.finger_spacing_m / 2 + SOFT_GRIPPER.finger_radius_m
 """Half-width of the pitched finger pairs across the closing direction (m)."""
 SLOT_GRID_M = 0.004
 """Spacing of the candidate slots searched when the holder is not empty (m)."""

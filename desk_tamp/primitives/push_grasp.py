@@ -62,11 +62,7 @@ from desk_tamp.primitives.holder_place import (
     rim_z_m,
     withdraw_tcp_z_m,
 )
-from desk_tamp.robot.gripper import (
-    FINGER_LENGTH_M,
-    FINGER_PAIR_PITCH_M,
-    FINGER_RADIUS_M,
-)
+from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
@@ -108,7 +104,7 @@ HAND_RIM_GAP_M = 0.012
 holder placement's ``RIM_CLEARANCE_M``)."""
 ENTRY_M = 0.03
 """Free motion over the holder ends with the ruler's lowest point this far above the rim."""
-WITHDRAW_M = FINGER_LENGTH_M + 0.02
+WITHDRAW_M = SOFT_GRIPPER.finger_length_m + 0.02
 """After the release the hand backs off this far along its fingers, out of the cup."""
 
 
@@ -328,8 +324,8 @@ def ruler_holder_steps(scene: Scene, ruler: SceneObject, *,
     foot[2] = floor + FOOT_FLOOR_GAP_M
     tcp = foot + 0.5 * ruler.size.length_m * x_dir \
         + (0.5 * ruler.size.width_m - HELD_EDGE_BEYOND_TCP_M) * d_f
-    finger_drop = (0.5 * FINGER_PAIR_PITCH_M * (math.cos(lean) + math.sin(lean))
-                   + FINGER_RADIUS_M)
+    finger_drop = (0.5 * SOFT_GRIPPER.finger_pair_pitch_m * (math.cos(lean) + math.sin(lean))
+                   + SOFT_GRIPPER.finger_radius_m)
     low_ok = rim_z_m(scene) + HAND_RIM_GAP_M + finger_drop
     release = tcp + max(0.0, low_ok - tcp[2]) / x_dir[2] * x_dir
     lowest = release[2] - 0.5 * ruler.size.length_m * x_dir[2]

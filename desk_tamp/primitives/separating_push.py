@@ -4,7 +4,7 @@ The pusher is the soft gripper pointing down with its fingers *relaxed* (straigh
 fingertips' flat ends at half the pushed object's height above the surface it slides on.
 The TCP's x axis is along the push, so the leading face is one finger of each pair (the
 pairs sit along the TCP's y): it lies ``PUSHER_HALF_DEPTH_M`` ahead of the TCP and spans
-±``PUSHER_HALF_WIDTH_M`` across, with a ``FINGER_SPACING_M`` - 2·``FINGER_RADIUS_M`` =
+±``PUSHER_HALF_WIDTH_M`` across, with a finger spacing - 2 finger radii =
 14 mm gap between the two leading fingertips. The push line runs through the object's
 footprint centroid, so a sliding object translates rather than turns; the sketch intends
 exactly that translation. An object narrower across the push than
@@ -74,12 +74,7 @@ from desk_tamp.primitives.contact_grasp import FINGERS, natural_closing_yaw_rad
 from desk_tamp.primitives.tilted_push import APPROACH_HEIGHT_M as TILTED_APPROACH_HEIGHT_M
 from desk_tamp.primitives.tilted_push import RETREAT_HEIGHT_M as TILTED_RETREAT_HEIGHT_M
 from desk_tamp.primitives.tilted_push import TiltedPusher, plan_tilted_pushes
-from desk_tamp.robot.gripper import (
-    FINGER_LENGTH_M,
-    FINGER_PAIR_PITCH_M,
-    FINGER_RADIUS_M,
-    FINGER_SPACING_M,
-)
+from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import NEIGHBOUR_DISTANCE_M, Grounding, ground, pddl_name
 from desk_tamp.symbolic.planner import PlanStep
@@ -108,9 +103,9 @@ envelope Bullet puts round the fingers' convex hulls (measured: contacts with a 
 1.1 mm below the commanded TCP plane) plus ~0.6 mm clear of the surface."""
 TOP_CLEARANCE_M = 0.0003
 """The fingertips stay at least this far below the pushed object's top."""
-PUSHER_HALF_DEPTH_M = FINGER_PAIR_PITCH_M / 2 + FINGER_RADIUS_M
+PUSHER_HALF_DEPTH_M = SOFT_GRIPPER.finger_pair_pitch_m / 2 + SOFT_GRIPPER.finger_radius_m
 """TCP to the pusher's leading face, along the push (straight-finger model)."""
-PUSHER_HALF_WIDTH_M = FINGER_SPACING_M / 2 + FINGER_RADIUS_M
+PUSHER_HALF_WIDTH_M = SOFT_GRIPPER.finger_spacing_m / 2 + SOFT_GRIPPER.finger_radius_m
 """Half the pusher's width across the push (straight-finger model)."""
 PUSHER_CLEARANCE_M = 0.007
 """Clearance kept around the pusher's footprint to anything it must not touch (the refiner
@@ -136,7 +131,7 @@ MAX_PUSH_DIRECTIONS = 4
 """At most this many directions are offered (two wrists each)."""
 MAX_TILTED_WRISTS = 2
 """At most this many tilted pushers (wrist, roll side) per tilted push."""
-TWO_FINGER_MIN_WIDTH_M = FINGER_SPACING_M + 2 * FINGER_RADIUS_M
+TWO_FINGER_MIN_WIDTH_M = SOFT_GRIPPER.finger_spacing_m + 2 * SOFT_GRIPPER.finger_radius_m
 """The upright pusher only pushes an object at least this wide across the push (46 mm:
 it spans both leading fingertips); a narrower one would slip into the gap between them."""
 
@@ -308,7 +303,8 @@ def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_
     if raised <= obj.z_m + PUSH_HEIGHT_MAX_FRACTION * obj.size.height_m:
         fingertip_z = max(fingertip_z, raised)
     # (1 µm of slack: the raised height was computed from the same top; float round-off.)
-    reach = (fingertip_z - PUSHER_VERTICAL_CLEARANCE_M + 1e-6, fingertip_z + FINGER_LENGTH_M)
+    reach = (fingertip_z - PUSHER_VERTICAL_CLEARANCE_M + 1e-6,
+             fingertip_z + SOFT_GRIPPER.finger_length_m)
     if any(_z_overlap(o, *reach) for o in under_pusher):
         return None
     return PlannedPush(direction_rad=wrap_angle(direction_rad), distance_m=distance_m,

@@ -4,7 +4,7 @@ The upright four-finger pusher of :mod:`desk_tamp.primitives.separating_push` is
 46 mm square and cannot come down beside two small objects 6–15 mm apart. Here the
 gripper is rolled by ``TILT_ANGLES_RAD`` about the push direction (the TCP's x axis
 stays horizontal, along ±push), so that two of the four straight fingers, one behind
-the other on the push line, are lowest and the other two are ``FINGER_SPACING_M``·sin
+the other on the push line, are lowest and the other two are ``SOFT_GRIPPER.finger_spacing_m``·sin
 (tilt) higher. The leading low finger (the *pushing finger*) meets the pushed object's
 end face with its tip centre at about half the object's height; the raised pair and
 the gripper body lean over the side where the neighbour lies, high enough to pass over
@@ -34,13 +34,7 @@ from numpy.typing import NDArray
 
 from desk_tamp.geometry import convex_hull, frozen_array
 from desk_tamp.primitives.base import rotate_about_tcp_axis, top_down
-from desk_tamp.robot.gripper import (
-    FINGER_LENGTH_M,
-    FINGER_RADIUS_M,
-    FINGER_ROOT_Z_M,
-    FINGER_ROOTS_XY_TOOL0_M,
-    GRIPPER_BODY_RADIUS_M,
-)
+from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.robot.ur5e import TCP_OFFSET_M
 from desk_tamp.scene.model import HOLDER, Kind, Scene, SceneObject
 
@@ -66,7 +60,7 @@ RIM_SAMPLES = 32
 """Samples around a cylinder's circumference."""
 BODY_AXIAL_STEP_M = 0.004
 """Coarser axial spacing on the (much higher) gripper body."""
-FINGER_NAMES = tuple(name for name, _, _ in FINGER_ROOTS_XY_TOOL0_M)
+FINGER_NAMES = tuple(name for name, _, _ in SOFT_GRIPPER.finger_roots_xy_tool0_m)
 
 
 @dataclass(frozen=True)
@@ -94,7 +88,7 @@ def finger_tips_m(T_base_tcp: NDArray[np.float64]) -> dict[str, NDArray[np.float
     """Base-frame centre of each straight finger's tip disc (m)."""
     T = np.asarray(T_base_tcp, dtype=np.float64)
     return {name: T[:3, :3] @ np.array([x, y, 0.0]) + T[:3, 3]
-            for name, x, y in FINGER_ROOTS_XY_TOOL0_M}
+            for name, x, y in SOFT_GRIPPER.finger_roots_xy_tool0_m}
 
 
 def tilted_pose(*, direction_rad: float, yaw_rad: float, tilt_rad: float,
@@ -145,12 +139,13 @@ def robot_samples_m(T_base_tcp: NDArray[np.float64], *,
     up = -T[:3, 2]  # from the fingertips toward the flange
     out: dict[str, NDArray[np.float64]] = {}
     for name, tip in finger_tips_m(T).items():
-        out[name] = _cylinder_samples(tip - grow_m * up, up, length_m=FINGER_LENGTH_M + 2 * grow_m,
-                                      radius_m=FINGER_RADIUS_M + grow_m, step_m=AXIAL_STEP_M)
-    body_base = T[:3, 3] + (TCP_OFFSET_M - FINGER_ROOT_Z_M - grow_m) * up
+        out[name] = _cylinder_samples(
+            tip - grow_m * up, up, length_m=SOFT_GRIPPER.finger_length_m + 2 * grow_m,
+            radius_m=SOFT_GRIPPER.finger_radius_m + grow_m, step_m=AXIAL_STEP_M)
+    body_base = T[:3, 3] + (TCP_OFFSET_M - SOFT_GRIPPER.root_z_m - grow_m) * up
     out["gripper_body"] = _cylinder_samples(
-        body_base, up, length_m=FINGER_ROOT_Z_M + 2 * grow_m,
-        radius_m=GRIPPER_BODY_RADIUS_M + grow_m, step_m=BODY_AXIAL_STEP_M)
+        body_base, up, length_m=SOFT_GRIPPER.root_z_m + 2 * grow_m,
+        radius_m=SOFT_GRIPPER.body_radius_m + grow_m, step_m=BODY_AXIAL_STEP_M)
     return out
 
 
@@ -258,12 +253,12 @@ def plan_tilted_pushes(scene: Scene, obj: SceneObject, *, direction_rad: float,
     back = float(np.max(-(np.asarray(obj.footprint) - centre) @ u2))
     found: list[TiltedPusher] = []
     for tilt in TILT_ANGLES_RAD:
-        rim_drop = FINGER_RADIUS_M * math.sin(tilt)
+        rim_drop = SOFT_GRIPPER.finger_radius_m * math.sin(tilt)
         tip_dz = max(TIP_HEIGHT_FRACTION * obj.size.height_m, rim_drop + TIP_SURFACE_CLEARANCE_M)
         if tip_dz > TIP_HEIGHT_MAX_FRACTION * obj.size.height_m:
             continue
         # Across the push the tilted tip is unchanged in extent along it: radius r.
-        tip_xy = centre - (back + FINGER_RADIUS_M + PRE_PUSH_CLEARANCE_M) * u2
+        tip_xy = centre - (back + SOFT_GRIPPER.finger_radius_m + PRE_PUSH_CLEARANCE_M) * u2
         tip = np.array([tip_xy[0], tip_xy[1], obj.z_m + tip_dz])
         for yaw in yaws_rad:
             for side in (1.0, -1.0):

@@ -6,8 +6,8 @@ Pure numpy/scipy; no simulator is imported. Frames and conventions are described
 
 from desk_tamp.robot.bodies import Cylinder, LinkBody, ur5e_link_bodies
 from desk_tamp.robot.gripper import (
-    FINGER_LENGTH_M,
-    FINGER_SPACING_M,
+    SOFT_GRIPPER,
+    SoftGripper,
     gripper_link_bodies,
     gripper_link_frames,
 )
@@ -34,8 +34,7 @@ from desk_tamp.robot.urdf import ur5e_urdf, write_urdf
 __all__ = [
     "ARM_JOINT_NAMES",
     "ARM_LINK_NAMES",
-    "FINGER_LENGTH_M",
-    "FINGER_SPACING_M",
+    "SOFT_GRIPPER",
     "TCP_OFFSET_M",
     "Cylinder",
     "IkBranch",
@@ -43,6 +42,7 @@ __all__ = [
     "IkStatus",
     "JointLimits",
     "LinkBody",
+    "SoftGripper",
     "fk",
     "fk_tcp",
     "gripper_link_bodies",

@@ -20,9 +20,9 @@ on an actuated revolute *bend* joint at its root, turning about tool0's x axis (
 = closing: fingers 1, 2 at +y tip towards -y, fingers 3, 4 at -y towards +y), and a
 distal link ``finger_k`` on a passive prismatic *slide* joint at mid-finger along the
 finger's axis, which lets a fingertip pressed against a surface retract up to
-``FINGER_SLIDE_TRAVEL_M`` (a simulator holds it out with a spring). The bend limits are
-the Rochu tip deformations as rigid-finger angles: open ``-asin(Hmax / L)`` =
--asin(33 / 83), closed ``asin(Hmin / L)`` = asin(39 / 83). Both halves are cylinders of
+``SoftGripper.slide_travel_m`` (a simulator holds it out with a spring). The bend limits
+are the Rochu tip deformations as rigid-finger angles (``SoftGripper.open_bend_rad`` =
+-asin(Hmax / L) = -asin(33 / 83), ``closed_bend_rad`` = asin(39 / 83)). Both halves are cylinders of
 the finger's radius; the distal one's flat end is the straight finger's tip (the tcp
 plane), so a fingertip squeezing a thin object on the table touches it with its side,
 at the object's own height, with a horizontal contact normal.
@@ -30,7 +30,6 @@ at the object's own height, with a horizontal contact normal.
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -40,15 +39,10 @@ from scipy.spatial.transform import Rotation
 
 from desk_tamp.robot.bodies import Cylinder, LinkBody, ur5e_link_bodies
 from desk_tamp.robot.gripper import (
-    FINGER_CLOSED_DEFORMATION_M,
-    FINGER_LENGTH_M,
-    FINGER_MASS_KG,
-    FINGER_OPEN_DEFORMATION_M,
-    FINGER_RADIUS_M,
-    FINGER_ROOT_Z_M,
-    FINGER_ROOTS_XY_TOOL0_M,
     GRIPPER_BODY_LINK_NAME,
+    SOFT_GRIPPER,
     FixedJoint,
+    SoftGripper,
     gripper_fixed_joints,
     gripper_link_bodies,
 )
@@ -65,11 +59,6 @@ _ARM_COLOR = ("ur_grey", "0.7 0.7 0.7 1")
 _GRIPPER_COLOR = ("gripper_black", "0.15 0.15 0.15 1")
 _FINGER_COLOR = ("finger_white", "0.95 0.95 0.92 1")
 
-# Compliant fingers: bend range (rad) of a rigid finger of length L whose tip moves by
-# the datasheet deformation, and the passive slide's travel (m, into the finger).
-FINGER_OPEN_BEND_RAD = -math.asin(FINGER_OPEN_DEFORMATION_M / FINGER_LENGTH_M)
-FINGER_CLOSED_BEND_RAD = math.asin(FINGER_CLOSED_DEFORMATION_M / FINGER_LENGTH_M)
-FINGER_SLIDE_TRAVEL_M = 0.015
 # Nominal limits written into the URDF; a simulator applies its own force model.
 _FINGER_BEND_EFFORT_NM = 1.0
 _FINGER_BEND_VELOCITY_RAD_S = 10.0
@@ -149,28 +138,30 @@ def compliant_finger_joint_names(finger: str) -> tuple[str, str]:
     return f"{finger}_bend_joint", f"{finger}_slide_joint"
 
 
-def _compliant_finger(robot: ET.Element, finger: str, x_m: float, y_m: float) -> None:
+def _compliant_finger(robot: ET.Element, finger: str, x_m: float, y_m: float, *,
+                      gripper: SoftGripper) -> None:
     """Links and joints of one movable finger (see the module docstring)."""
-    half = FINGER_LENGTH_M / 2
-    r = FINGER_RADIUS_M
+    half = gripper.finger_length_m / 2
+    r = gripper.finger_radius_m
     proximal = (Cylinder((0.0, 0.0, half / 2), r, half),)
-    base = LinkBody(f"{finger}_base", FINGER_MASS_KG / 2, proximal)
+    base = LinkBody(f"{finger}_base", gripper.finger_mass_kg / 2, proximal)
     _link(robot, base, _FINGER_COLOR[0])
     # Distal half: a cylinder from mid-finger to the flat tip (the straight finger's tcp).
-    tip = LinkBody(finger, FINGER_MASS_KG / 2, (Cylinder((0.0, 0.0, half / 2), r, half),))
+    tip = LinkBody(finger, gripper.finger_mass_kg / 2,
+                   (Cylinder((0.0, 0.0, half / 2), r, half),))
     _link(robot, tip, _FINGER_COLOR[0])
     bend_name, slide_name = compliant_finger_joint_names(finger)
     # Positive bend closes: +y fingers turn about +x (tip to -y), -y fingers about -x.
     bend = ET.SubElement(robot, "joint", name=bend_name, type="revolute")
-    _origin(bend, (x_m, y_m, FINGER_ROOT_Z_M), (0.0, 0.0, 0.0))
+    _origin(bend, (x_m, y_m, gripper.root_z_m), (0.0, 0.0, 0.0))
     ET.SubElement(bend, "parent", link=GRIPPER_BODY_LINK_NAME)
     ET.SubElement(bend, "child", link=base.link_name)
     ET.SubElement(bend, "axis", xyz="1 0 0" if y_m > 0.0 else "-1 0 0")
     ET.SubElement(
         bend,
         "limit",
-        lower=_num(FINGER_OPEN_BEND_RAD),
-        upper=_num(FINGER_CLOSED_BEND_RAD),
+        lower=_num(gripper.open_bend_rad),
+        upper=_num(gripper.closed_bend_rad),
         effort=_num(_FINGER_BEND_EFFORT_NM),
         velocity=_num(_FINGER_BEND_VELOCITY_RAD_S),
     )
@@ -182,7 +173,7 @@ def _compliant_finger(robot: ET.Element, finger: str, x_m: float, y_m: float) ->
     ET.SubElement(
         slide,
         "limit",
-        lower=_num(-FINGER_SLIDE_TRAVEL_M),
+        lower=_num(-gripper.slide_travel_m),
         upper=_num(0.0),
         effort=_num(_FINGER_SLIDE_EFFORT_N),
         velocity=_num(_FINGER_SLIDE_VELOCITY_M_S),
@@ -203,6 +194,7 @@ def ur5e_urdf(
     limits: JointLimits | None = None,
     robot_name: str = "ur5e",
     compliant_fingers: bool = False,
+    gripper: SoftGripper = SOFT_GRIPPER,
 ) -> str:
     """URDF text of the UR5e built from its DH parameters, optionally with the gripper.
 
@@ -212,16 +204,18 @@ def ur5e_urdf(
     ``limits`` (default :meth:`JointLimits.ur5e_default`); lengths in m, angles in rad.
     ``compliant_fingers`` (with the gripper only) replaces each fixed finger by a bend
     joint, a proximal link ``finger_k_base``, a slide joint and the distal ``finger_k``
-    (module docstring); the default output is unchanged.
+    (module docstring); the default output is unchanged. ``gripper`` is the gripper's
+    one description (:class:`desk_tamp.robot.gripper.SoftGripper`).
     """
     lim = JointLimits.ur5e_default() if limits is None else limits
     compliant = with_gripper and compliant_fingers
-    movable = {name for name, _, _ in FINGER_ROOTS_XY_TOOL0_M} if compliant else set()
+    movable = {name for name, _, _ in gripper.finger_roots_xy_tool0_m} if compliant else set()
     robot = ET.Element("robot", name=robot_name)
     colors = [_ARM_COLOR] + ([_GRIPPER_COLOR, _FINGER_COLOR] if with_gripper else [])
     for name, rgba in colors:
         ET.SubElement(ET.SubElement(robot, "material", name=name), "color", rgba=rgba)
-    bodies = list(ur5e_link_bodies()) + (list(gripper_link_bodies()) if with_gripper else [])
+    bodies = list(ur5e_link_bodies()) + (list(gripper_link_bodies(gripper)) if with_gripper
+                                         else [])
     for body in bodies:
         if body.link_name not in movable:
             _link(robot, body, _material_name(body.link_name))
@@ -243,12 +237,12 @@ def ur5e_urdf(
     xyz, rpy = dh_fixed_origin(N_JOINTS - 1)
     _fixed_joint(robot, FixedJoint("tool0_joint", ARM_LINK_NAMES[-2], ARM_LINK_NAMES[-1], xyz, rpy))
     if with_gripper:
-        for fixed in gripper_fixed_joints():
+        for fixed in gripper_fixed_joints(gripper):
             if fixed.child not in movable:
                 _fixed_joint(robot, fixed)
     if compliant:
-        for name, x, y in FINGER_ROOTS_XY_TOOL0_M:
-            _compliant_finger(robot, name, x, y)
+        for name, x, y in gripper.finger_roots_xy_tool0_m:
+            _compliant_finger(robot, name, x, y, gripper=gripper)
     ET.indent(robot)
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"
 

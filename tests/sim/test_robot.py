@@ -8,14 +8,11 @@ import pytest
 from desk_tamp.errors import InputError
 from desk_tamp.refine.plan import HOME_Q_RAD
 from desk_tamp.robot.gripper import (
-    FINGER_LENGTH_M,
-    FINGER_OPEN_DEFORMATION_M,
-    FINGER_RADIUS_M,
-    FINGER_SPACING_M,
+    SOFT_GRIPPER,
     gripper_link_frames,
 )
 from desk_tamp.robot.ur5e import JointLimits, fk, fk_tcp
-from desk_tamp.robot.urdf import FINGER_SLIDE_TRAVEL_M, ur5e_urdf
+from desk_tamp.robot.urdf import ur5e_urdf
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.sim.executor import PybulletExecutor
 from desk_tamp.sim.robot import FINGER_NAMES, SimRobot
@@ -37,7 +34,7 @@ FK_TOL_M = 1e-4
 def _fingertip_in_tool0(robot: SimRobot, index: int) -> np.ndarray:
     """Centre of a finger's flat end (m) in tool0's frame."""
     T_link = robot.link_pose(robot.finger_link_indices[index])
-    tip_world = T_link[:3, 3] + T_link[:3, 2] * (FINGER_LENGTH_M / 2)
+    tip_world = T_link[:3, 3] + T_link[:3, 2] * (SOFT_GRIPPER.finger_length_m / 2)
     T_tool0 = fk(robot.arm_q_rad())
     return np.linalg.solve(T_tool0, np.append(tip_world, 1.0))[:3]
 
@@ -78,8 +75,8 @@ def test_open_and_close_move_the_tips_by_the_datasheet_strokes() -> None:
         # Open: the free tips move out by the datasheet stroke. Close: the 39 mm stroke is
         # that of a free finger; here the opposing tips meet first (they collide), after
         # half the 14 mm gap between the straight fingers' surfaces.
-        gap_m = 0.5 * (FINGER_SPACING_M - 2 * FINGER_RADIUS_M)
-        for command, stroke_m, inward in (("open", FINGER_OPEN_DEFORMATION_M, False),
+        gap_m = 0.5 * (SOFT_GRIPPER.finger_spacing_m - 2 * SOFT_GRIPPER.finger_radius_m)
+        for command, stroke_m, inward in (("open", SOFT_GRIPPER.open_deformation_m, False),
                                           ("close", gap_m, True)):
             robot.grip(command)
             sim.settle(0.5)
@@ -111,10 +108,10 @@ def test_fingertips_pressed_into_the_table_give_way_without_jamming_the_arm() ->
         assert robot.T_world_tcp()[2, 3] == pytest.approx(-0.008, abs=1e-3)
         slides = robot.finger_slide_m()
         # Tips pushed in by the 8 mm (+ ~1 mm contact margin), within the slide's travel.
-        assert np.all((slides < -0.007) & (slides > -FINGER_SLIDE_TRAVEL_M)), slides
+        assert np.all((slides < -0.007) & (slides > -SOFT_GRIPPER.slide_travel_m)), slides
         for link in robot.finger_link_indices:  # tips rest on the surface, not inside it
             T = robot.link_pose(link)
-            tip_z = T[2, 3] + T[2, 2] * FINGER_LENGTH_M / 2
+            tip_z = T[2, 3] + T[2, 2] * SOFT_GRIPPER.finger_length_m / 2
             assert tip_z > table.top_z_m - 0.002
         assert sim.bc.getBasePositionAndOrientation(table_id) == table_before
         # Lifting off restores the straight fingers.

@@ -38,7 +38,7 @@ from desk_tamp.primitives.algorithm1 import (
     splayed_fingertip_tcp_m,
 )
 from desk_tamp.primitives.base import rotate_about_tcp_axis, top_down
-from desk_tamp.robot.gripper import FINGER_RADIUS_M
+from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.symbolic.push_paths import PUSH_OVERHANG_M
 
 RULERS = {  # (length, width, triangle?)
@@ -218,7 +218,7 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
         # Both rims of the pair the same gap (10 % of the width) from the met edge.
         pair = T[:3, :3] @ np.array([0.0, -r * 0.015, 0.0]) + T[:3, 3]
         assert abs(float((pair[:2] - q) @ across)) == pytest.approx(
-            extension + FINGER_RADIUS_M, abs=1e-9)
+            extension + SOFT_GRIPPER.finger_radius_m, abs=1e-9)
         assert abs(float((pair[:2] - pos) @ edge)) < 1e-9
         tip, axis = pair, T[:3, 2]
     else:
@@ -231,7 +231,7 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
         along = rect.long_axis
         # The splayed rear fingertip's front rim on p_p.
         tip = T[:3, :3] @ splayed_fingertip_tcp_m(r) + T[:3, 3]
-        assert np.allclose(tip[:2], p.p_p_xy_m - FINGER_RADIUS_M * normal, atol=1e-9)
+        assert np.allclose(tip[:2], p.p_p_xy_m - SOFT_GRIPPER.finger_radius_m * normal, atol=1e-9)
         axis = T[:3, :3] @ (splayed_fingertip_tcp_m(r) - np.array([0.0, -r * 0.015, -0.083]))
     # Push start: rolled 7.5° about the TCP's x (along the ruler or the met edge), the
     # rear side lowered, the pushing fingertip's lowest rim just above S.
@@ -241,7 +241,7 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
     assert lowered_side(T, normal) == -1
     assert r * float(T[:2, 1] @ normal) > 0
     axis = axis / np.linalg.norm(axis)
-    rim_z = tip[2] - FINGER_RADIUS_M * math.sqrt(1.0 - axis[2] ** 2)
+    rim_z = tip[2] - SOFT_GRIPPER.finger_radius_m * math.sqrt(1.0 - axis[2] ** 2)
     assert rim_z == pytest.approx(obj_z + PUSH_TIP_CLEARANCE_M, abs=1e-9)
     # Push end: same orientation, moved along the outward normal by the push travel.
     assert np.allclose(p.push_end[:3, :3], T[:3, :3])

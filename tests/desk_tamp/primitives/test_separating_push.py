@@ -331,7 +331,7 @@ def test_tilted_pusher_geometry(name, x, y):
         robot_samples_m,
         sweep_hits,
     )
-    from desk_tamp.robot.gripper import FINGER_RADIUS_M
+    from desk_tamp.robot.gripper import SOFT_GRIPPER
 
     scene, sketches = _tilted(name, x, y)
     assert sketches
@@ -349,10 +349,10 @@ def test_tilted_pusher_geometry(name, x, y):
         # above, its lowest rim above the surface.
         assert 0.45 * obj.size.height_m <= tip_z <= 0.75 * obj.size.height_m
         tilt = math.acos(-float(down.T_base_tcp[2, 2]))
-        assert tip_z - FINGER_RADIUS_M * math.sin(tilt) > 0.0
+        assert tip_z - SOFT_GRIPPER.finger_radius_m * math.sin(tilt) > 0.0
         # The raised fingers are well above the neighbour's top, by more than the margin.
         raised = sorted(p[2] for p in tips.values())[2:]
-        lowest_rim = min(raised) - FINGER_RADIUS_M * math.sin(tilt)
+        lowest_rim = min(raised) - SOFT_GRIPPER.finger_radius_m * math.sin(tilt)
         assert lowest_rim > other.top_z_m + TILTED_CLEARANCE_M
         # Nothing of the grown robot meets the neighbour on the way down, pushing or up.
         vector = push.T_base_tcp[:3, 3] - down.T_base_tcp[:3, 3]
