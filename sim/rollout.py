@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from desk_tamp.errors import DeskTampError, InputError
+from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.refine.plan import HOME_Q_RAD, ActionRefinement
 from desk_tamp.refine.retreat import retreat_trajectory
 from desk_tamp.refine.tamp import TampResult, TampStatus, plan_and_refine
@@ -188,6 +189,7 @@ def rollout(
     observation: str = "",
     max_attempts: int = DEFAULT_MAX_ATTEMPTS,
     on_event: ProgressCallback = _noop,
+    params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
 ) -> RolloutResult:
     """Plan, refine and execute ``scene`` in pybullet; judge the final state.
 
@@ -203,7 +205,8 @@ def rollout(
     as the paper's experiments count).
     ``seed`` seeds the motion planner and the world's random parts (e.g. each book's
     spine gap); the same seed repeats the rollout. ``video_path`` (``.mp4`` or ``.gif``)
-    records the rollout from an overview camera.
+    records the rollout from an overview camera. ``params`` are the primitives'
+    parameters (the paper's by default).
     """
     if isinstance(max_attempts, bool) or not isinstance(max_attempts, int) or max_attempts < 1:
         raise InputError("max_attempts", f"{max_attempts!r}; valid: an integer >= 1")
@@ -220,7 +223,7 @@ def rollout(
             o.body_id for o in world.objects.values() if o.kind is Kind.PAPER])
         run = _Run(scene=scene, world=world, robot=robot, seed=seed, planner=planner,
                    observe=observe or _read_back, clear_view=clear_view,
-                   max_attempts=max_attempts, on_event=on_event)
+                   max_attempts=max_attempts, on_event=on_event, params=params)
         reason = run.execute(open_loop=feedback is Feedback.OPEN_LOOP)
         state = run.state
         verdict = judge(scene, state.scene, off_table=state.off_table)
@@ -258,8 +261,9 @@ class _Run:
 
     def __init__(self, *, scene: Scene, world: SimWorld, robot: SimRobot, seed: int,
                  planner: str, observe: Observer, clear_view: bool, max_attempts: int,
-                 on_event: ProgressCallback) -> None:
+                 on_event: ProgressCallback, params: PrimitiveParams) -> None:
         self.scene, self.world, self.robot = scene, world, robot
+        self.params = params
         self.seed, self.planner, self.observe, self.on_event = seed, planner, observe, on_event
         self.clear_view, self.max_attempts = clear_view, max_attempts
         self.failures: Counter[str] = Counter()
@@ -287,7 +291,8 @@ class _Run:
             return None
         seed = self.seed + RECOVERY_SEED_STRIDE * sum(self.failures.values())
         tamp = plan_and_refine(observed, planner=self.planner, seed=seed,
-                               q_start_rad=self.robot.arm_q_rad(), horizon=horizon)
+                               q_start_rad=self.robot.arm_q_rad(), horizon=horizon,
+                               params=self.params)
         self.plans.append(tamp)
         if tamp.status is not TampStatus.SOLVED:
             self.no_plan = True

@@ -57,6 +57,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from desk_tamp.errors import InputError
 from desk_tamp.geometry import (
     Polygon,
     as_ccw,
@@ -69,10 +70,6 @@ from desk_tamp.primitives.base import rotate_about_tcp_axis, top_down, translate
 from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.symbolic.push_paths import PUSH_OVERHANG_M
 
-PUSH_ROLL_RAD = math.radians(7.5)
-"""θp: roll of the push pose (the paper's 7.5°)."""
-GRASP_ROLL_RAD = math.radians(10.0)
-"""θg: roll of the grasp pose, the other way (the paper's 10°)."""
 FINGERTIP_LATERAL_M = 0.0473
 """The paper's push fingertip offset along the TCP's y axis (0.0473 m)."""
 FINGERTIP_RISE_M = 0.0085
@@ -80,10 +77,6 @@ FINGERTIP_RISE_M = 0.0085
 PUSH_TIP_CLEARANCE_M = 0.001
 """Ours: the pushing fingertip's lowest rim is this far above S, so it meets the 2 mm
 ruler's side instead of landing on it, and does not drag S (a book) along."""
-PUSH_EXTENSION_FRACTION = 0.10
-"""The push position lies this fraction of the ruler's width outside its far long edge."""
-LIFT_M = 0.25
-"""Lift after the grasp (the paper's 0.25 m)."""
 GRASP_EDGE_OFFSET_M = -0.002
 """Ours: the grasp TCP sits this far outward of the foot point p_g along the edge normal
 (negative: inward, over S). Measured on C331/C421 (rollouts, seed 0): -4..0 mm lift the
@@ -98,6 +91,33 @@ FLOOR_CLEARANCE_M = 0.001
 """Gap kept between the lowest fingertip and the floor below a book edge at the grasp."""
 PUSH_DIRECTION_LIMIT_DEG = 45.0
 """PushDirection: edges within this angle of the ruler's long side are pushed against."""
+
+
+@dataclass(frozen=True)
+class PushGraspParams:
+    """Algorithm 1's parameters (rad, m, fraction), defaults the paper's code's.
+
+    ``push_roll_rad`` θp, roll of the push pose (7.5°); ``grasp_roll_rad`` θg, roll of the
+    grasp pose the other way (10°); ``push_extension_fraction``: the push position lies
+    this fraction of the ruler's width outside its far long edge (10 %); ``lift_m``: lift
+    after the grasp (0.25 m).
+    """
+
+    push_roll_rad: float = math.radians(7.5)
+    grasp_roll_rad: float = math.radians(10.0)
+    push_extension_fraction: float = 0.10
+    lift_m: float = 0.25
+
+    def __post_init__(self) -> None:
+        for name in ("push_roll_rad", "grasp_roll_rad"):
+            value = getattr(self, name)
+            if not 0.0 <= value < math.pi / 4:
+                raise InputError(f"PushGraspParams.{name}", f"{value}; valid: 0 to pi/4 rad")
+        if not 0.0 <= self.push_extension_fraction <= 1.0:
+            raise InputError("PushGraspParams.push_extension_fraction",
+                             f"{self.push_extension_fraction}; valid: 0 to 1")
+        if not self.lift_m > 0.0:
+            raise InputError("PushGraspParams.lift_m", f"{self.lift_m}; valid: > 0")
 
 
 @dataclass(frozen=True)
@@ -303,7 +323,8 @@ def _tcp_x_yaw(axis_yaw_rad: float, flip: bool) -> float:
 
 def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: float,
                      surface_m: Polygon, edge_index: int, floor_z_m: float = -math.inf,
-                     flip: bool = False) -> PushGraspPoses | None:
+                     flip: bool = False,
+                     params: PushGraspParams = PushGraspParams()) -> PushGraspPoses | None:
     """Algorithm 1 for one ruler and one edge of its supporting surface S.
 
     ``footprint_xy_m``: the ruler's corners (4, or 3 for a triangle); ``obj_yaw_rad``: its
@@ -311,7 +332,8 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     ``edge_index``: edge k runs from vertex k to k + 1 of the CCW outline; ``floor_z_m``:
     the lowest the fingertips may go beyond the edge (the table below a book), or -inf;
     ``flip``: turn both hand poses 180° about the vertical (the gripper is symmetric, the
-    wrist is not). Returns None when the edge cannot be used: it is not within 45° of the
+    wrist is not); ``params``: θp, θg, the push extension and the lift. Returns None
+    when the edge cannot be used: it is not within 45° of the
     ruler's long side (Algorithm 1 pushes sideways only), or the foot of the perpendicular
     falls outside the edge (or the footprint is degenerate).
     """
@@ -333,7 +355,7 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     p_far = max(rect.long_edge_centres_m, key=lambda p: float(np.hypot(*(p - p_g))))
     outward = p_far - rect.centre_xy_m
     outward /= float(np.hypot(*outward))
-    p_p = p_far + PUSH_EXTENSION_FRACTION * rect.width_m * outward
+    p_p = p_far + params.push_extension_fraction * rect.width_m * outward
     hit = ray_polygon_interval(p_p, normal, footprint)
     through = ray_polygon_interval(position, normal, footprint)
     behind = ray_polygon_interval(position, -normal, footprint)
@@ -351,13 +373,13 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
         if float(n_e @ normal) > 0.0:
             n_e = -n_e  # towards the pusher
         cos_a = max(float(-n_e @ normal), 0.2)
-        contact_gap = (PUSH_EXTENSION_FRACTION * rect.width_m) / cos_a
+        contact_gap = (params.push_extension_fraction * rect.width_m) / cos_a
         p_p = q - contact_gap * normal
     elif hit is None:
         # The push from p_p would pass beside the ruler (a triangle turned far from the
         # edge): push through the centroid instead, from just behind its rear boundary.
-        p_p = position - (behind[1] + PUSH_EXTENSION_FRACTION * rect.width_m) * normal
-        contact_gap = PUSH_EXTENSION_FRACTION * rect.width_m
+        p_p = position - (behind[1] + params.push_extension_fraction * rect.width_m) * normal
+        contact_gap = params.push_extension_fraction * rect.width_m
     else:
         contact_gap = hit[0]
     # The push: until the grasp line overhangs by PUSH_OVERHANG_M, centroid kept on S.
@@ -374,7 +396,7 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     y_push = np.array([math.cos(push_yaw), math.sin(push_yaw)])
     r = 1 if float(y_push @ normal) >= 0.0 else -1
     T_push = rotate_about_tcp_axis(
-        top_down(x_m=0.0, y_m=0.0, z_m=0.0, yaw_rad=push_yaw), "x", -r * PUSH_ROLL_RAD)
+        top_down(x_m=0.0, y_m=0.0, z_m=0.0, yaw_rad=push_yaw), "x", -r * params.push_roll_rad)
     # The splayed rear finger's axis (tip to root) in the TCP frame, and how far its tip
     # disc's rim reaches below the tip centre once rolled.
     # The pushing finger's axis (tip to root) in the TCP frame: splayed, or straight for a
@@ -401,7 +423,7 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
         top_down(x_m=float(p_g[0] + GRASP_EDGE_OFFSET_M * normal[0]),
                  y_m=float(p_g[1] + GRASP_EDGE_OFFSET_M * normal[1]),
                  z_m=obj_z_m - GRASP_TCP_DROP_M,
-                 yaw_rad=grasp_yaw), "x", r_g * GRASP_ROLL_RAD)
+                 yaw_rad=grasp_yaw), "x", r_g * params.grasp_roll_rad)
     low = lowest_fingertip_z_m(T_grasp)
     if low < floor_z_m + FLOOR_CLEARANCE_M:
         T_grasp[2, 3] += floor_z_m + FLOOR_CLEARANCE_M - low
@@ -410,7 +432,7 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
         rotation_sign=r, push_on_centroid_line=hit is None or pair_yaw is not None,
         push_start=T_push,
         push_end=T_push_end, grasp=T_grasp,
-        lift=translated(T_grasp, [0.0, 0.0, LIFT_M]), contact_gap_m=contact_gap,
+        lift=translated(T_grasp, [0.0, 0.0, params.lift_m]), contact_gap_m=contact_gap,
         ruler_shift_m=shift, push_closing_yaw_rad=wrap_angle(push_yaw),
         grasp_closing_yaw_rad=wrap_angle(grasp_yaw),
         push_grip="open" if pair_yaw is None else "relax")

@@ -34,6 +34,10 @@ from desk_tamp.symbolic.planner import PlanStep
 
 GripperCommand = Literal["open", "close", "relax"]
 
+PAPER_APPROACH_HEIGHT_M = 0.10
+"""The original's approach (and withdraw) distance above a grasp or push pose (m): every
+primitive of the paper's code comes down from, and goes back up to, 0.10 m above."""
+
 
 @dataclass(frozen=True)
 class _MoveToPose:

@@ -18,11 +18,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+from dataclasses import dataclass
 
 from desk_tamp.collision.allowed import AllowedContacts
 from desk_tamp.errors import InputError
 from desk_tamp.geometry import wrap_angle
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch, object_named, top_down
+from desk_tamp.primitives.base import (
+    PAPER_APPROACH_HEIGHT_M,
+    Grip,
+    MoveLinear,
+    MoveTo,
+    Sketch,
+    object_named,
+    top_down,
+)
 from desk_tamp.primitives.holder_place import (
     CLEAR_ENOUGH_M,
     holder_clearance_m,
@@ -33,14 +42,34 @@ from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObj
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
 
-APPROACH_HEIGHT_M = 0.10
-"""Pre-grasp TCP height above the object's top (the paper's 0.10 m)."""
-GRASP_DEPTH_FACTOR = 1.5
-"""Grasp depth below the object's top, in object heights (the paper's contact grasp: 1.5)."""
-LIFT_HEIGHT_M = 0.15
-"""Lift after closing (the paper's 0.15 m)."""
-PEN_LIFT_HEIGHT_M = 0.20
-"""Lift after closing on a pen (the paper's 0.20 m: a pen is long enough to drag)."""
+
+@dataclass(frozen=True)
+class ContactGraspParams:
+    """Parameters of the contact grasp (m; depth in object heights), defaults the paper's.
+
+    ``approach_height_m``: pre-grasp TCP height above the object's top (0.10 m);
+    ``grasp_depth_factor``: grasp depth below the object's top in object heights (the
+    paper's contact grasp 1.5; its non-contact grasp 0.5); ``lift_height_m``: lift after
+    closing (0.15 m); ``pen_lift_height_m``: lift after closing on a pen (0.20 m: a pen
+    is long enough to drag).
+    """
+
+    approach_height_m: float = PAPER_APPROACH_HEIGHT_M
+    grasp_depth_factor: float = 1.5
+    lift_height_m: float = 0.15
+    pen_lift_height_m: float = 0.20
+
+    def __post_init__(self) -> None:
+        for name in ("approach_height_m", "grasp_depth_factor", "lift_height_m",
+                     "pen_lift_height_m"):
+            if not getattr(self, name) > 0.0:
+                raise InputError(f"ContactGraspParams.{name}",
+                                 f"{getattr(self, name)}; valid: > 0")
+
+
+DEFAULT_CONTACT_GRASP_PARAMS = ContactGraspParams()
+
+
 THIN_SUPPORT_M = 0.002
 """A support this thin (a sheet) is pressed through: what lies under it is touched too."""
 HOLDER_YAW_OFFSETS_RAD = tuple(math.radians(a) for a in (60.0, -60.0, 90.0, -90.0))
@@ -104,14 +133,16 @@ def holder_yaws_rad(scene: Scene, obj: SceneObject) -> tuple[float, ...]:
         CLEAR_ENOUGH_M, holder_clearance_m(scene, obj, yaw_rad=yaw))))
 
 
-def contact_grasp(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def contact_grasp(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                  params: ContactGraspParams = DEFAULT_CONTACT_GRASP_PARAMS) -> Iterator[Sketch]:
     """Sketches for ``contact-grasp ?x ?s ?n ?m``: grasp small ``?x`` off ``?s``, into the holder.
 
-    Steps: open; free motion to ``APPROACH_HEIGHT_M`` above the object, fingers closing
-    across its width; straight descent until the fingertips reach the support's top
-    (the grasp depth 1.5 × height below the object's top, clamped at the support:
-    the soft fingers press on it); close; straight lift by ``LIFT_HEIGHT_M``
-    (``PEN_LIFT_HEIGHT_M`` for a pen); the holder-place steps. Up to 8 sketches: 2
+    Steps: open; free motion to ``params.approach_height_m`` above the object, fingers
+    closing across its width; straight descent until the fingertips reach the support's
+    top (the grasp depth ``params.grasp_depth_factor`` (1.5) × height below the object's
+    top, clamped at the support: the soft fingers press on it); close; straight lift by
+    ``params.lift_height_m`` (``params.pen_lift_height_m`` for a pen); the holder-place
+    steps. Up to 8 sketches: 2
     grasp wrists × 4 holder carry directions, interleaved so that both wrists are
     tried before the next holder direction.
     """
@@ -122,8 +153,8 @@ def contact_grasp(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterato
     if len(step.args) > 1 and step.args[1] != obj.support.lower():
         raise InputError("step.args", f"{obj.id} rests on {obj.support}, not on {step.args[1]}")
     support_top = support_top_z_m(scene, obj)
-    grasp_z = max(obj.top_z_m - GRASP_DEPTH_FACTOR * obj.size.height_m, support_top)
-    lift_m = PEN_LIFT_HEIGHT_M if obj.kind is Kind.PEN else LIFT_HEIGHT_M
+    grasp_z = max(obj.top_z_m - params.grasp_depth_factor * obj.size.height_m, support_top)
+    lift_m = params.pen_lift_height_m if obj.kind is Kind.PEN else params.lift_height_m
     surfaces = pressed_surfaces(scene, obj, fingertip_z_m=grasp_z)
     descend = AllowedContacts.of(*((FINGERS, s) for s in surfaces), (FINGERS, obj.id))
     holding = AllowedContacts.of((FINGERS, obj.id))
@@ -132,7 +163,8 @@ def contact_grasp(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterato
     for h_index, holder_yaw in enumerate(holder_yaws_rad(scene, obj)):
         result = in_holder(scene, obj, yaw_rad=holder_yaw)
         for w_index, yaw in enumerate(wrists):
-            T_above = top_down(x_m=x, y_m=y, z_m=obj.top_z_m + APPROACH_HEIGHT_M, yaw_rad=yaw)
+            T_above = top_down(x_m=x, y_m=y, z_m=obj.top_z_m + params.approach_height_m,
+                               yaw_rad=yaw)
             T_grasp = top_down(x_m=x, y_m=y, z_m=grasp_z, yaw_rad=yaw)
             T_lift = top_down(x_m=x, y_m=y, z_m=grasp_z + lift_m, yaw_rad=yaw)
             steps = (

@@ -1,7 +1,7 @@
 """Paper grasp by bending the sheet against its support; place it on the stack or set it aside.
 
 The paper's contact grasp applied to a sheet (Section III-B, Fig. "paper grasping"): the
-open gripper comes down at a long-edge midpoint of the sheet, ``PAPER_GRASP_POSITION_M``
+open gripper comes down at a long-edge midpoint of the sheet, ``PaperGraspParams.grasp_position_m``
 (70 mm, the paper's choice for 60–80 GSM) in from the edge, the fingers closing along
 the sheet's short direction. It presses the fingertips on the sheet and closes; the
 sheet buckles up between the fingertips and is held. It is lifted, carried, lowered
@@ -21,7 +21,7 @@ Reading of the grasp position: the paper's "grasping position x" is taken as the
 distance from the sheet's edge to the TCP (the point between the fingertips). The
 paper's remark that x is capped by the gripper's opening (90 mm) suggests it may
 instead be measured to the inner fingertip, with the outer one at the edge; the
-constant is the single place to change if that reading is adopted.
+parameter is the single place to change if that reading is adopted.
 
 Frames: every pose is ``T_base_tcp`` (UR5e base frame, metres); see
 :mod:`desk_tamp.primitives.base`.
@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.allowed import AllowedContacts
-from desk_tamp.errors import DeskTampError
+from desk_tamp.errors import DeskTampError, InputError
 from desk_tamp.geometry import (
     Pose2D,
     contains_point,
@@ -49,6 +49,7 @@ from desk_tamp.geometry import (
     wrap_angle,
 )
 from desk_tamp.primitives.base import (
+    PAPER_APPROACH_HEIGHT_M,
     Grip,
     MoveLinear,
     MoveTo,
@@ -71,16 +72,6 @@ from desk_tamp.scene.model import (
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
 
-PAPER_GRASP_POSITION_M = 0.070
-"""Grasp position x: from the long edge's midpoint inward to the TCP (the paper's 70 mm,
-chosen for 60–80 GSM paper; the critical thickness peaks at 120 GSM at 90 mm)."""
-PRESS_DEPTH_M = 0.002
-"""How far below the sheet's top the straight-finger TCP is sent, so the soft fingertips
-press on the sheet (the support stops them)."""
-LIFT_HEIGHT_M = 0.15
-"""Lift above the sheet's support after closing (the original's contact-grasp lift)."""
-APPROACH_HEIGHT_M = 0.10
-"""Approach and withdraw distance above the grasp and release poses (the original's)."""
 ASIDE_GRID_STEP_M = 0.05
 """Spacing of the candidate centres searched for a set-aside spot."""
 ASIDE_CLEARANCE_M = 0.02
@@ -89,6 +80,36 @@ ASIDE_EDGE_MARGIN_M = 0.01
 """Least distance of a set-aside sheet from the table's edge."""
 ASIDE_SPOTS = 4
 """How many set-aside spots are offered (nearest the sheet's current place first)."""
+
+
+@dataclass(frozen=True)
+class PaperGraspParams:
+    """Parameters of the paper grasp and place (m).
+
+    ``grasp_position_m``: grasp position x, from the long edge's midpoint inward to the TCP
+    (the paper's 70 mm, chosen for 60–80 GSM paper; the critical thickness peaks at
+    120 GSM at 90 mm); ``press_depth_m``: how far below the sheet's top the straight-finger
+    TCP is sent, so the soft fingertips press on the sheet (the support stops them);
+    ``lift_height_m``: lift above the sheet's support after closing (the original's
+    contact-grasp lift, 0.15 m); ``approach_height_m``: approach and withdraw distance
+    above the grasp and release poses (the original's 0.10 m).
+    """
+
+    grasp_position_m: float = 0.070
+    press_depth_m: float = 0.002
+    lift_height_m: float = 0.15
+    approach_height_m: float = PAPER_APPROACH_HEIGHT_M
+
+    def __post_init__(self) -> None:
+        for name in ("grasp_position_m", "lift_height_m", "approach_height_m"):
+            if not getattr(self, name) > 0.0:
+                raise InputError(f"PaperGraspParams.{name}", f"{getattr(self, name)}; valid: > 0")
+        if not self.press_depth_m >= 0.0:
+            raise InputError("PaperGraspParams.press_depth_m",
+                             f"{self.press_depth_m}; valid: >= 0")
+
+
+DEFAULT_PAPER_GRASP_PARAMS = PaperGraspParams()
 
 
 class PaperGraspError(DeskTampError):
@@ -104,7 +125,7 @@ class PaperGrasp:
     edge_normal_xy: NDArray[np.float64]
 
 
-def paper_grasps(paper: SceneObject) -> list[PaperGrasp]:
+def paper_grasps(paper: SceneObject, *, grasp_position_m: float) -> list[PaperGrasp]:
     """The sheet's grasps, best first: long edge nearer the robot base, then wrist turn.
 
     Each long edge gives two grasps (closing yaw along the edge normal, and turned 180°).
@@ -113,7 +134,7 @@ def paper_grasps(paper: SceneObject) -> list[PaperGrasp]:
     grasps: list[tuple[float, float, PaperGrasp]] = []
     for normal in (np.array([-s, c]), np.array([s, -c])):
         edge = paper.pose.xy + 0.5 * paper.size.width_m * normal
-        point = edge - PAPER_GRASP_POSITION_M * normal
+        point = edge - grasp_position_m * normal
         yaw = math.atan2(normal[1], normal[0])
         for wrist_yaw in (yaw, wrap_angle(yaw + math.pi)):
             grasps.append((float(np.linalg.norm(edge)), wrist_turn_rad(point, wrist_yaw),
@@ -122,7 +143,8 @@ def paper_grasps(paper: SceneObject) -> list[PaperGrasp]:
     return [g for _, _, g in grasps]
 
 
-def place_paper(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def place_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS) -> Iterator[Sketch]:
     """Sketches for ``place-paper ?p ?from ?to ?n ?m``: sheet ?p onto the stack top ?to.
 
     The sheet lands centred on ?to with ?to's yaw (turned by the smaller of the two
@@ -136,14 +158,16 @@ def place_paper(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[
                               f"{paper.kind} {paper.id!r} onto {target.kind} {target.id!r}")
     place = Pose2D(target.pose.x_m, target.pose.y_m, target.pose.yaw_rad)
     result = moved_object(scene, paper.id, pose=place, support=target.id, z_m=target.top_z_m)
-    for grasp in paper_grasps(paper):
-        yield Sketch(action=step, variant=f"{_grasp_name(paper, grasp)}, centred on {target.id}",
+    for grasp in paper_grasps(paper, grasp_position_m=params.grasp_position_m):
+        yield Sketch(action=step,
+                     variant=f"{_grasp_name(paper, grasp, params)}, centred on {target.id}",
                      steps=paper_steps(paper, grasp, place=place, support_id=target.id,
-                                       support_top_z_m=target.top_z_m),
+                                       support_top_z_m=target.top_z_m, params=params),
                      result_scene=result, carried=paper.id)
 
 
-def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                    params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS) -> Iterator[Sketch]:
     """Sketches for ``set-paper-aside ?p ?from ?n ?m``: sheet ?p back onto the table.
 
     Spots from :func:`aside_spots` (nearest first); the long edge nearer the base with
@@ -153,8 +177,8 @@ def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding) -> Itera
     paper = object_named(scene, step.args[0])
     if paper.kind is not Kind.PAPER:
         raise PaperGraspError(f"set-paper-aside moves a paper; {paper.id!r} is a {paper.kind}")
-    spots = aside_spots(scene, paper)
-    grasps = paper_grasps(paper)
+    spots = aside_spots(scene, paper, grasp_position_m=params.grasp_position_m)
+    grasps = paper_grasps(paper, grasp_position_m=params.grasp_position_m)
     # The best edge's two wrists at every spot first, then the other edge: the refiner
     # tries only the first few alternatives, and the spot matters more than the edge.
     for grasp_group in (grasps[:2], grasps[2:]):
@@ -163,14 +187,17 @@ def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding) -> Itera
                                   z_m=scene.table.top_z_m)
             for grasp in grasp_group:
                 yield Sketch(action=step,
-                             variant=(f"{_grasp_name(paper, grasp)}, aside at "
+                             variant=(f"{_grasp_name(paper, grasp, params)}, aside at "
                                       f"({spot.x_m:.3f}, {spot.y_m:.3f})"),
                              steps=paper_steps(paper, grasp, place=spot, support_id=TABLE,
-                                               support_top_z_m=scene.table.top_z_m),
+                                               support_top_z_m=scene.table.top_z_m,
+                                               params=params),
                              result_scene=result, carried=paper.id)
 
 
-def aside_spots(scene: Scene, paper: SceneObject) -> list[Pose2D]:
+def aside_spots(scene: Scene, paper: SceneObject, *,
+                grasp_position_m: float = DEFAULT_PAPER_GRASP_PARAMS.grasp_position_m,
+                ) -> list[Pose2D]:
     """Up to ``ASIDE_SPOTS`` free table spots for ``paper``, nearest its current centre first.
 
     A spot's footprint (yaw square with the desk, the choice nearer the sheet's yaw
@@ -193,7 +220,7 @@ def aside_spots(scene: Scene, paper: SceneObject) -> list[Pose2D]:
     candidates: list[tuple[float, int, Pose2D]] = []
     local = rectangle(paper.size.length_m, paper.size.width_m)
     # Every grasp point of the laid-down sheet must be in reach, not just its centre.
-    reach = UR5E_REACH_M - abs(0.5 * paper.size.width_m - PAPER_GRASP_POSITION_M)
+    reach = UR5E_REACH_M - abs(0.5 * paper.size.width_m - grasp_position_m)
     for x in xs:
         for y in ys:
             for rank, yaw in enumerate(yaws):
@@ -220,7 +247,8 @@ def _spot_ok(footprint: NDArray[np.float64], outline: NDArray[np.float64],
 
 
 def paper_steps(paper: SceneObject, grasp: PaperGrasp, *, place: Pose2D, support_id: str,
-                support_top_z_m: float) -> tuple[SketchStep, ...]:
+                support_top_z_m: float,
+                params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS) -> tuple[SketchStep, ...]:
     """Grasp ``paper`` with ``grasp``, carry it, release it at ``place`` on ``support_id``.
 
     The sheet turns with the wrist by the smaller rotation taking its yaw to
@@ -234,13 +262,14 @@ def paper_steps(paper: SceneObject, grasp: PaperGrasp, *, place: Pose2D, support
     place_yaw = grasp.yaw_rad + turn
     gx, gy = (float(v) for v in grasp.point_xy_m)
     px, py = (float(v) for v in place_xy)
-    T_above = top_down(x_m=gx, y_m=gy, z_m=paper.z_m + APPROACH_HEIGHT_M, yaw_rad=grasp.yaw_rad)
-    T_press = top_down(x_m=gx, y_m=gy, z_m=paper.top_z_m - PRESS_DEPTH_M, yaw_rad=grasp.yaw_rad)
-    T_lift = top_down(x_m=gx, y_m=gy, z_m=paper.z_m + LIFT_HEIGHT_M, yaw_rad=grasp.yaw_rad)
-    T_over = top_down(x_m=px, y_m=py, z_m=support_top_z_m + LIFT_HEIGHT_M, yaw_rad=place_yaw)
+    p = params
+    T_above = top_down(x_m=gx, y_m=gy, z_m=paper.z_m + p.approach_height_m, yaw_rad=grasp.yaw_rad)
+    T_press = top_down(x_m=gx, y_m=gy, z_m=paper.top_z_m - p.press_depth_m, yaw_rad=grasp.yaw_rad)
+    T_lift = top_down(x_m=gx, y_m=gy, z_m=paper.z_m + p.lift_height_m, yaw_rad=grasp.yaw_rad)
+    T_over = top_down(x_m=px, y_m=py, z_m=support_top_z_m + p.lift_height_m, yaw_rad=place_yaw)
     T_release = top_down(x_m=px, y_m=py, z_m=support_top_z_m + paper.size.height_m,
                          yaw_rad=place_yaw)
-    T_away = top_down(x_m=px, y_m=py, z_m=support_top_z_m + APPROACH_HEIGHT_M,
+    T_away = top_down(x_m=px, y_m=py, z_m=support_top_z_m + p.approach_height_m,
                       yaw_rad=place_yaw)
     fingers = "finger_*"
     at_grasp = AllowedContacts.of((fingers, paper.id), (fingers, paper.support))
@@ -259,10 +288,10 @@ def paper_steps(paper: SceneObject, grasp: PaperGrasp, *, place: Pose2D, support
     )
 
 
-def _grasp_name(paper: SceneObject, grasp: PaperGrasp) -> str:
+def _grasp_name(paper: SceneObject, grasp: PaperGrasp, params: PaperGraspParams) -> str:
     c, s = math.cos(paper.pose.yaw_rad), math.sin(paper.pose.yaw_rad)
     side = "+y" if float(grasp.edge_normal_xy @ np.array([-s, c])) > 0 else "-y"
     flipped = abs(wrap_angle(grasp.yaw_rad
                              - math.atan2(grasp.edge_normal_xy[1], grasp.edge_normal_xy[0]))) > 1
-    return (f"grasp {PAPER_GRASP_POSITION_M * 1000:.0f} mm in from the {side} long edge, "
+    return (f"grasp {params.grasp_position_m * 1000:.0f} mm in from the {side} long edge, "
             f"wrist {'turned 180°' if flipped else 'as built'}")

@@ -37,9 +37,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.allowed import AllowedContacts
-from desk_tamp.errors import DeskTampError
+from desk_tamp.errors import DeskTampError, InputError
 from desk_tamp.geometry import Pose2D, wrap_angle
 from desk_tamp.primitives.base import (
+    PAPER_APPROACH_HEIGHT_M,
     Grip,
     MoveLinear,
     MoveTo,
@@ -60,14 +61,44 @@ Its meaning: the span between the two open fingertips (W0 + 2·Hmax = 0.030 + 2�
 ≈ 0.096 m). Tilting the open gripper by α = asin(t / span) about the book's edge puts
 one fingertip on the cover, t above the support, while the other rests on the support.
 """
-PULL_NEAR_CLEARANCE_M = 0.01
-"""TCP height above the target's top at its near long-edge midpoint (the original's)."""
-PULL_FAR_CLEARANCE_M = 0.02
-"""TCP height above the target's top at the end of the pull (the original's)."""
-APPROACH_HEIGHT_M = 0.10
-"""Approach and withdraw distance above the contact and release poses (the original's 0.10 m)."""
 PRY_WAYPOINTS = 3
 """Straight segments approximating the prying rotation about the edge."""
+
+
+@dataclass(frozen=True)
+class PryParams:
+    """Parameters of the pry-and-stack (m, rad), defaults the original's.
+
+    ``fingertip_span_m``: the prying-angle constant, α = asin(thickness / span) (0.095 m);
+    ``prying_angle_rad``: a fixed prying angle instead of that formula (None: the formula;
+    the pry study sets it); ``pull_near_clearance_m`` / ``pull_far_clearance_m``: TCP
+    height above the target's top at its near long-edge midpoint (0.01 m) and at the end
+    of the pull (0.02 m); ``approach_height_m``: approach and withdraw distance above the
+    contact and release poses (0.10 m).
+    """
+
+    fingertip_span_m: float = PRY_FINGERTIP_SPAN_M
+    prying_angle_rad: float | None = None
+    pull_near_clearance_m: float = 0.01
+    pull_far_clearance_m: float = 0.02
+    approach_height_m: float = PAPER_APPROACH_HEIGHT_M
+
+    def __post_init__(self) -> None:
+        if self.prying_angle_rad is not None and not 0.0 <= self.prying_angle_rad < math.pi / 4:
+            raise InputError("PryParams.prying_angle_rad",
+                             f"{self.prying_angle_rad}; valid: None or 0 to pi/4 rad")
+        for name in ("fingertip_span_m", "approach_height_m"):
+            if not getattr(self, name) > 0.0:
+                raise InputError(f"PryParams.{name}", f"{getattr(self, name)}; valid: > 0")
+
+    def angle_rad(self, thickness_m: float) -> float:
+        """The prying angle (rad) for a book ``thickness_m`` thick."""
+        if self.prying_angle_rad is not None:
+            return self.prying_angle_rad
+        return prying_angle_rad(thickness_m, span_m=self.fingertip_span_m)
+
+
+DEFAULT_PRY_PARAMS = PryParams()
 
 
 class PryGraspError(DeskTampError):
@@ -88,15 +119,15 @@ class PryGeometry:
     target_far_normal_xy: NDArray[np.float64]
 
 
-def prying_angle_rad(thickness_m: float) -> float:
+def prying_angle_rad(thickness_m: float, *, span_m: float = PRY_FINGERTIP_SPAN_M) -> float:
     """The prying angle α = asin(thickness / 0.095 m) (rad); 9.08° for a 15 mm book.
 
     Raises PryGraspError when the book is at least as thick as the fingertip span.
     """
-    if not 0.0 < thickness_m < PRY_FINGERTIP_SPAN_M:
+    if not 0.0 < thickness_m < span_m:
         raise PryGraspError(f"a book {thickness_m * 1000:.1f} mm thick cannot be pried: the "
-                            f"open fingertips span {PRY_FINGERTIP_SPAN_M * 1000:.0f} mm")
-    return math.asin(thickness_m / PRY_FINGERTIP_SPAN_M)
+                            f"open fingertips span {span_m * 1000:.0f} mm")
+    return math.asin(thickness_m / span_m)
 
 
 def long_edge_normals(obj: SceneObject) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -111,9 +142,10 @@ def long_edge_midpoint(obj: SceneObject, normal_xy: NDArray[np.float64]) -> NDAr
     return obj.pose.xy + 0.5 * obj.size.width_m * np.asarray(normal_xy, dtype=np.float64)
 
 
-def pry_geometries(book: SceneObject, target: SceneObject) -> list[PryGeometry]:
+def pry_geometries(book: SceneObject, target: SceneObject, *,
+                   params: PryParams = DEFAULT_PRY_PARAMS) -> list[PryGeometry]:
     """Both ways to pry ``book`` toward ``target``: its long edge nearest the target first."""
-    angle = prying_angle_rad(book.size.height_m)
+    angle = params.angle_rad(book.size.height_m)
     out: list[PryGeometry] = []
     for normal in long_edge_normals(book):
         edge = long_edge_midpoint(book, normal)
@@ -124,7 +156,8 @@ def pry_geometries(book: SceneObject, target: SceneObject) -> list[PryGeometry]:
     return out
 
 
-def pry_and_stack(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def pry_and_stack(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                  params: PryParams = DEFAULT_PRY_PARAMS) -> Iterator[Sketch]:
     """Sketches for ``pry-and-stack ?b ?from ?to ?n ?m``: pry book ?b, pull it onto book ?to.
 
     Alternatives, best first: the long edge nearest the target (then the other), each
@@ -139,7 +172,7 @@ def pry_and_stack(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterato
     result = moved_object(scene, book.id, pose=Pose2D(target.pose.x_m, target.pose.y_m,
                                                       target.pose.yaw_rad),
                           support=target.id, z_m=target.top_z_m)
-    for rank, geometry in enumerate(pry_geometries(book, target)):
+    for rank, geometry in enumerate(pry_geometries(book, target, params=params)):
         yaw = math.atan2(geometry.edge_normal_xy[1], geometry.edge_normal_xy[0])
         wrists = sorted((1.0, -1.0), key=lambda w: wrist_turn_rad(
             geometry.edge_midpoint_xy_m, yaw if w > 0 else yaw + math.pi))
@@ -150,7 +183,7 @@ def pry_and_stack(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterato
                          "the target "
                          f"(α = {math.degrees(geometry.angle_rad):.2f}°), "
                          f"wrist {'as built' if wrist > 0 else 'turned 180°'}"),
-                steps=_pry_steps(book, target, geometry, wrist=wrist),
+                steps=_pry_steps(book, target, geometry, wrist=wrist, params=params),
                 result_scene=result,
                 carried=book.id,
             )
@@ -181,7 +214,7 @@ def _rotation(axis: NDArray[np.float64], angle_rad: float) -> NDArray[np.float64
 
 
 def _pry_steps(book: SceneObject, target: SceneObject, g: PryGeometry, *,
-               wrist: float) -> tuple[SketchStep, ...]:
+               wrist: float, params: PryParams) -> tuple[SketchStep, ...]:
     """Contact, close, pry, pull, release and withdraw, as sketch steps."""
     support_z = book.z_m
     n3 = np.array([g.edge_normal_xy[0], g.edge_normal_xy[1], 0.0])
@@ -191,7 +224,7 @@ def _pry_steps(book: SceneObject, target: SceneObject, g: PryGeometry, *,
     T_contact = tilted_pose(position_m=contact_m, normal_xy=g.edge_normal_xy,
                             tilt_rad=g.angle_rad, wrist=wrist)
     T_above = T_contact.copy()
-    T_above[2, 3] += APPROACH_HEIGHT_M
+    T_above[2, 3] += params.approach_height_m
     # Prying: rotate about the bottom of the edge (axis n × z) by α, levelling the gripper.
     axis = np.cross(n3, [0.0, 0.0, 1.0])
     pry_poses = []
@@ -210,11 +243,11 @@ def _pry_steps(book: SceneObject, target: SceneObject, g: PryGeometry, *,
     end_xy = target.pose.xy + (Rz @ grip_offset)[:2]
     T_near = np.eye(4)
     T_near[:3, :3] = Rz @ T_pried[:3, :3]
-    T_near[:3, 3] = (*g.target_near_midpoint_xy_m, target.top_z_m + PULL_NEAR_CLEARANCE_M)
+    T_near[:3, 3] = (*g.target_near_midpoint_xy_m, target.top_z_m + params.pull_near_clearance_m)
     T_end = T_near.copy()
-    T_end[:3, 3] = (*end_xy, target.top_z_m + PULL_FAR_CLEARANCE_M)
+    T_end[:3, 3] = (*end_xy, target.top_z_m + params.pull_far_clearance_m)
     T_up = T_end.copy()
-    T_up[2, 3] += APPROACH_HEIGHT_M
+    T_up[2, 3] += params.approach_height_m
 
     fingers = "finger_*"
     on_support = AllowedContacts.of((fingers, book.id), (fingers, book.support))

@@ -39,6 +39,7 @@ from desk_tamp.collision.allowed import AllowedContacts
 from desk_tamp.errors import DeskTampError
 from desk_tamp.geometry import centroid, wrap_angle
 from desk_tamp.primitives.algorithm1 import (
+    PushGraspParams,
     PushGraspPoses,
     book_edge_indices,
     lowest_fingertip_z_m,
@@ -108,11 +109,16 @@ WITHDRAW_M = SOFT_GRIPPER.finger_length_m + 0.02
 """After the release the hand backs off this far along its fingers, out of the cup."""
 
 
+DEFAULT_PUSH_GRASP_PARAMS = PushGraspParams()
+"""Algorithm 1's parameters as the paper's code has them."""
+
+
 class PushGraspError(DeskTampError):
     """A push-grasp step names objects the scene does not have, or not a ruler on the book."""
 
 
-def push_grasp_table_edge(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def push_grasp_table_edge(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                          params: PushGraspParams = DEFAULT_PUSH_GRASP_PARAMS) -> Iterator[Sketch]:
     """Sketches for ``push-grasp-table-edge ?r ?o1 ?o2``: S is the table.
 
     The grounding's edge (``grounding.push_paths[ruler]``) comes first, then the other
@@ -130,10 +136,11 @@ def push_grasp_table_edge(step: PlanStep, scene: Scene, grounding: Grounding) ->
         if path.reachable and clear and not path.lengthwise and path.edge_index not in edges:
             edges.append(path.edge_index)
     yield from _sketches(step, scene, ruler, surface_id=TABLE, surface_m=scene.table.outline_m,
-                         edges=edges, floor_z_m=-math.inf, floor_id=None)
+                         edges=edges, floor_z_m=-math.inf, floor_id=None, params=params)
 
 
-def push_grasp_book_edge(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def push_grasp_book_edge(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                         params: PushGraspParams = DEFAULT_PUSH_GRASP_PARAMS) -> Iterator[Sketch]:
     """Sketches for ``push-grasp-book-edge ?r ?b``: S is the book the ruler lies on.
 
     The book edges PushDirection allows (its long edges when the ruler is within 45° of
@@ -150,7 +157,8 @@ def push_grasp_book_edge(step: PlanStep, scene: Scene, grounding: Grounding) -> 
                               obj_yaw_rad=ruler.pose.yaw_rad,
                               position_xy_m=centroid(ruler.footprint))
     yield from _sketches(step, scene, ruler, surface_id=book.id, surface_m=book.footprint,
-                         edges=edges, floor_z_m=book.z_m, floor_id=book.support)
+                         edges=edges, floor_z_m=book.z_m, floor_id=book.support,
+                         params=params)
 
 
 def _ruler(scene: Scene, name: str) -> SceneObject:
@@ -172,14 +180,14 @@ def holder_yaw_rad(scene: Scene, offset_rad: float = 0.0) -> float:
 
 def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: str,
               surface_m: np.ndarray, edges: list[int], floor_z_m: float,
-              floor_id: str | None) -> Iterator[Sketch]:
+              floor_id: str | None, params: PushGraspParams) -> Iterator[Sketch]:
     poses: list[tuple[str, PushGraspPoses]] = []
     for k in edges:
         for flip in (False, True):
             found = push_grasp_poses(footprint_xy_m=ruler.footprint,
                                      obj_yaw_rad=ruler.pose.yaw_rad, obj_z_m=ruler.z_m,
                                      surface_m=surface_m, edge_index=k, floor_z_m=floor_z_m,
-                                     flip=flip)
+                                     flip=flip, params=params)
             if found is not None:
                 wrist = "wrist turned 180°" if flip else "Algorithm 1's wrist"
                 poses.append((f"edge {k} of {surface_id}, {wrist}", found))

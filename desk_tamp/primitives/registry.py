@@ -1,30 +1,88 @@
-"""The explicit map from PDDL action names to primitive modules."""
+"""The explicit map from PDDL action names to primitive functions, and their parameters.
+
+Every primitive takes a frozen ``Params`` value whose defaults come from the paper (or
+its released code). :class:`PrimitiveParams` bundles one of each; refinement passes the
+matching one to every primitive it calls, so a study varies a parameter with
+``dataclasses.replace`` on this bundle (e.g. ``replace(params, contact_grasp=
+replace(params.contact_grasp, grasp_depth_factor=0.5))``) and nothing is patched.
+"""
 
 from __future__ import annotations
 
-from importlib import import_module
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
 
 from desk_tamp.errors import DeskTampError
-from desk_tamp.primitives.base import Primitive
+from desk_tamp.primitives import (
+    contact_grasp,
+    paper_grasp,
+    pry_grasp,
+    push_grasp,
+    reorient,
+    separating_push,
+)
+from desk_tamp.primitives.algorithm1 import PushGraspParams
+from desk_tamp.primitives.base import Sketch
+from desk_tamp.scene.model import Scene
+from desk_tamp.symbolic.grounding import Grounding
+from desk_tamp.symbolic.planner import PlanStep
 
-# action name -> (module under desk_tamp.primitives, function name)
-PRIMITIVE_OF_ACTION: dict[str, tuple[str, str]] = {
-    "contact-grasp": ("contact_grasp", "contact_grasp"),
-    "push-grasp-table-edge": ("push_grasp", "push_grasp_table_edge"),
-    "push-grasp-book-edge": ("push_grasp", "push_grasp_book_edge"),
-    "slide-off-paper": ("separating_push", "slide_off_paper"),
-    "push-apart": ("separating_push", "push_apart"),
-    "pry-and-stack": ("pry_grasp", "pry_and_stack"),
-    "place-paper": ("paper_grasp", "place_paper"),
-    "set-paper-aside": ("paper_grasp", "set_paper_aside"),
-    "reorient": ("reorient", "reorient"),
-}
+
+@dataclass(frozen=True)
+class PrimitiveParams:
+    """One parameter value per primitive family (each a frozen dataclass, the paper's
+    defaults); field names are what :data:`PRIMITIVE_OF_ACTION` refers to."""
+
+    contact_grasp: contact_grasp.ContactGraspParams = contact_grasp.DEFAULT_CONTACT_GRASP_PARAMS
+    push_grasp: PushGraspParams = push_grasp.DEFAULT_PUSH_GRASP_PARAMS
+    separating_push: separating_push.SeparatingPushParams = (
+        separating_push.DEFAULT_SEPARATING_PUSH_PARAMS)
+    pry: pry_grasp.PryParams = pry_grasp.DEFAULT_PRY_PARAMS
+    paper: paper_grasp.PaperGraspParams = paper_grasp.DEFAULT_PAPER_GRASP_PARAMS
+    reorient: reorient.ReorientParams = reorient.DEFAULT_REORIENT_PARAMS
 
 
-def primitive_for(action: str) -> Primitive:
-    """The primitive that refines ground actions named ``action``."""
+DEFAULT_PRIMITIVE_PARAMS = PrimitiveParams()
+"""Every primitive with the paper's parameters."""
+
+PrimitiveFunction = Callable[..., Iterator[Sketch]]
+
+PRIMITIVE_OF_ACTION: MappingProxyType[str, tuple[PrimitiveFunction, str]] = MappingProxyType({
+    "contact-grasp": (contact_grasp.contact_grasp, "contact_grasp"),
+    "push-grasp-table-edge": (push_grasp.push_grasp_table_edge, "push_grasp"),
+    "push-grasp-book-edge": (push_grasp.push_grasp_book_edge, "push_grasp"),
+    "slide-off-paper": (separating_push.slide_off_paper, "separating_push"),
+    "push-apart": (separating_push.push_apart, "separating_push"),
+    "pry-and-stack": (pry_grasp.pry_and_stack, "pry"),
+    "place-paper": (paper_grasp.place_paper, "paper"),
+    "set-paper-aside": (paper_grasp.set_paper_aside, "paper"),
+    "reorient": (reorient.reorient, "reorient"),
+})
+"""PDDL action name -> (primitive function, the :class:`PrimitiveParams` field it takes)."""
+
+
+def primitive_for(action: str) -> PrimitiveFunction:
+    """The primitive function that refines ground actions named ``action``."""
     try:
-        module, function = PRIMITIVE_OF_ACTION[action]
+        return PRIMITIVE_OF_ACTION[action][0]
     except KeyError:
-        raise DeskTampError(f"no primitive refines the action {action!r}") from None
-    return getattr(import_module(f"desk_tamp.primitives.{module}"), function)
+        raise DeskTampError(f"no primitive refines the action {action!r}; known: "
+                            f"{', '.join(PRIMITIVE_OF_ACTION)}") from None
+
+
+def params_for(action: str, params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS) -> Any:
+    """The parameter value of ``params`` that the primitive of ``action`` takes."""
+    try:
+        return getattr(params, PRIMITIVE_OF_ACTION[action][1])
+    except KeyError:
+        raise DeskTampError(f"no primitive refines the action {action!r}; known: "
+                            f"{', '.join(PRIMITIVE_OF_ACTION)}") from None
+
+
+def sketches_for(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                 params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS) -> Iterator[Sketch]:
+    """The sketches of ``step`` from its primitive, called with its parameters."""
+    return primitive_for(step.action)(step, scene, grounding, params=params_for(step.action,
+                                                                                params))

@@ -45,9 +45,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.allowed import AllowedContacts
-from desk_tamp.errors import DeskTampError
+from desk_tamp.errors import DeskTampError, InputError
 from desk_tamp.geometry import Pose2D, wrap_angle
 from desk_tamp.primitives.base import (
+    PAPER_APPROACH_HEIGHT_M,
     Grip,
     MoveLinear,
     MoveTo,
@@ -62,24 +63,45 @@ from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObj
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
 
-SWEEP_FACTOR = 1.5
-"""Arc sweep per radian of yaw error (the original's 1.5 × |yaw|)."""
-ARC_WAYPOINTS = 10
-"""Waypoints along the pushing arc (the original's 10)."""
 PUSH_HEIGHT_FRACTION = 0.5
 """Fingertip height above the object's support, as a fraction of its height (not for
 paper: see ``PAPER_PRESS_DEPTH_M``)."""
 PUSHER_CLEARANCE_M = 0.03
 """How far outside the long edge the TCP comes down: the rigid finger model reaches
 23 mm from the TCP (15 mm half spacing + 8 mm radius), plus a margin."""
-APPROACH_HEIGHT_M = 0.10
-"""Approach and withdraw distance above the pushing height (the original's 0.10 m)."""
 PAPER_PRESS_DEPTH_M = 0.003
 """Paper: how far below the support's top the straight fingertips are commanded: the
 sprung tips retract and press on the support (0.6 N preload + 300 N/m), so the sheet's
 edge meets the side of the tip and cannot slip under it."""
 SQUARE_TOL_RAD = 1e-6
 """A yaw error below this needs no push."""
+
+
+@dataclass(frozen=True)
+class ReorientParams:
+    """Parameters of the reorientation push, defaults the original's.
+
+    ``sweep_factor``: arc sweep per radian of yaw error (1.5 × |yaw|);
+    ``arc_waypoints``: waypoints along the pushing arc (10); ``approach_height_m``:
+    approach and withdraw distance above the pushing height (0.10 m).
+    """
+
+    sweep_factor: float = 1.5
+    arc_waypoints: int = 10
+    approach_height_m: float = PAPER_APPROACH_HEIGHT_M
+
+    def __post_init__(self) -> None:
+        if not self.sweep_factor > 0.0:
+            raise InputError("ReorientParams.sweep_factor", f"{self.sweep_factor}; valid: > 0")
+        if self.arc_waypoints < 1:
+            raise InputError("ReorientParams.arc_waypoints",
+                             f"{self.arc_waypoints}; valid: >= 1")
+        if not self.approach_height_m > 0.0:
+            raise InputError("ReorientParams.approach_height_m",
+                             f"{self.approach_height_m}; valid: > 0")
+
+
+DEFAULT_REORIENT_PARAMS = ReorientParams()
 
 
 class ReorientError(DeskTampError):
@@ -91,7 +113,7 @@ class PushArc:
     """One reorienting push: arc centre, radius, start and waypoint angles (base frame).
 
     ``start_angle_rad`` is where the pusher comes down; ``waypoint_angles_rad`` are the
-    ``ARC_WAYPOINTS`` angles it pushes through, the last ``SWEEP_FACTOR``·δ past the
+    ``arc_waypoints`` angles it pushes through, the last ``sweep_factor``·δ past the
     corner's angle ``corner_angle_rad``.
     """
 
@@ -120,7 +142,8 @@ def yaw_error_rad(scene: Scene, obj: SceneObject) -> float:
     return -wrap_angle(2.0 * (obj.pose.yaw_rad - below.pose.yaw_rad)) / 2.0
 
 
-def push_arcs(obj: SceneObject, rotation_rad: float) -> list[PushArc]:
+def push_arcs(obj: SceneObject, rotation_rad: float, *,
+              params: ReorientParams = DEFAULT_REORIENT_PARAMS) -> list[PushArc]:
     """The two corner pushes that turn ``obj`` by ``rotation_rad``, nearer the base first."""
     sign = 1.0 if rotation_rad >= 0.0 else -1.0
     half_l, half_w = 0.5 * obj.size.length_m, 0.5 * obj.size.width_m
@@ -128,20 +151,21 @@ def push_arcs(obj: SceneObject, rotation_rad: float) -> list[PushArc]:
     # Back-off along the arc so the TCP is PUSHER_CLEARANCE_M outside the long edge.
     reach = min(1.0, (half_w + PUSHER_CLEARANCE_M) / radius)
     backoff = min(math.asin(reach) - math.asin(half_w / radius), math.atan2(half_l, half_w))
-    sweep = SWEEP_FACTOR * abs(rotation_rad)
+    sweep = params.sweep_factor * abs(rotation_rad)
+    n = params.arc_waypoints
     arcs: list[PushArc] = []
     for cx, cy in ((half_l, -sign * half_w), (-half_l, sign * half_w)):
         corner = math.atan2(cy, cx) + obj.pose.yaw_rad
         arcs.append(PushArc(
             centre_xy_m=obj.pose.xy, radius_m=radius, corner_angle_rad=corner,
             start_angle_rad=corner - sign * backoff,
-            waypoint_angles_rad=tuple(corner + sign * sweep * k / ARC_WAYPOINTS
-                                      for k in range(1, ARC_WAYPOINTS + 1))))
+            waypoint_angles_rad=tuple(corner + sign * sweep * k / n for k in range(1, n + 1))))
     arcs.sort(key=lambda a: float(np.linalg.norm(a.point(a.corner_angle_rad))))
     return arcs
 
 
-def reorient(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def reorient(step: PlanStep, scene: Scene, grounding: Grounding, *,
+             params: ReorientParams = DEFAULT_REORIENT_PARAMS) -> Iterator[Sketch]:
     """Sketches for ``reorient ?x``: push a corner of sheet ?x until its edges are square.
 
     Alternatives, best first: the two long-edge corners that turn it the right way
@@ -159,10 +183,10 @@ def reorient(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Ske
         yield Sketch(action=step, variant="already square: no push", steps=(),
                      result_scene=result)
         return
-    arcs = push_arcs(obj, rotation)
+    arcs = push_arcs(obj, rotation, params=params)
     for extra_turn in (0.0, math.pi / 2):
         for rank, arc in enumerate(arcs):
-            mid = arc.point(arc.waypoint_angles_rad[ARC_WAYPOINTS // 2])
+            mid = arc.point(arc.waypoint_angles_rad[params.arc_waypoints // 2])
             # The closed 2 × 2 finger bundle is symmetric under quarter turns: pick the
             # quarter turn of the object's yaw nearest the arm's natural wrist yaw.
             yaw = min((obj.pose.yaw_rad + k * math.pi / 2 for k in range(4)),
@@ -171,9 +195,10 @@ def reorient(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Ske
                 action=step,
                 variant=(f"push the {'nearer' if rank == 0 else 'farther'} long-edge corner "
                          f"{math.degrees(rotation):+.1f}° (sweep "
-                         f"{math.degrees(SWEEP_FACTOR * rotation):+.1f}°)"
+                         f"{math.degrees(params.sweep_factor * rotation):+.1f}°)"
                          + (", wrist turned 90°" if extra_turn else "")),
-                steps=_push_steps(obj, arc, yaw_rad=yaw),
+                steps=_push_steps(obj, arc, yaw_rad=yaw,
+                                  approach_height_m=params.approach_height_m),
                 result_scene=result,
             )
 
@@ -189,7 +214,8 @@ def push_height_m(obj: SceneObject) -> float:
     return obj.z_m + PUSH_HEIGHT_FRACTION * obj.size.height_m
 
 
-def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float) -> tuple[SketchStep, ...]:
+def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float,
+                approach_height_m: float) -> tuple[SketchStep, ...]:
     """Relax, come down beside the edge, push along the arc, go back up."""
     z_push = push_height_m(obj)
 
@@ -203,15 +229,16 @@ def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float) -> tuple[Sket
     last = arc.waypoint_angles_rad[-1]
     steps: list[SketchStep] = [
         Grip("relax", label="straighten the fingers into a pusher"),
-        MoveTo(pose(arc.start_angle_rad, z_push + APPROACH_HEIGHT_M),
+        MoveTo(pose(arc.start_angle_rad, z_push + approach_height_m),
                label="above the pushing corner"),
         MoveLinear(pose(arc.start_angle_rad, z_push), label="down beside the long edge",
                    allowed=beside),
     ]
-    steps += [MoveLinear(pose(angle, z_push), label=f"push along the arc ({k}/{ARC_WAYPOINTS})",
+    n = len(arc.waypoint_angles_rad)
+    steps += [MoveLinear(pose(angle, z_push), label=f"push along the arc ({k}/{n})",
                          allowed=pushing)
               for k, angle in enumerate(arc.waypoint_angles_rad, start=1)]
-    steps.append(MoveLinear(pose(last, z_push + APPROACH_HEIGHT_M), label="withdraw up",
+    steps.append(MoveLinear(pose(last, z_push + approach_height_m), label="withdraw up",
                             allowed=pushing))
     return tuple(steps)
 

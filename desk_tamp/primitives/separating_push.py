@@ -79,10 +79,6 @@ from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import NEIGHBOUR_DISTANCE_M, Grounding, ground, pddl_name
 from desk_tamp.symbolic.planner import PlanStep
 
-PUSH_APART_GAP_M = 0.06
-"""Footprint gap a push-apart leaves (≥ 0.05 m; the interference threshold is 0.04 m)."""
-SLIDE_OFF_GAP_M = 0.01
-"""How far the ruler's footprint ends up clear of the paper's."""
 PUSH_HEIGHT_FRACTION = 0.5
 """Fingertip height above the sliding surface, in heights of the pushed object."""
 PUSH_HEIGHT_MAX_FRACTION = 0.85
@@ -162,6 +158,28 @@ class PlannedPush:
     def vector_m(self) -> NDArray[np.float64]:
         """The object's planar displacement (m)."""
         return self.distance_m * _unit(self.direction_rad)
+
+
+@dataclass(frozen=True)
+class SeparatingPushParams:
+    """Parameters of the separating pushes (m).
+
+    ``push_apart_gap_m``: the footprint gap a push-apart leaves (0.06 m: the original
+    moves the target 0.05 m away, and the interference threshold is 0.04 m);
+    ``slide_off_gap_m``: how far the ruler's footprint ends up clear of the paper's.
+    """
+
+    push_apart_gap_m: float = 0.06
+    slide_off_gap_m: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("push_apart_gap_m", "slide_off_gap_m"):
+            if not getattr(self, name) > 0.0:
+                raise InputError(f"SeparatingPushParams.{name}",
+                                 f"{getattr(self, name)}; valid: > 0")
+
+
+DEFAULT_SEPARATING_PUSH_PARAMS = SeparatingPushParams()
 
 
 def _unit(angle_rad: float) -> NDArray[np.float64]:
@@ -416,16 +434,19 @@ def first_clearing_distance_m(clears: Callable[[float], bool], max_m: float) -> 
     return None
 
 
-def _separating_distance(k_x: Polygon, k_y: Polygon, u: NDArray[np.float64]) -> float | None:
-    """The shortest push of ``k_y`` along ``u`` leaving ``PUSH_APART_GAP_M`` to ``k_x``."""
+def _separating_distance(k_x: Polygon, k_y: Polygon, u: NDArray[np.float64], *,
+                         gap_m: float) -> float | None:
+    """The shortest push of ``k_y`` along ``u`` leaving ``gap_m`` to ``k_x``."""
     return first_clearing_distance_m(
-        lambda d: polygon_distance(k_x, k_y + d * u) >= PUSH_APART_GAP_M, MAX_PUSH_M)
+        lambda d: polygon_distance(k_x, k_y + d * u) >= gap_m, MAX_PUSH_M)
 
 
-def push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
+               params: SeparatingPushParams = DEFAULT_SEPARATING_PUSH_PARAMS,
+               ) -> Iterator[Sketch]:
     """Sketches for ``push-apart ?x ?y ...``: push ``?y`` until it is clear of ``?x``.
 
-    Clear: the footprints are ``PUSH_APART_GAP_M`` apart, and, where one of them is a
+    Clear: the footprints are ``params.push_apart_gap_m`` apart, and, where one of them is a
     ruler whose push to a table edge the other blocks, the other is that far from the
     push's swept region. Directions: straight away from ``?x`` (the direction of the
     footprints' least distance) and turned by ±30° … 180°; each gets the shortest push
@@ -447,15 +468,18 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[S
     if y.support == HOLDER:
         raise InputError("step.args", f"{y.id} is in the holder; it cannot be pushed")
     pair = ("interferes", pddl_name(x.id), pddl_name(y.id))
-    yield from _upright_pushes_apart(step, scene, grounding, pushed=y, other=x, pair=pair)
+    yield from _upright_pushes_apart(step, scene, grounding, pushed=y, other=x, pair=pair,
+                                     params=params)
     if x.support != HOLDER:
-        yield from _upright_pushes_apart(step, scene, grounding, pushed=x, other=y, pair=pair)
-    yield from tilted_push_apart(step, scene, grounding)
+        yield from _upright_pushes_apart(step, scene, grounding, pushed=x, other=y, pair=pair,
+                                         params=params)
+    yield from tilted_push_apart(step, scene, grounding, params=params)
 
 
 def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                           pushed: SceneObject, other: SceneObject,
-                          pair: tuple[str, ...]) -> Iterator[Sketch]:
+                          pair: tuple[str, ...], params: SeparatingPushParams,
+                          ) -> Iterator[Sketch]:
     """Upright pushes of ``pushed`` away from ``other`` (see :func:`push_apart`), best first."""
     k_other, k_pushed = _keep_out(grounding, other, pushed), _keep_out(grounding, pushed, other)
     away = _closest_direction(k_other, k_pushed)
@@ -465,7 +489,8 @@ def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
     ranked: list[tuple[float, PlannedPush]] = []
     for offset in DIRECTION_OFFSETS_RAD:
         direction = away_rad + offset
-        distance = _separating_distance(k_other, k_pushed, _unit(direction))
+        distance = _separating_distance(k_other, k_pushed, _unit(direction),
+                                            gap_m=params.push_apart_gap_m)
         if distance is None:
             continue
         push = plan_push(scene, pushed, direction_rad=direction, distance_m=distance,
@@ -487,12 +512,14 @@ def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                              f"push {pushed.id} away from {other.id}")
 
 
-def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                      params: SeparatingPushParams = DEFAULT_SEPARATING_PUSH_PARAMS,
+                      ) -> Iterator[Sketch]:
     """Push-apart alternatives with a tilted single fingertip (:mod:`.tilted_push`).
 
     For two objects too close for the upright pusher: either object of the pair (``?y``
     first) is pushed lengthwise, along its long axis either way, until the footprints
-    (or the keep-out regions of :func:`push_apart`) are ``PUSH_APART_GAP_M`` apart.
+    (or the keep-out regions of :func:`push_apart`) are ``params.push_apart_gap_m`` apart.
     Each push must pass :func:`object_push_outcome` and have a tilted pusher that
     passes :func:`desk_tamp.primitives.tilted_push.check_tilted_push`; its result
     scene, re-grounded, must no longer have the pair interfering. Ranked by push
@@ -508,7 +535,8 @@ def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Ite
             continue
         k_other, k_pushed = _keep_out(grounding, other, pushed), _keep_out(grounding, pushed, other)
         for direction in (pushed.pose.yaw_rad, pushed.pose.yaw_rad + math.pi):
-            distance = _separating_distance(k_other, k_pushed, _unit(direction))
+            distance = _separating_distance(k_other, k_pushed, _unit(direction),
+                                            gap_m=params.push_apart_gap_m)
             if distance is None:
                 continue
             crowding = object_push_outcome(scene, pushed, direction_rad=direction,
@@ -570,20 +598,23 @@ def tilted_push_steps(scene: Scene, obj: SceneObject, pusher: TiltedPusher, *,
     )
 
 
-def _slide_distance(paper: SceneObject, ruler: SceneObject, u: NDArray[np.float64]) -> float | None:
-    """The shortest slide of ``ruler`` along ``u`` leaving it ``SLIDE_OFF_GAP_M`` off ``paper``."""
+def _slide_distance(paper: SceneObject, ruler: SceneObject, u: NDArray[np.float64], *,
+                    gap_m: float) -> float | None:
+    """The shortest slide of ``ruler`` along ``u`` leaving it ``gap_m`` off ``paper``."""
     footprint = np.asarray(ruler.footprint)
     return first_clearing_distance_m(
-        lambda d: polygon_distance(paper.footprint, footprint + d * u) >= SLIDE_OFF_GAP_M,
+        lambda d: polygon_distance(paper.footprint, footprint + d * u) >= gap_m,
         MAX_SLIDE_M)
 
 
-def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                    params: SeparatingPushParams = DEFAULT_SEPARATING_PUSH_PARAMS,
+                    ) -> Iterator[Sketch]:
     """Sketches for ``slide-off-paper ?r ?p``: push ruler ``?r`` sideways off paper ``?p``.
 
     The ruler is pushed across its long side, toward the side where its later push to
     a table edge goes (``grounding.push_paths[?r].foot_xy_m``), until its footprint is
-    ``SLIDE_OFF_GAP_M`` clear of the paper's; the pusher meets the middle of the long
+    ``params.slide_off_gap_m`` clear of the paper's; the pusher meets the middle of the long
     side away from that destination (Algorithm 1's push point), fingertips half the
     ruler's height above the paper. The other side is the alternative when the first
     slide would leave the table, hit an object or break the later push. It ends on
@@ -603,10 +634,11 @@ def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding) -> Itera
         directions = [toward * side, -toward * side]
     else:
         directions = sorted((side, -side),
-                            key=lambda u: _slide_distance(paper, ruler, u) or math.inf)
+                            key=lambda u: _slide_distance(
+                                paper, ruler, u, gap_m=params.slide_off_gap_m) or math.inf)
     ranked: list[tuple[float, int, PlannedPush]] = []
     for index, u in enumerate(directions):
-        distance = _slide_distance(paper, ruler, u)
+        distance = _slide_distance(paper, ruler, u, gap_m=params.slide_off_gap_m)
         if distance is None:
             continue
         push = plan_push(scene, ruler, direction_rad=math.atan2(u[1], u[0]),

@@ -22,7 +22,11 @@ from desk_tamp.collision.world import CollisionWorld
 from desk_tamp.errors import DeskTampError
 from desk_tamp.geometry import frozen_array
 from desk_tamp.motion.trajectory import Trajectory
-from desk_tamp.primitives.registry import primitive_for
+from desk_tamp.primitives.registry import (
+    DEFAULT_PRIMITIVE_PARAMS,
+    PrimitiveParams,
+    sketches_for,
+)
 from desk_tamp.refine.sketch import SketchTiming, refine_sketch
 from desk_tamp.robot import JointLimits
 from desk_tamp.scene.model import Scene
@@ -111,8 +115,10 @@ def refine_plan(
     speed_fraction: float = 1.0,
     seed: int | None = 0,
     q_start_rad: NDArray[np.float64] = HOME_Q_RAD,
+    params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
 ) -> PlanRefinement:
-    """Refine ``plan`` from ``scene`` with the arm at ``q_start_rad`` (rad)."""
+    """Refine ``plan`` from ``scene`` with the arm at ``q_start_rad`` (rad); every
+    primitive gets its parameters from ``params``."""
     start = time.perf_counter()
     limits = limits or JointLimits.ur5e_default()
     current = scene
@@ -130,7 +136,7 @@ def refine_plan(
         reasons: list[str] = []
         refined = None
         try:
-            sketches = primitive_for(step.action)(step, current, ground(current))
+            sketches = sketches_for(step, current, ground(current), params=params)
             for tried, sketch in enumerate(sketches, start=1):
                 outcome = refine_sketch(sketch, world=world, q_start_rad=q, limits=limits,
                                         speed_fraction=speed_fraction, seed=seed)

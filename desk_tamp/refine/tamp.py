@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.motion.trajectory import Trajectory
+from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.refine.plan import (
     HOME_Q_RAD,
     ActionRefinement,
@@ -70,13 +71,14 @@ def plan_and_refine(
     seed: int | None = 0,
     q_start_rad: NDArray[np.float64] = HOME_Q_RAD,
     horizon: int | None = None,
+    params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
 ) -> TampResult:
     """Plan ``scene`` and refine the plan into timed trajectories, replanning on failure.
 
     The arm starts at ``q_start_rad`` (rad). With ``horizon`` = k only the first k
     actions of the symbolic plan are refined (a closed-loop executor replans after each
     action anyway); SOLVED then means those k refined, and ``symbolic[-1].plan`` holds
-    the whole plan.
+    the whole plan. ``params`` are the primitives' parameters (the paper's by default).
     """
     start = time.perf_counter()
     current = scene
@@ -105,7 +107,8 @@ def plan_and_refine(
         if horizon is not None:
             todo = todo[:max(0, horizon - len(actions))]
         refined = refine_plan(current, todo, limits=limits,
-                              speed_fraction=speed_fraction, seed=seed, q_start_rad=q)
+                              speed_fraction=speed_fraction, seed=seed, q_start_rad=q,
+                              params=params)
         offset = len(actions)
         actions.extend(
             ActionRefinement(index=offset + a.index, step=a.step, variant=a.variant,

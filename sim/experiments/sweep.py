@@ -7,10 +7,10 @@ interrupted sweep resumes where it stopped; a record whose spec differs (other
 perturbation, other variant) is run again and overwritten. A trial that raises is
 recorded with status "error" and its message (and is retried by the next sweep).
 
-Workers are separate processes started with the ``spawn`` context: each has its own
-pybullet client and its own copy of the primitive modules, so the per-trial
-parameter overrides (:func:`.trial.primitive_overrides`) never leak between trials
-running side by side. With ``workers=1`` the trials run in this process.
+Workers are separate processes started with the ``spawn`` context, each with its own
+pybullet client; a trial's primitive parameters are values passed to its rollout
+(:meth:`.trial.Overrides.primitive_params`), so nothing is shared between trials.
+With ``workers=1`` the trials run in this process.
 """
 
 from __future__ import annotations

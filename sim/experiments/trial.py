@@ -4,15 +4,14 @@ A :class:`TrialSpec` is plain, picklable data (the scene as JSON text), so a wor
 process can run it with :func:`run_trial` and the sweep can compare a stored record's
 spec with the one it is asked to run.
 
-Variants of a primitive (:class:`Overrides`) are applied by temporarily setting a
-module constant of the primitive for the duration of the trial (and restoring it
-afterwards, also on error): ``contact_grasp.GRASP_DEPTH_FACTOR`` (grasp depth in object
-heights), ``paper_grasp.PAPER_GRASP_POSITION_M`` (paper grasp position) and
-``pry_grasp.prying_angle_rad`` (replaced by a constant angle). The primitives read
-these at call time, so the refined motion is exactly what the primitive would plan
-with that parameter. A grasp *offset* is modelled as a perception error: the planner
-observes the target object displaced by the offset (in the object's own frame), while
-physics keeps the true pose, so the gripper comes down off-centre by that much.
+Variants of a primitive (:class:`Overrides`, plain data in the spec) become the
+primitives' parameters of the trial (:meth:`Overrides.primitive_params`: the paper's
+:class:`~desk_tamp.primitives.registry.PrimitiveParams` with ``dataclasses.replace``
+applied), passed to the rollout; nothing is patched, so the refined motion is exactly
+what the primitive plans with that parameter. A grasp *offset* is modelled as a
+perception error: the planner observes the target object displaced by the offset (in
+the object's own frame), while physics keeps the true pose, so the gripper comes down
+off-centre by that much.
 
 While an action executes, the target object's height is read from pybullet (read
 only) at the executor's progress callbacks (every 0.1 s of simulated time), so a
@@ -27,16 +26,14 @@ import hashlib
 import json
 import math
 import time
-from collections.abc import Iterator
-from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import numpy as np
 
 from desk_tamp.geometry import Pose2D
+from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
 from desk_tamp.sim.readback import read_state
@@ -61,6 +58,20 @@ class Overrides:
     """Paper grasp position: from the long edge inward to the TCP (m)."""
     pry_angle_deg: float | None = None
     """Prying angle (deg) instead of asin(thickness / 0.095 m)."""
+
+    def primitive_params(self) -> PrimitiveParams:
+        """The paper's primitive parameters with these overrides applied."""
+        p = DEFAULT_PRIMITIVE_PARAMS
+        if self.grasp_depth_factor is not None:
+            p = dataclasses.replace(p, contact_grasp=dataclasses.replace(
+                p.contact_grasp, grasp_depth_factor=float(self.grasp_depth_factor)))
+        if self.paper_grasp_position_m is not None:
+            p = dataclasses.replace(p, paper=dataclasses.replace(
+                p.paper, grasp_position_m=float(self.paper_grasp_position_m)))
+        if self.pry_angle_deg is not None:
+            p = dataclasses.replace(p, pry=dataclasses.replace(
+                p.pry, prying_angle_rad=math.radians(float(self.pry_angle_deg))))
+        return p
 
 
 @dataclass(frozen=True)
@@ -109,39 +120,6 @@ def code_fingerprint() -> str:
             digest.update(str(path.relative_to(root)).encode("utf-8"))
             digest.update(path.read_bytes())
     return digest.hexdigest()[:12]
-
-
-@contextmanager
-def _patched(module: ModuleType, name: str, value: Any) -> Iterator[None]:
-    old = getattr(module, name)
-    setattr(module, name, value)
-    try:
-        yield
-    finally:
-        setattr(module, name, old)
-
-
-@contextmanager
-def primitive_overrides(overrides: Overrides) -> Iterator[None]:
-    """Apply ``overrides`` to the primitive modules for the duration of the block."""
-    from desk_tamp.primitives import contact_grasp, paper_grasp, pry_grasp
-
-    with ExitStack() as stack:
-        if overrides.grasp_depth_factor is not None:
-            stack.enter_context(_patched(contact_grasp, "GRASP_DEPTH_FACTOR",
-                                         float(overrides.grasp_depth_factor)))
-        if overrides.paper_grasp_position_m is not None:
-            stack.enter_context(_patched(paper_grasp, "PAPER_GRASP_POSITION_M",
-                                         float(overrides.paper_grasp_position_m)))
-        if overrides.pry_angle_deg is not None:
-            angle_rad = math.radians(float(overrides.pry_angle_deg))
-
-            def fixed_angle_rad(thickness_m: float) -> float:
-                del thickness_m
-                return angle_rad
-
-            stack.enter_context(_patched(pry_grasp, "prying_angle_rad", fixed_angle_rad))
-        yield
 
 
 def offset_object(scene: Scene, object_id: str, offset_m: tuple[float, float]) -> Scene:
@@ -236,10 +214,10 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     if any(spec.grasp_offset_m):
         observation += (f", {spec.target} observed offset by ({spec.grasp_offset_m[0]:+.4f}, "
                         f"{spec.grasp_offset_m[1]:+.4f}) m in its own frame")
-    with primitive_overrides(spec.overrides):
-        # One attempt per action, as the paper's tables count: a failed step fails the trial.
-        result = rollout(scene, seed=spec.seed, observe=tracker.observe,
-                         observation=observation, max_attempts=1, on_event=tracker.on_event)
+    # One attempt per action, as the paper's tables count: a failed step fails the trial.
+    result = rollout(scene, seed=spec.seed, observe=tracker.observe,
+                     observation=observation, max_attempts=1, on_event=tracker.on_event,
+                     params=spec.overrides.primitive_params())
     record = rollout_record(result)
     for action in record["actions"]:
         rise = tracker.max_rise_m.get(action["index"])

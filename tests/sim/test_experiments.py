@@ -8,8 +8,8 @@ import math
 
 import pytest
 
-from desk_tamp.primitives import contact_grasp, paper_grasp, pry_grasp
 from desk_tamp.primitives.base import MoveLinear
+from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, sketches_for
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.sim.experiments import primitives_bench as pb
@@ -18,7 +18,7 @@ from desk_tamp.sim.experiments.perturb import perturb_scene, stack_roots
 from desk_tamp.sim.experiments.primitives_report import write_primitive_report
 from desk_tamp.sim.experiments.report import Table, code_versions_note, markdown_table, pct
 from desk_tamp.sim.experiments.sweep import TRIALS_DIR, record_path, run_sweep
-from desk_tamp.sim.experiments.trial import Overrides, offset_object, primitive_overrides
+from desk_tamp.sim.experiments.trial import Overrides, offset_object
 from desk_tamp.symbolic.grounding import ground
 from desk_tamp.symbolic.planner import PlanStep
 
@@ -66,28 +66,26 @@ def _dict(scene):
     return scene_to_dict(scene)
 
 
-def _grasp_z(scene, obj_id: str) -> float:
+def _grasp_z(scene, obj_id: str, params=DEFAULT_PRIMITIVE_PARAMS) -> float:
     step = PlanStep("contact-grasp", (obj_id, "table", "many", "many"))
-    sketch = next(contact_grasp.contact_grasp(step, scene, ground(scene)))
+    sketch = next(sketches_for(step, scene, ground(scene), params=params))
     return next(s for s in sketch.steps if isinstance(s, MoveLinear)).T_base_tcp[2, 3]
 
 
-def test_overrides_change_the_primitive_only_inside_the_block():
+def test_overrides_become_the_primitives_parameters_and_nothing_else():
     scene = scene_from_dict(pb.block_scene(0.012))
     top = scene.get("eraser1").top_z_m
-    defaults = (contact_grasp.GRASP_DEPTH_FACTOR, paper_grasp.PAPER_GRASP_POSITION_M,
-                pry_grasp.prying_angle_rad)
     assert _grasp_z(scene, "eraser1") == pytest.approx(0.0)  # 1.5 x height: clamped at table
-    with primitive_overrides(Overrides(grasp_depth_factor=0.5, paper_grasp_position_m=0.09,
-                                       pry_angle_deg=12.0)):
-        assert _grasp_z(scene, "eraser1") == pytest.approx(top - 0.5 * 0.012)
-        assert paper_grasp.PAPER_GRASP_POSITION_M == 0.09
-        assert pry_grasp.prying_angle_rad(0.024) == pytest.approx(math.radians(12.0))
-    assert (contact_grasp.GRASP_DEPTH_FACTOR, paper_grasp.PAPER_GRASP_POSITION_M,
-            pry_grasp.prying_angle_rad) == defaults
-    with pytest.raises(RuntimeError), primitive_overrides(Overrides(grasp_depth_factor=0.5)):
-        raise RuntimeError("a failing trial")
-    assert defaults[0] == contact_grasp.GRASP_DEPTH_FACTOR
+    params = Overrides(grasp_depth_factor=0.5, paper_grasp_position_m=0.09,
+                       pry_angle_deg=12.0).primitive_params()
+    assert _grasp_z(scene, "eraser1", params) == pytest.approx(top - 0.5 * 0.012)
+    assert params.paper.grasp_position_m == 0.09
+    assert params.pry.angle_rad(0.024) == pytest.approx(math.radians(12.0))
+    # The defaults are untouched, and an empty override is the paper's parameters.
+    assert _grasp_z(scene, "eraser1") == pytest.approx(0.0)
+    assert Overrides().primitive_params() == DEFAULT_PRIMITIVE_PARAMS
+    assert DEFAULT_PRIMITIVE_PARAMS.pry.angle_rad(0.015) == pytest.approx(
+        math.asin(0.015 / 0.095))
 
 
 def test_markdown_table_renders_every_cell():

@@ -23,11 +23,8 @@ from desk_tamp.primitives.algorithm1 import (
     FINGERTIP_LATERAL_M,
     FINGERTIP_RISE_M,
     GRASP_EDGE_OFFSET_M,
-    GRASP_ROLL_RAD,
-    LIFT_M,
-    PUSH_EXTENSION_FRACTION,
-    PUSH_ROLL_RAD,
     PUSH_TIP_CLEARANCE_M,
+    PushGraspParams,
     book_edge_indices,
     is_parallel_enough,
     lowest_fingertip_z_m,
@@ -202,7 +199,7 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
     # (straight rulers); a triangle is pushed on the line through its centroid by the
     # straight rear fingertip pair laid along the triangle edge that line meets.
     rect = min_area_rect(ruler_m, prefer_yaw_rad=yaw)
-    extension = PUSH_EXTENSION_FRACTION * rect.width_m
+    extension = PushGraspParams().push_extension_fraction * rect.width_m
     T = p.push_start
     r = p.rotation_sign
     if len(ruler_m) == 3:
@@ -235,7 +232,7 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
         axis = T[:3, :3] @ (splayed_fingertip_tcp_m(r) - np.array([0.0, -r * 0.015, -0.083]))
     # Push start: rolled 7.5° about the TCP's x (along the ruler or the met edge), the
     # rear side lowered, the pushing fingertip's lowest rim just above S.
-    assert roll_rad(T) == pytest.approx(PUSH_ROLL_RAD, abs=1e-9)
+    assert roll_rad(T) == pytest.approx(PushGraspParams().push_roll_rad, abs=1e-9)
     assert abs(float(T[2, 0])) < 1e-9
     assert abs(float(T[:2, 0] @ along)) == pytest.approx(1.0, abs=1e-9)
     assert lowered_side(T, normal) == -1
@@ -261,7 +258,7 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
     # Grasp: at p_g, x along the edge, rolled 10° the other way (outer side lowered).
     G = p.grasp
     assert np.allclose(G[:2, 3], p.p_g_xy_m + GRASP_EDGE_OFFSET_M * normal)
-    assert roll_rad(G) == pytest.approx(GRASP_ROLL_RAD, abs=1e-9)
+    assert roll_rad(G) == pytest.approx(PushGraspParams().grasp_roll_rad, abs=1e-9)
     assert abs(float(G[:2, 0] @ edge)) == pytest.approx(1.0, abs=1e-9)
     assert float(G[:2, 0] @ np.array([math.cos(yaw), math.sin(yaw)])) >= math.cos(
         math.radians(45.0)) - 1e-9
@@ -269,7 +266,7 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
     assert G[2, 3] <= obj_z  # the outer fingers start below the surface top
     assert lowest_fingertip_z_m(G) >= floor_z + 0.001 - 1e-9
     # Lift 0.25 m straight up.
-    assert np.allclose(p.lift[:3, 3] - G[:3, 3], [0.0, 0.0, LIFT_M])
+    assert np.allclose(p.lift[:3, 3] - G[:3, 3], [0.0, 0.0, PushGraspParams().lift_m])
     assert np.allclose(p.lift[:3, :3], G[:3, :3])
 
 

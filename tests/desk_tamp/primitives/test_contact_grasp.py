@@ -10,12 +10,8 @@ import pytest
 
 from desk_tamp.errors import InputError
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, PrimitiveError, Sketch
-from desk_tamp.primitives.contact_grasp import (
-    APPROACH_HEIGHT_M,
-    LIFT_HEIGHT_M,
-    PEN_LIFT_HEIGHT_M,
-    contact_grasp,
-)
+from desk_tamp.primitives.contact_grasp import DEFAULT_CONTACT_GRASP_PARAMS as DEFAULTS
+from desk_tamp.primitives.contact_grasp import contact_grasp
 from desk_tamp.robot import IkStatus, ik_closest_tcp
 from desk_tamp.scene.builtin import BUILTIN_NAMES, builtin_scene
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Scene, SceneObject
@@ -71,19 +67,19 @@ def test_descends_to_the_support_top_closing_across_the_width(name: str, object_
             np.testing.assert_allclose(T[:2, 3], obj.pose.xy, atol=TOL_M)
             np.testing.assert_allclose(T[:3, 2], [0.0, 0.0, -1.0], atol=TOL_M)  # pointing down
             assert abs(float(T[:3, 1] @ long_axis)) < TOL_M  # closing across the width
-        assert above.T_base_tcp[2, 3] == pytest.approx(obj.top_z_m + APPROACH_HEIGHT_M)
+        assert above.T_base_tcp[2, 3] == pytest.approx(obj.top_z_m + DEFAULTS.approach_height_m)
         # 1.5 × height below the top is below the support: clamped at the support's top.
         assert descend.T_base_tcp[2, 3] == pytest.approx(_support_top(scene, obj), abs=TOL_M)
         assert descend.T_base_tcp[2, 3] <= obj.z_m + 0.5 * obj.size.height_m
 
 
 @pytest.mark.parametrize(("name", "object_id", "lift_m"), [
-    ("C211", "pen2", PEN_LIFT_HEIGHT_M),
-    ("C321", "eraser1", LIFT_HEIGHT_M),
-    ("C322", "lead_case1", LIFT_HEIGHT_M),
+    ("C211", "pen2", DEFAULTS.pen_lift_height_m),
+    ("C321", "eraser1", DEFAULTS.lift_height_m),
+    ("C322", "lead_case1", DEFAULTS.lift_height_m),
 ])
 def test_lifts_by_the_papers_height(name: str, object_id: str, lift_m: float) -> None:
-    assert (PEN_LIFT_HEIGHT_M, LIFT_HEIGHT_M) == (0.20, 0.15)
+    assert (DEFAULTS.pen_lift_height_m, DEFAULTS.lift_height_m) == (0.20, 0.15)
     scene = builtin_scene(name)
     for sketch in _sketches(scene, object_id):
         _, _, descend, _, lift = _grasp_part(sketch)

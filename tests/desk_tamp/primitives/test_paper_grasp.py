@@ -12,7 +12,7 @@ from desk_tamp.geometry import contains_polygon, polygon_distance
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
 from desk_tamp.primitives.paper_grasp import (
     ASIDE_CLEARANCE_M,
-    PAPER_GRASP_POSITION_M,
+    PaperGraspParams,
     aside_spots,
     place_paper,
     set_paper_aside,
@@ -50,7 +50,7 @@ def test_registry_maps_the_actions_here() -> None:
 
 def test_grasp_point_is_70_mm_in_from_a_long_edge_midpoint(scene: Scene) -> None:
     paper = scene.get("paper1")
-    assert PAPER_GRASP_POSITION_M == 0.070
+    assert PaperGraspParams().grasp_position_m == 0.070
     c, s = math.cos(paper.pose.yaw_rad), math.sin(paper.pose.yaw_rad)
     short_axis = np.array([-s, c])
     for sketch in place_paper(PLACE, scene, ground(scene)):
@@ -97,7 +97,7 @@ def test_place_centred_and_aligned_on_the_target(scene: Scene) -> None:
         c, s = math.cos(book.pose.yaw_rad), math.sin(book.pose.yaw_rad)
         assert abs(float(rel @ np.array([c, s]))) < 1e-9
         assert abs(float(rel @ np.array([-s, c]))) == pytest.approx(
-            0.5 * paper.size.width_m - PAPER_GRASP_POSITION_M)
+            0.5 * paper.size.width_m - PaperGraspParams().grasp_position_m)
         assert abs(float(T[:2, 1] @ np.array([-s, c]))) == pytest.approx(1.0)
 
 

@@ -14,9 +14,7 @@ from desk_tamp.errors import DeskTampError, SceneError
 from desk_tamp.geometry import centroid, foot_on_segment, point_segment_distance
 from desk_tamp.primitives.algorithm1 import (
     GRASP_EDGE_OFFSET_M,
-    GRASP_ROLL_RAD,
-    LIFT_M,
-    PUSH_ROLL_RAD,
+    PushGraspParams,
     is_parallel_enough,
     push_direction_deg,
     push_grasp_poses,
@@ -101,10 +99,11 @@ def check_sketch(sketch: Sketch, scene: Scene, *, surface_id: str, surface_m: np
     a, b = surface_m[edge_index], surface_m[(edge_index + 1) % len(surface_m)]
     assert point_segment_distance(steps[GRASP].T_base_tcp[:2, 3], a, b) == pytest.approx(
         abs(GRASP_EDGE_OFFSET_M), abs=1e-9)
-    assert math.acos(-steps[PUSH_START].T_base_tcp[2, 2]) == pytest.approx(PUSH_ROLL_RAD)
-    assert math.acos(-steps[GRASP].T_base_tcp[2, 2]) == pytest.approx(GRASP_ROLL_RAD)
+    params = PushGraspParams()
+    assert math.acos(-steps[PUSH_START].T_base_tcp[2, 2]) == pytest.approx(params.push_roll_rad)
+    assert math.acos(-steps[GRASP].T_base_tcp[2, 2]) == pytest.approx(params.grasp_roll_rad)
     lift = steps[LIFT].T_base_tcp[:3, 3] - steps[GRASP].T_base_tcp[:3, 3]
-    assert np.allclose(lift, [0.0, 0.0, LIFT_M])
+    assert np.allclose(lift, [0.0, 0.0, PushGraspParams().lift_m])
     for T in (steps[ABOVE_PUSH].T_base_tcp, steps[ABOVE_GRASP].T_base_tcp):
         assert T[2, 3] > ruler.top_z_m + 0.05
     # Contacts: the fingers only, on the ruler and S (and below a book edge the floor).
@@ -227,7 +226,7 @@ def test_pulled_lift_rises_then_backs_over_the_surface():
                   if "pulled" in s.variant)
     grasp, rise, back = (pulled.steps[i].T_base_tcp for i in (GRASP, LIFT, LIFT + 1))
     assert np.allclose(rise[:3, 3] - grasp[:3, 3], [0.0, 0.0, 0.03])
-    assert back[2, 3] - grasp[2, 3] == pytest.approx(LIFT_M)
+    assert back[2, 3] - grasp[2, 3] == pytest.approx(PushGraspParams().lift_m)
     assert back[0, 3] < grasp[0, 3] - 0.1  # back towards the robot, away from the edge x=0.8
 
 

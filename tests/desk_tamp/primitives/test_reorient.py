@@ -11,10 +11,9 @@ from desk_tamp.geometry import contains_point, wrap_angle
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
 from desk_tamp.primitives.registry import primitive_for
 from desk_tamp.primitives.reorient import (
-    ARC_WAYPOINTS,
     PAPER_PRESS_DEPTH_M,
     PUSHER_CLEARANCE_M,
-    SWEEP_FACTOR,
+    ReorientParams,
     push_height_m,
     reorient,
     yaw_error_rad,
@@ -64,7 +63,7 @@ def test_arc_about_the_centre_half_diagonal_ten_waypoints_and_1_5_sweep(kind: st
         # Straight fingers (the collision model): closed ones curl ~10 mm up, over a book.
         assert isinstance(sketch.steps[0], Grip) and sketch.steps[0].command == "relax"
         arc = _arc(sketch)
-        assert len(arc) == ARC_WAYPOINTS
+        assert len(arc) == ReorientParams().arc_waypoints
         down = next(s for s in sketch.steps if isinstance(s, MoveLinear))
         z_push = push_height_m(obj)
         for step in [down, *arc]:
@@ -77,11 +76,12 @@ def test_arc_about_the_centre_half_diagonal_ten_waypoints_and_1_5_sweep(kind: st
         steps = np.diff(angles)
         steps = np.array([wrap_angle(a) for a in steps])
         assert np.all(np.sign(steps) == np.sign(error))
-        corner_angle = angles[0] - SWEEP_FACTOR * error / ARC_WAYPOINTS
+        params = ReorientParams()
+        corner_angle = angles[0] - params.sweep_factor * error / params.arc_waypoints
         corner = obj.pose.xy + radius * np.array([math.cos(corner_angle),
                                                   math.sin(corner_angle)])
         assert min(np.linalg.norm(obj.footprint - corner, axis=1)) < 1e-9
-        assert wrap_angle(angles[-1] - corner_angle) == pytest.approx(SWEEP_FACTOR * error)
+        assert wrap_angle(angles[-1] - corner_angle) == pytest.approx(params.sweep_factor * error)
         # The pusher comes down outside the sheet, clear of its long edge.
         start = down.T_base_tcp[:2, 3]
         assert not contains_point(obj.footprint, start)

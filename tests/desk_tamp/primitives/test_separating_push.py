@@ -25,7 +25,6 @@ from desk_tamp.primitives.separating_push import (
     PUSHER_HALF_DEPTH_M,
     PUSHER_VERTICAL_CLEARANCE_M,
     RETREAT_HEIGHT_M,
-    SLIDE_OFF_GAP_M,
     SLOW_DESCENT_M,
     SUPPORT_MARGIN_M,
     SURFACE_CLEARANCE_M,
@@ -35,6 +34,7 @@ from desk_tamp.primitives.separating_push import (
     pusher_footprint,
     slide_off_paper,
 )
+from desk_tamp.primitives.separating_push import DEFAULT_SEPARATING_PUSH_PARAMS as SEPARATING
 from desk_tamp.scene import Scene, scene_from_dict
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.scene.io import scene_to_dict
@@ -242,7 +242,8 @@ def test_slide_off_paper_leaves_the_ruler_on_the_table_toward_its_push_path(name
         moved = sketch.result_scene.get(ruler_id)
         assert (moved.support, moved.z_m) == (TABLE, scene.table.top_z_m)
         assert moved.pose.yaw_rad == ruler.pose.yaw_rad
-        assert polygon_distance(paper.footprint, moved.footprint) >= SLIDE_OFF_GAP_M - TOL_M
+        gap = polygon_distance(paper.footprint, moved.footprint)
+        assert gap >= SEPARATING.slide_off_gap_m - TOL_M
         assert contains_polygon(scene.table.outline_m, moved.footprint, tol_m=-SUPPORT_MARGIN_M)
         assert sketch.result_scene.get(paper_id) == paper
         assert sketch.carried is None
