@@ -87,6 +87,10 @@ CENTROID_BACKSET_M = 0.003
 """Ours: the pushed ruler's centroid stays this far inside the edge so it cannot tip off.
 Was 5 mm: a 25 mm ruler then overhung 7.5 mm, too little for the closing outer fingers
 to pinch it (measured: not lifted); at 3 mm it overhangs 9.5 mm and is lifted."""
+OUTER_FINGER_GAP_M = 0.002
+"""Ours: a triangle's leading side stops this far short of the outer fingers' inner faces
+under their span, so they come down beyond it (its slanted side otherwise reaches under
+them and they land on it)."""
 FLOOR_CLEARANCE_M = 0.001
 """Gap kept between the lowest fingertip and the floor below a book edge at the grasp."""
 PUSH_DIRECTION_LIMIT_DEG = 45.0
@@ -280,6 +284,21 @@ def edge_foot(point_xy: ArrayLike, start_xy: ArrayLike,
     return a + t * ab, t
 
 
+def outer_finger_reach_m(T_base_tcp: ArrayLike, edge_point_xy_m: ArrayLike,
+                         normal_xy: ArrayLike) -> float:
+    """How far beyond an edge (m, along its outward ``normal_xy`` from ``edge_point_xy_m``)
+    the inner faces of the straight fingers on the far side of it are, at a TCP pose."""
+    T = np.asarray(T_base_tcp, dtype=np.float64)
+    n = np.asarray(normal_xy, dtype=np.float64)
+    p = np.asarray(edge_point_xy_m, dtype=np.float64)
+    g = SOFT_GRIPPER
+    reach = [float((T[:2, 3] + T[:2, 0] * sx * g.finger_pair_pitch_m / 2
+                    + T[:2, 1] * sy * g.finger_spacing_m / 2 - p) @ n)
+             for sx in (-1, 1) for sy in (-1, 1)]
+    outer = [r for r in reach if r > 0.0]
+    return (min(outer) if outer else max(reach)) - g.finger_radius_m
+
+
 def lowest_fingertip_z_m(T_base_tcp: ArrayLike) -> float:
     """Height (m) of the lowest point of the straight fingers' tips at a TCP pose.
 
@@ -306,6 +325,34 @@ def splayed_fingertip_tcp_m(rotation_sign: int) -> NDArray[np.float64]:
     lateral = 0.5 * SOFT_GRIPPER.finger_spacing_m + SOFT_GRIPPER.finger_length_m * math.sin(beta)
     rise = SOFT_GRIPPER.finger_length_m * (1.0 - math.cos(beta))
     return np.array([0.0, -r * lateral, -rise])
+
+
+def lead_under_fingers_m(footprint_xy_m: Polygon, origin_xy_m: ArrayLike,
+                         normal_xy: ArrayLike, *, half_span_m: float | None = None) -> float:
+    """How far (m) the footprint reaches from ``origin_xy_m`` along ``normal_xy`` within
+    ``half_span_m`` of it across (default: the grasping fingers' span, ± half the pair
+    pitch + a finger radius).
+
+    A straight ruler square to the edge reaches as far everywhere; a triangle's leading
+    side is slanted, and the outer fingers must come down beyond all of it.
+    """
+    n = np.asarray(normal_xy, dtype=np.float64)
+    u = np.array([-n[1], n[0]])
+    o = np.asarray(origin_xy_m, dtype=np.float64)
+    half = (0.5 * SOFT_GRIPPER.finger_pair_pitch_m + SOFT_GRIPPER.finger_radius_m
+            if half_span_m is None else half_span_m)
+    poly = np.asarray(footprint_xy_m, dtype=np.float64) - o
+    reach = []
+    for k in range(len(poly)):
+        a, b = poly[k], poly[(k + 1) % len(poly)]
+        ta, tb = float(a @ u), float(b @ u)
+        if abs(ta) <= half:
+            reach.append(float(a @ n))
+        for edge_t in (-half, half):
+            if (ta - edge_t) * (tb - edge_t) < 0.0:
+                w = (edge_t - ta) / (tb - ta)
+                reach.append(float((a + w * (b - a)) @ n))
+    return max(reach) if reach else float(np.max(poly @ n))
 
 
 def _edge_direction_at(polygon: Polygon, point_xy: ArrayLike) -> NDArray[np.float64]:
@@ -382,10 +429,31 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
         contact_gap = params.push_extension_fraction * rect.width_m
     else:
         contact_gap = hit[0]
-    # The push: until the grasp line overhangs by PUSH_OVERHANG_M, centroid kept on S.
-    ahead = through[1]
+    # Grasp: TCP x along the edge, the ruler yaw turned by at most 45° onto it.
+    axis_yaw = edge_yaw if abs(wrap_angle(edge_yaw - obj_yaw_rad)) <= 0.5 * math.pi \
+        else edge_yaw + math.pi
+    grasp_yaw = _tcp_x_yaw(wrap_angle(axis_yaw), flip) - 0.5 * math.pi
+    y_grasp = np.array([math.cos(grasp_yaw), math.sin(grasp_yaw)])
+    r_g = 1 if float(y_grasp @ normal) >= 0.0 else -1
+    T_grasp = rotate_about_tcp_axis(
+        top_down(x_m=float(p_g[0] + GRASP_EDGE_OFFSET_M * normal[0]),
+                 y_m=float(p_g[1] + GRASP_EDGE_OFFSET_M * normal[1]),
+                 z_m=obj_z_m - GRASP_TCP_DROP_M,
+                 yaw_rad=grasp_yaw), "x", r_g * params.grasp_roll_rad)
+    low = lowest_fingertip_z_m(T_grasp)
+    if low < floor_z_m + FLOOR_CLEARANCE_M:
+        T_grasp[2, 3] += floor_z_m + FLOOR_CLEARANCE_M - low
+    # The push: until the grasp line overhangs by PUSH_OVERHANG_M, centroid kept on S. A
+    # triangle's leading side is slanted: it overhangs at most to OUTER_FINGER_GAP_M short
+    # of the outer fingers anywhere across their span, so they come down beyond it.
     to_edge = float((p_g - position) @ normal)
-    backset = max(ahead - PUSH_OVERHANG_M, CENTROID_BACKSET_M)
+    if pair_yaw is None:
+        backset = max(through[1] - PUSH_OVERHANG_M, CENTROID_BACKSET_M)
+    else:
+        overhang = min(PUSH_OVERHANG_M,
+                       outer_finger_reach_m(T_grasp, p_g, normal) - OUTER_FINGER_GAP_M)
+        backset = max(lead_under_fingers_m(footprint, position, normal) - overhang,
+                      CENTROID_BACKSET_M)
     shift = max(0.0, to_edge - backset)
     # 4-5: poses. Push: TCP x along the ruler (obj.θ); r = side of TCP y the push goes to.
     x_yaw = rect.long_yaw_rad
@@ -413,20 +481,6 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     T_push[:3, 3] = tip - T_push[:3, :3] @ tip_tcp
     travel = contact_gap + shift
     T_push_end = translated(T_push, [travel * normal[0], travel * normal[1], 0.0])
-    # Grasp: TCP x along the edge, the ruler yaw turned by at most 45° onto it.
-    axis_yaw = edge_yaw if abs(wrap_angle(edge_yaw - obj_yaw_rad)) <= 0.5 * math.pi \
-        else edge_yaw + math.pi
-    grasp_yaw = _tcp_x_yaw(wrap_angle(axis_yaw), flip) - 0.5 * math.pi
-    y_grasp = np.array([math.cos(grasp_yaw), math.sin(grasp_yaw)])
-    r_g = 1 if float(y_grasp @ normal) >= 0.0 else -1
-    T_grasp = rotate_about_tcp_axis(
-        top_down(x_m=float(p_g[0] + GRASP_EDGE_OFFSET_M * normal[0]),
-                 y_m=float(p_g[1] + GRASP_EDGE_OFFSET_M * normal[1]),
-                 z_m=obj_z_m - GRASP_TCP_DROP_M,
-                 yaw_rad=grasp_yaw), "x", r_g * params.grasp_roll_rad)
-    low = lowest_fingertip_z_m(T_grasp)
-    if low < floor_z_m + FLOOR_CLEARANCE_M:
-        T_grasp[2, 3] += floor_z_m + FLOOR_CLEARANCE_M - low
     return PushGraspPoses(
         edge_index=edge_index, p_g_xy_m=p_g, p_p_xy_m=p_p, push_dir_xy=normal,
         rotation_sign=r, push_on_centroid_line=hit is None or pair_yaw is not None,

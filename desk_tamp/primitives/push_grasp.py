@@ -103,6 +103,11 @@ FAR_RIM_GAP_M = 0.004
 HAND_RIM_GAP_M = 0.012
 """At release the lowest pitched finger is at least this far above the rim (as the shared
 holder placement's ``RIM_CLEARANCE_M``)."""
+RELEASE_LEAN_RAD = math.radians(10.0)
+"""Ours: the ruler is released leaning at most this far from the vertical, its centre of
+mass over the cup; it then falls onto the far rim and rests there (measured: 10/10
+straight rulers in a closed cup). Released at the rest lean (~46°, ``holder_lean_rad``)
+its centre lay past the far rim and it jammed outside the cup (2/6)."""
 ENTRY_M = 0.03
 """Free motion over the holder ends with the ruler's lowest point this far above the rim."""
 WITHDRAW_M = SOFT_GRIPPER.finger_length_m + 0.02
@@ -320,7 +325,7 @@ def ruler_holder_steps(scene: Scene, ruler: SceneObject, *,
     ``HAND_RIM_GAP_M`` above the rim (the ruler then slides down the rest); open; back
     off horizontally along the fingers.
     """
-    lean = holder_lean_rad(scene, ruler)
+    lean = min(holder_lean_rad(scene, ruler), RELEASE_LEAN_RAD)
     h = scene.holder
     inner = h.radius_m - CUP_WALL_M
     floor = scene.table.top_z_m + CUP_WALL_M

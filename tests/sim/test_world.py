@@ -8,6 +8,7 @@ import numpy as np
 import pybullet
 import pytest
 
+from desk_tamp.geometry import right_triangle
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.scene.model import Kind
 from desk_tamp.sim.book import GAP_RANGE_M, MIN_COVER_M
@@ -15,6 +16,7 @@ from desk_tamp.sim.compound import PrimitiveShape, collision_shape_count, create
 from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.holder import WALL_THICKNESS_M, holder_shapes
 from desk_tamp.sim.materials import MATERIAL_OF_KIND, TABLE_MATERIAL
+from desk_tamp.sim.objects import TRIANGLE_STRIP_WIDTH_M, edge_strips
 from desk_tamp.sim.simulation import Simulation, connect
 from desk_tamp.sim.world import FLOOR_DROP_M, build_world
 
@@ -142,7 +144,10 @@ def test_every_compound_body_holds_every_shape_it_was_built_with():
     assert collision_shape_count(bc, world.holder_body) == len(holder_shapes(world.scene.holder))
     for so in world.objects.values():
         obj = world.scene.get(so.id)
-        expected = {Kind.BOOK: 3, Kind.PAPER: len(so.link_indices)}.get(obj.kind, 1)
+        strips = len(edge_strips(np.asarray(right_triangle(obj.size.length_m, obj.size.width_m)),
+                                 width_m=TRIANGLE_STRIP_WIDTH_M))
+        expected = {Kind.BOOK: 3, Kind.PAPER: len(so.link_indices),
+                    Kind.TRIANGLE_RULER: 1 + strips}.get(obj.kind, 1)
         assert collision_shape_count(bc, so.body_id) == expected, so.id
     world.sim.close()
 
@@ -177,3 +182,29 @@ def test_objects_keep_pybullet_contact_with_their_supports():
     assert not bc.getContactPoints(ruler, world.table_body)
     assert bc.getCollisionShapeData(ruler, -1)[0][2] == pybullet.GEOM_BOX
     world.sim.close()
+
+
+@pytest.mark.parametrize("angle_deg", [30, 45])
+def test_a_sliding_triangle_ruler_stays_on_the_table(angle_deg):
+    """Driven across the table at 0.3 m/s for 1 s, a 2 mm triangle keeps its height."""
+    scene = builtin_scene("C211")
+    objects = [{"id": "tri1", "kind": "triangle_ruler", "angle_deg": angle_deg,
+                "pose": {"x_m": 0.5, "y_m": -0.15, "yaw_rad": 0.3},
+                "size": {"length_m": 0.15, "height_m": 0.002}}]
+    from desk_tamp.scene.io import scene_from_dict, scene_to_dict
+    data = scene_to_dict(scene)
+    data["objects"] = objects
+    sim = Simulation(connect(), SimConfig())
+    world = build_world(scene_from_dict(data), sim=sim, seed=0)
+    bc = sim.bc
+    body = world.objects["tri1"].body_id
+    z0 = bc.getBasePositionAndOrientation(body)[0][2]
+    lowest = z0
+    for _ in range(240):
+        v, w = bc.getBaseVelocity(body)
+        bc.resetBaseVelocity(body, [0.0, 0.3, v[2]], w)
+        sim.step()
+        lowest = min(lowest, bc.getBasePositionAndOrientation(body)[0][2])
+    assert z0 == pytest.approx(0.001, abs=2e-4)
+    assert lowest > z0 - 3e-4
+    sim.close()

@@ -23,12 +23,15 @@ from desk_tamp.primitives.algorithm1 import (
     FINGERTIP_LATERAL_M,
     FINGERTIP_RISE_M,
     GRASP_EDGE_OFFSET_M,
+    OUTER_FINGER_GAP_M,
     PUSH_TIP_CLEARANCE_M,
     PushGraspParams,
     book_edge_indices,
     is_parallel_enough,
+    lead_under_fingers_m,
     lowest_fingertip_z_m,
     min_area_rect,
+    outer_finger_reach_m,
     push_direction_deg,
     push_grasp_poses,
     ray_polygon_interval,
@@ -251,10 +254,19 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
     behind = float((p.p_g_xy_m - (pos + p.ruler_shift_m * normal)) @ normal)
     assert behind >= CENTROID_BACKSET_M - 1e-9 or p.ruler_shift_m == 0.0
     ahead = ray_polygon_interval(pos + p.ruler_shift_m * normal, normal, pushed)
-    if p.ruler_shift_m > 0.0:
+    if p.ruler_shift_m > 0.0 and len(ruler_m) == 4:
         overhang = ahead[1] - behind
         assert overhang == pytest.approx(min(PUSH_OVERHANG_M, ahead[1] - CENTROID_BACKSET_M),
                                          abs=1e-9)
+    elif p.ruler_shift_m > 0.0:
+        # A triangle's slanted side: its most overhang under the fingers' span stops short
+        # of the outer fingers' inner faces (or its centroid stays the backset inside).
+        lead = lead_under_fingers_m(pushed, p.p_g_xy_m, normal)
+        limit = min(PUSH_OVERHANG_M,
+                    outer_finger_reach_m(p.grasp, p.p_g_xy_m, normal) - OUTER_FINGER_GAP_M)
+        assert lead <= limit + 1e-9
+        assert lead == pytest.approx(limit, abs=1e-9) or behind == pytest.approx(
+            CENTROID_BACKSET_M, abs=1e-9)
     # Grasp: at p_g, x along the edge, rolled 10° the other way (outer side lowered).
     G = p.grasp
     assert np.allclose(G[:2, 3], p.p_g_xy_m + GRASP_EDGE_OFFSET_M * normal)

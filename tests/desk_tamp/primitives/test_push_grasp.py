@@ -22,6 +22,7 @@ from desk_tamp.primitives.algorithm1 import (
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
 from desk_tamp.primitives.push_grasp import (
     MAX_SKETCHES,
+    RELEASE_LEAN_RAD,
     WITHDRAW_M,
     PushGraspError,
     holder_lean_rad,
@@ -303,13 +304,15 @@ def test_first_sketch_refines_into_a_trajectory(name, action):
 
 
 @pytest.mark.parametrize("key", ["ruler15", "ruler30"])
-def test_ruler_goes_into_the_holder_leaning_its_face_on_the_far_rim(key):
+def test_ruler_is_released_nearly_upright_its_centre_over_the_cup(key):
     scene = desk(ruler_dict(key, 0.5, 0.0, 0.0))
     ruler = scene.get("ruler1")
     h = scene.holder
     yaw = holder_yaw_rad(scene, 0.0)
-    lean = holder_lean_rad(scene, ruler)
-    assert math.radians(25.0) < lean < math.radians(41.0)  # at most foot-wall to far rim
+    rest_lean = holder_lean_rad(scene, ruler)
+    assert math.radians(25.0) < rest_lean < math.radians(41.0)  # foot-wall to far rim
+    lean = min(rest_lean, RELEASE_LEAN_RAD)
+    assert lean == RELEASE_LEAN_RAD == pytest.approx(math.radians(10.0))
     above, down, release, back, *lift = ruler_holder_steps(scene, ruler, yaw_rad=yaw)
     assert isinstance(above, MoveTo) and isinstance(down, MoveLinear)
     assert isinstance(release, Grip) and release.command == "open"
@@ -326,6 +329,8 @@ def test_ruler_goes_into_the_holder_leaning_its_face_on_the_far_rim(key):
     lower = T[:3, 3] - 0.5 * ruler.size.length_m * T[:3, 0]
     assert math.hypot(lower[0] - h.x_m, lower[1] - h.y_m) < h.radius_m - 0.003
     assert 0.0 < lower[2] < h.height_m
+    centre = lower + 0.5 * ruler.size.length_m * T[:3, 0]
+    assert math.hypot(centre[0] - h.x_m, centre[1] - h.y_m) < h.radius_m - 0.003 - 0.01
     assert T[2, 3] - 0.015 * (math.cos(lean) + math.sin(lean)) - 0.008 >= h.height_m + 0.012 - 1e-9
     assert np.allclose(back.T_base_tcp[:3, 3] - T[:3, 3],
                        -WITHDRAW_M * T[:3, 2], atol=1e-12)
