@@ -57,8 +57,10 @@ from desk_tamp.primitives.base import (
     translated,
 )
 from desk_tamp.primitives.holder_place import (
+    CLEAR_ENOUGH_M,
     CUP_WALL_M,
     approach_dir_xy,
+    holder_clearance_m,
     in_holder,
     rim_z_m,
     withdraw_tcp_z_m,
@@ -197,9 +199,12 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
                 wrist = "wrist turned 180°" if flip else "Algorithm 1's wrist"
                 poses.append((f"edge {k} of {surface_id}, {wrist}", found))
     combos = [(label, p, pull) for label, p in poses for pull in (False, True)]
-    # Holder yaws round-robin over the combinations, so that early alternatives vary both.
-    n = len(HOLDER_YAW_OFFSETS_RAD)
-    order = [(*combo, HOLDER_YAW_OFFSETS_RAD[(i + shift) % n])
+    # Holder yaws round-robin over the combinations, so that early alternatives vary both;
+    # the yaws whose hand stays clearest of what already stands in the holder first.
+    offsets = sorted(HOLDER_YAW_OFFSETS_RAD, key=lambda off: -min(
+        CLEAR_ENOUGH_M, holder_clearance_m(scene, ruler, yaw_rad=holder_yaw_rad(scene, off))))
+    n = len(offsets)
+    order = [(*combo, offsets[(i + shift) % n])
              for shift in range(n) for i, combo in enumerate(combos)]
     result = in_holder(scene, ruler)
     for label, p, pull, off in order[:MAX_SKETCHES]:
@@ -311,13 +316,14 @@ def ruler_holder_steps(scene: Scene, ruler: SceneObject, *,
     from its edge: its long side along the TCP's x axis, its width along the TCP's z
     axis, its flat faces across the closing direction (TCP y). The TCP is pitched 90°
     about its y axis (fingers horizontal, along ``yaw_rad + 90°``) and then turned by
-    the lean (:func:`holder_lean_rad`) about its z axis, so the ruler leans towards the
-    closing direction ``yaw_rad`` with its flat face towards the far rim. Its axis lies
-    on the line from the cup's corner on the other side to just inside the far rim, the
-    ruler's rest pose (its lower end wedged in that corner, its face on the far rim:
-    measured stable for 0.2 m and 0.3 m rulers). Measured in physics: a ruler stood
-    upright at the centre tipped over and its 2 mm edge went through the 3 mm cup wall,
-    and so did a ruler leaning with its edge (not its face) on the rim.
+    the lean about its z axis, so the ruler leans towards the closing direction
+    ``yaw_rad`` with its flat face towards the far rim. The lean is the rest lean
+    (:func:`holder_lean_rad`: foot in the cup's corner, face on the far rim), capped at
+    ``RELEASE_LEAN_RAD`` so that the ruler's centre of mass is over the cup and it falls
+    onto the far rim once released; the part of its axis below the rim is centred on the
+    cup's axis. (Measured with the closed cup: released at the 46° rest lean its centre
+    lay past the far rim and it jammed outside, 2/6; nearly upright, 10/10. The earlier
+    note that an upright ruler went through the wall was made while the cup had a hole.)
 
     Steps: free motion to that pose slid up along the ruler until its lowest point is
     ``ENTRY_M`` above the rim; straight down along the ruler until its lower end is
@@ -333,7 +339,11 @@ def ruler_holder_steps(scene: Scene, ruler: SceneObject, *,
     e_far = np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0])
     d_f = np.array([*(-approach_dir_xy(yaw_rad)), 0.0])
     x_dir = math.cos(lean) * np.array([0.0, 0.0, 1.0]) + math.sin(lean) * e_far
-    foot = centre - (inner - _foot_wall_gap_m(scene, ruler)) * e_far
+    # The part of the axis below the rim is centred on the cup's axis (at the rest lean the
+    # foot would sit in the wall's corner).
+    depth = rim_z_m(scene) - (floor + FOOT_FLOOR_GAP_M)
+    offset = min(0.5 * depth * math.tan(lean), inner - _foot_wall_gap_m(scene, ruler))
+    foot = centre - offset * e_far
     foot[2] = floor + FOOT_FLOOR_GAP_M
     tcp = foot + 0.5 * ruler.size.length_m * x_dir \
         + (0.5 * ruler.size.width_m - HELD_EDGE_BEYOND_TCP_M) * d_f

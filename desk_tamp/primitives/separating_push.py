@@ -71,6 +71,7 @@ from desk_tamp.primitives.base import (
     translated,
 )
 from desk_tamp.primitives.contact_grasp import FINGERS, natural_closing_yaw_rad
+from desk_tamp.primitives.drag_slide import drag_steps
 from desk_tamp.primitives.tilted_push import APPROACH_HEIGHT_M as TILTED_APPROACH_HEIGHT_M
 from desk_tamp.primitives.tilted_push import RETREAT_HEIGHT_M as TILTED_RETREAT_HEIGHT_M
 from desk_tamp.primitives.tilted_push import TiltedPusher, plan_tilted_pushes
@@ -646,8 +647,25 @@ def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
         if push is not None:
             ranked.append((CROWDING_COST_M if push.crowding else 0.0, index, push))
     name = pddl_name(ruler.id)
+    usable = []
     for _, _, push in sorted(ranked, key=lambda item: item[:2]):
         result = _pushed(scene, ruler, push, support=TABLE, z_m=scene.table.top_z_m)
-        if not any(atom[:2] == ("push-ready", name) for atom in ground(result).init):
-            continue
+        if any(atom[:2] == ("push-ready", name) for atom in ground(result).init):
+            usable.append((push, result))
+    # Pressed and dragged first (the sheet stays put, :mod:`.drag_slide`), then pushed.
+    across = (wrap_angle(ruler.pose.yaw_rad + math.pi / 2),
+              wrap_angle(ruler.pose.yaw_rad - math.pi / 2))
+    natural = natural_closing_yaw_rad(ruler.pose.x_m, ruler.pose.y_m)
+    wrists = sorted(across, key=lambda yaw: abs(wrap_angle(yaw - natural)))
+    for push, result in usable:
+        vector = (float(push.vector_m[0]), float(push.vector_m[1]))
+        for index, yaw in enumerate(wrists):
+            yield Sketch(action=step,
+                         variant=(f"press and drag {ruler.id} off {paper.id} "
+                                  f"{push.distance_m:.3f} m toward "
+                                  f"{math.degrees(push.direction_rad):+.0f}°, wrist "
+                                  f"{'natural' if index == 0 else 'turned'}"),
+                         steps=drag_steps(scene, ruler, vector_xy_m=vector, yaw_rad=yaw),
+                         result_scene=result, carried=None)
+    for push, result in usable:
         yield from _sketches(step, scene, ruler, push, result, f"slide {ruler.id} off {paper.id}")

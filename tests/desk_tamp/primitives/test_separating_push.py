@@ -16,6 +16,7 @@ from desk_tamp.geometry import (
     polygon_distance,
 )
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
+from desk_tamp.primitives.drag_slide import PRESS_DEPTH_M
 from desk_tamp.primitives.separating_push import (
     APPROACH_HEIGHT_M,
     PRE_PUSH_CLEARANCE_M,
@@ -263,7 +264,9 @@ def test_slide_off_paper_pushes_the_far_long_side_just_above_the_paper(name: str
     ruler_id, paper_id = step.args
     ruler = scene.get(ruler_id)
     allowed = {(FINGERS, ruler_id), (FINGERS, paper_id), (FINGERS, TABLE)}
-    for sketch in slide_off_paper(step, scene, grounding):
+    pushes = [s for s in slide_off_paper(step, scene, grounding) if s.variant.startswith("slide")]
+    assert pushes
+    for sketch in pushes:
         above, down, push, lift = _parts(sketch)
         shift = sketch.result_scene.get(ruler_id).pose.xy - ruler.pose.xy
         u = shift / float(np.hypot(*shift))
@@ -282,6 +285,34 @@ def test_slide_off_paper_pushes_the_far_long_side_just_above_the_paper(name: str
         for m in (down, push, lift):
             assert m.allowed.pairs <= allowed
         assert (FINGERS, ruler_id) in push.allowed.pairs
+
+
+@pytest.mark.parametrize("name", ["C311", "C411"])
+def test_slide_off_paper_first_presses_on_the_ruler_and_drags_it(name: str) -> None:
+    scene, step, grounding = _slide_step(name)
+    ruler_id, paper_id = step.args
+    ruler = scene.get(ruler_id)
+    sketches = list(slide_off_paper(step, scene, grounding))
+    drags = [s for s in sketches if s.variant.startswith("press and drag")]
+    assert drags and sketches[0] is drags[0]
+    allowed = {(FINGERS, ruler_id), (FINGERS, paper_id), (FINGERS, TABLE)}
+    for sketch in drags:
+        close, above, near, press, drag, lift = sketch.steps
+        assert isinstance(above, MoveTo) and not above.allowed
+        assert isinstance(close, Grip) and close.command == "close"
+        # The bundle comes down on the ruler's centre, closing across it, and presses.
+        np.testing.assert_allclose(press.T_base_tcp[:2, 3], ruler.pose.xy, atol=1e-12)
+        across = np.array([-np.sin(ruler.pose.yaw_rad), np.cos(ruler.pose.yaw_rad)])
+        assert abs(float(press.T_base_tcp[:2, 1] @ across)) == pytest.approx(1.0)
+        assert press.T_base_tcp[2, 3] == pytest.approx(ruler.top_z_m - PRESS_DEPTH_M)
+        # It drags the ruler by the intended shift at the pressing height, then lifts.
+        shift = sketch.result_scene.get(ruler_id).pose.xy - ruler.pose.xy
+        np.testing.assert_allclose(drag.T_base_tcp[:2, 3] - press.T_base_tcp[:2, 3], shift,
+                                   atol=1e-12)
+        assert drag.T_base_tcp[2, 3] == press.T_base_tcp[2, 3] < lift.T_base_tcp[2, 3]
+        for m in (near, press, drag, lift):
+            assert m.allowed.pairs <= allowed and (FINGERS, ruler_id) in m.allowed.pairs
+        assert sketch.result_scene.get(ruler_id).support == TABLE
 
 
 def test_slide_off_paper_goes_the_other_way_when_an_object_is_in_the_way() -> None:
