@@ -4,8 +4,11 @@ Supports are inferred from geometry alone, in this order for each object:
 
 - OFF_TABLE: its centre is outside the table outline, or its underside is more than
   :data:`FALLEN_DROP_M` below the table top (it fell to the floor).
-- HOLDER: its centre is inside the cup's outer radius and its underside is above the
-  table top (less :data:`SUPPORT_TOL_M`).
+- HOLDER: its lowest point is inside the cup: within the cup's inner radius of its axis
+  and below the rim by at least :data:`RIM_DEPTH_M` (an object standing or leaning in
+  the cup; a long ruler leaning on the rim has its centre outside the cup's radius, and
+  a pen lying across the rim has no point inside), and its underside is above the table
+  top (less :data:`SUPPORT_TOL_M`).
 - ON_OBJECT: a book or paper whose footprint (read-back pose, template size) contains
   the object's centre, whose top is within :data:`SUPPORT_TOL_M` of the object's
   underside, and whose own underside is at least :data:`MIN_STACK_STEP_M` lower (so two
@@ -36,6 +39,7 @@ import numpy as np
 from desk_tamp.geometry import Pose2D, contains_point, rectangle, right_triangle
 from desk_tamp.scene.io import SUPPORTING_KINDS
 from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene, SceneObject
+from desk_tamp.sim.holder import holder_inner_radius_m
 from desk_tamp.sim.paper import COLLISION_THICKNESS_M
 from desk_tamp.sim.world import SimObject, SimWorld, sim_height_m
 
@@ -43,6 +47,8 @@ SUPPORT_TOL_M = 0.003
 """How far an underside may be from its support's top (m); see the module note."""
 FALLEN_DROP_M = 0.01
 """An underside this far below the table top means the object fell (m)."""
+RIM_DEPTH_M = 0.01
+"""An object whose lowest point is this far below the rim, inside the cup, is in it (m)."""
 MIN_STACK_STEP_M = 0.00025
 """A support's underside must be at least this much lower than the object's (m)."""
 
@@ -101,6 +107,7 @@ class _Measured:
     bottom: float
     top: float
     tilt: float
+    lowest_xy: tuple[float, float] = (math.nan, math.nan)
 
 
 def _rotation(bc, quaternion) -> np.ndarray:
@@ -131,12 +138,15 @@ def _measure_rigid(world: SimWorld, so: SimObject, template: SceneObject) -> _Me
         axis = rot[:, 0]
         rim = radius * math.sqrt(max(0.0, 1.0 - axis[2] ** 2))
         bottom, top = float(ends[:, 2].min() - rim), float(ends[:, 2].max() + rim)
+        low = ends[int(np.argmin(ends[:, 2]))]
     else:
         corners = _local_corners(template, sim_height_m(template)) @ rot.T + origin
         bottom, top = float(corners[:, 2].min()), float(corners[:, 2].max())
+        low = corners[int(np.argmin(corners[:, 2]))]
     yaw = math.atan2(rot[1, 0], rot[0, 0])
     tilt = math.acos(max(-1.0, min(1.0, float(rot[2, 2]))))
-    return _Measured(Pose2D(float(origin[0]), float(origin[1]), yaw), bottom, top, tilt)
+    return _Measured(Pose2D(float(origin[0]), float(origin[1]), yaw), bottom, top, tilt,
+                     (float(low[0]), float(low[1])))
 
 
 def _measure_paper(world: SimWorld, so: SimObject) -> _Measured:
@@ -205,8 +215,10 @@ def read_state(world: SimWorld) -> SimState:
         support: str | None
         if oid in off:
             placement, support = Placement.OFF_TABLE, None
-        elif (math.hypot(centre[0] - holder.x_m, centre[1] - holder.y_m) < holder.radius_m
-              and m.bottom > table.top_z_m - SUPPORT_TOL_M):
+        elif (math.hypot(m.lowest_xy[0] - holder.x_m, m.lowest_xy[1] - holder.y_m)
+              < holder_inner_radius_m(holder)
+              and table.top_z_m - SUPPORT_TOL_M < m.bottom
+              < table.top_z_m + holder.height_m - RIM_DEPTH_M):
             placement, support = Placement.HOLDER, HOLDER
         elif below and max(below)[0] >= m.bottom - SUPPORT_TOL_M:
             placement, support = Placement.ON_OBJECT, max(below)[1]

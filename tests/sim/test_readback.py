@@ -3,6 +3,7 @@ the cup reads HOLDER, an object pushed off the table reads OFF_TABLE (real pybul
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pybullet
@@ -11,11 +12,12 @@ import pytest
 from desk_tamp.geometry import wrap_angle
 from desk_tamp.scene.builtin import BUILTIN_NAMES, builtin_scene
 from desk_tamp.scene.io import scene_from_dict
+from desk_tamp.scene.model import Kind
 from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.holder import holder_inner_radius_m
 from desk_tamp.sim.readback import Placement, read_state
 from desk_tamp.sim.simulation import Simulation, connect
-from desk_tamp.sim.world import build_world
+from desk_tamp.sim.world import SimObject, build_world
 from desk_tamp.symbolic.grounding import symbolic_state
 
 TABLE = {"top_z_m": 0.0, "outline_m": [[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]]}
@@ -47,6 +49,37 @@ def test_builtin_scene_reads_back_as_itself(name):
         assert r.tilt_rad < math.radians(1.0), obj.id
     assert [o.id for o in state.scene.objects] == [o.id for o in scene.objects]
     assert symbolic_state(state.scene) == symbolic_state(scene)
+    sim.close()
+
+
+def test_a_long_ruler_leaning_in_the_cup_reads_back_as_holder():
+    """Its foot inside the cup, leaning on the rim: in the holder, though its centre lies
+    outside the cup's radius; a pen lying across the rim is not in it."""
+    scene = _scene([
+        {"id": "ruler1", "kind": "ruler", "pose": {"x_m": 0.3, "y_m": 0.36, "yaw_rad": 0.0},
+         "size": {"length_m": 0.3, "width_m": 0.03, "height_m": 0.002}, "on": "holder"},
+    ])
+    sim = Simulation(connect(), SimConfig())
+    world = build_world(scene, sim=sim, seed=0)
+    sim.settle(1.5)
+    state = read_state(world)
+    ruler = state.get("ruler1")
+    assert math.hypot(ruler.pose.x_m - 0.3, ruler.pose.y_m - 0.36) > scene.holder.radius_m
+    assert ruler.placement is Placement.HOLDER
+    # A pen laid across the top of the cup rests on the rim: not in the holder.
+    bc = sim.bc
+    shape = bc.createCollisionShape(pybullet.GEOM_CYLINDER, radius=0.005, height=0.14,
+                                    collisionFrameOrientation=pybullet.getQuaternionFromEuler(
+                                        (0.0, math.pi / 2, 0.0)))
+    pen = bc.createMultiBody(0.01, shape, basePosition=[0.3, 0.36, 0.11])
+    template = scene_from_dict({"format": "desk-tamp-scene", "version": 1, "name": "rim",
+                                "table": TABLE, "pen_holder": HOLDER, "objects": [
+                                    {"id": "pen9", "kind": "pen", "size": PEN_SIZE,
+                                     "pose": {"x_m": 0.6, "y_m": 0.0, "yaw_rad": 0.0}}]})
+    rim_world = dataclasses.replace(world, objects={"pen9": SimObject("pen9", Kind.PEN, pen)},
+                                    scene=template)
+    sim.settle(0.5)
+    assert read_state(rim_world).get("pen9").placement is not Placement.HOLDER
     sim.close()
 
 
