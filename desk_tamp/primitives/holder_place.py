@@ -189,7 +189,9 @@ def _release_tcp_z_m(scene: Scene, obj: SceneObject) -> float:
     return max(fingers_clear, long_object)
 
 
-def _entry_floor_z_m(scene: Scene, obj: SceneObject) -> float:
+def entry_floor_z_m(scene: Scene, obj: SceneObject) -> float:
+    """The height (m) an object entering the holder must come in above: the rim, or the
+    conservative top (underside + length) of anything already standing in it."""
     tops = [o.z_m + o.size.length_m for o in scene.objects
             if o.support == HOLDER and o.id != obj.id]
     return max([rim_z_m(scene), *tops])
@@ -229,7 +231,7 @@ def holder_place_steps(scene: Scene, obj: SceneObject, *, yaw_rad: float) -> tup
     half = 0.5 * obj.size.length_m
     x, y = holder_slot_xy_m(scene, obj, yaw_rad=yaw_rad)
     release_z = _release_tcp_z_m(scene, obj)
-    above_z = max(_entry_floor_z_m(scene, obj) + ENTRY_CLEARANCE_M + half, release_z)
+    above_z = max(entry_floor_z_m(scene, obj) + ENTRY_CLEARANCE_M + half, release_z)
     T_above = rotate_about_tcp_axis(
         top_down_pose(x_m=float(x), y_m=float(y), z_m=above_z, yaw_rad=yaw_rad), "y",
         math.pi / 2)

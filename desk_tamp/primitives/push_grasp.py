@@ -60,6 +60,7 @@ from desk_tamp.primitives.holder_place import (
     CLEAR_ENOUGH_M,
     CUP_WALL_M,
     approach_dir_xy,
+    entry_floor_z_m,
     holder_clearance_m,
     in_holder,
     rim_z_m,
@@ -326,10 +327,10 @@ def ruler_holder_steps(scene: Scene, ruler: SceneObject, *,
     note that an upright ruler went through the wall was made while the cup had a hole.)
 
     Steps: free motion to that pose slid up along the ruler until its lowest point is
-    ``ENTRY_M`` above the rim; straight down along the ruler until its lower end is
-    ``FOOT_FLOOR_GAP_M`` above the floor, or (shorter rulers) until the lowest finger is
-    ``HAND_RIM_GAP_M`` above the rim (the ruler then slides down the rest); open; back
-    off horizontally along the fingers.
+    ``ENTRY_M`` above the rim or above what already stands in the holder; straight down
+    along the ruler until its lower end is ``FOOT_FLOOR_GAP_M`` above the floor, or
+    (shorter rulers) until the lowest finger is ``HAND_RIM_GAP_M`` above the rim (the
+    ruler then slides down the rest); open; back off horizontally along the fingers.
     """
     lean = min(holder_lean_rad(scene, ruler), RELEASE_LEAN_RAD)
     h = scene.holder
@@ -352,7 +353,7 @@ def ruler_holder_steps(scene: Scene, ruler: SceneObject, *,
     low_ok = rim_z_m(scene) + HAND_RIM_GAP_M + finger_drop
     release = tcp + max(0.0, low_ok - tcp[2]) / x_dir[2] * x_dir
     lowest = release[2] - 0.5 * ruler.size.length_m * x_dir[2]
-    above = release + max(0.0, rim_z_m(scene) + ENTRY_M - lowest) / x_dir[2] * x_dir
+    above = release + max(0.0, entry_floor_z_m(scene, ruler) + ENTRY_M - lowest) / x_dir[2] * x_dir
 
     def pose(p: np.ndarray) -> np.ndarray:
         T = top_down(x_m=float(p[0]), y_m=float(p[1]), z_m=float(p[2]), yaw_rad=yaw_rad)
