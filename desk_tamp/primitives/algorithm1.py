@@ -104,13 +104,17 @@ class PushGraspParams:
     ``push_roll_rad`` θp, roll of the push pose (7.5°); ``grasp_roll_rad`` θg, roll of the
     grasp pose the other way (10°); ``push_extension_fraction``: the push position lies
     this fraction of the ruler's width outside its far long edge (10 %); ``lift_m``: lift
-    after the grasp (0.25 m).
+    after the grasp (0.25 m); ``carry_speed_fraction``: speed scaling while the pinched
+    ruler is carried (the original's MoveIt velocity scaling, 0.5; accelerations then
+    scale by 0.25): a ruler pinched at its edge pivots in the fingers, and at full speed
+    a pinched triangle swung out of them (measured; held at 0.5).
     """
 
     push_roll_rad: float = math.radians(7.5)
     grasp_roll_rad: float = math.radians(10.0)
     push_extension_fraction: float = 0.10
     lift_m: float = 0.25
+    carry_speed_fraction: float = 0.5
 
     def __post_init__(self) -> None:
         for name in ("push_roll_rad", "grasp_roll_rad"):
@@ -122,6 +126,9 @@ class PushGraspParams:
                              f"{self.push_extension_fraction}; valid: 0 to 1")
         if not self.lift_m > 0.0:
             raise InputError("PushGraspParams.lift_m", f"{self.lift_m}; valid: > 0")
+        if not 0.0 < self.carry_speed_fraction <= 1.0:
+            raise InputError("PushGraspParams.carry_speed_fraction",
+                             f"{self.carry_speed_fraction}; valid: 0 < f <= 1")
 
 
 @dataclass(frozen=True)

@@ -79,7 +79,9 @@ class Sketch:
 
     ``variant`` says which alternative this is (e.g. "edge 2, grasp yaw +90°");
     ``carried`` is the id of the object held between the first "close" and the next
-    "open" (None if nothing is lifted); ``result_scene`` is the intended scene after it.
+    "open" (None if nothing is lifted); ``result_scene`` is the intended scene after it;
+    ``carry_speed_fraction`` (0 < f <= 1) scales the speed of every motion while the
+    object is held (a grasp that can swing loose asks for less).
     """
 
     action: PlanStep
@@ -87,6 +89,7 @@ class Sketch:
     steps: tuple[SketchStep, ...]
     result_scene: Scene
     carried: str | None = None
+    carry_speed_fraction: float = 1.0
 
 
 class Primitive(Protocol):

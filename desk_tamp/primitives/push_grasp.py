@@ -215,7 +215,8 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
         lift = "lift pulled back" if pull else "vertical lift"
         yield Sketch(action=step,
                      variant=f"{label}, {lift}, holder yaw {math.degrees(yaw):+.0f}°",
-                     steps=steps, result_scene=result, carried=ruler.id)
+                     steps=steps, result_scene=result, carried=ruler.id,
+                     carry_speed_fraction=params.carry_speed_fraction)
 
 
 def _steps(scene: Scene, ruler: SceneObject, p: PushGraspPoses, *, surface_id: str,

@@ -2,7 +2,7 @@
 
 While an object is carried (from the "close" of a sketch whose ``carried`` is set to
 the next "open") it is taken out of the collision world: it moves with the gripper, and
-every motion is timed at ``CARRY_SPEED_FRACTION`` of the speed.
+every motion is timed at the sketch's ``carry_speed_fraction`` of the speed.
 The carried object's own clearance is not checked during transport (a known gap; the
 rollout's physics is the judge of what it hits).
 """
@@ -28,11 +28,6 @@ from desk_tamp.robot import JointLimits, fk_tcp, ik_all_tcp
 
 FREE_MOTION_TIME_LIMIT_S = 0.5
 """OMPL budget per free motion (s)."""
-CARRY_SPEED_FRACTION = 0.5
-"""Speed scaling of every motion while an object is held (from a "close" of a sketch that
-carries one to the next "open"): the paper's MoveIt velocity scaling of 0.5 (accelerations
-then scale by 0.25), so a friction grasp is not shaken loose. Measured: a pinched triangle
-ruler swung out of the fingers on a full-speed carry and stayed held at this scaling."""
 
 
 @dataclass(frozen=True)
@@ -208,7 +203,7 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
             if not line.solved:
                 return f"{where}: Cartesian move {line.status.value}: {line.detail}"
             path, kind = line.path_rad, "cartesian"
-        carry = CARRY_SPEED_FRACTION if state.carrying else 1.0
+        carry = sketch.carry_speed_fraction if state.carrying else 1.0
         timed = time_parameterize(path, limits=limits, speed_fraction=speed_fraction * carry)
         state.toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
         if not timed.ok or timed.segment is None:
