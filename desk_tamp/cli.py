@@ -197,6 +197,7 @@ def _plan_record(scene: Any, scene_plan: Any) -> dict[str, Any]:
                   "objects": _display_args(s)} for s in result.plan],
         "valid": scene_plan.replay.goal_reached if scene_plan.replay else None,
         "notes": list(scene_plan.grounding.notes),
+        "cut_by_time_limit": result.cut_by_time_limit,
     }
 
 
@@ -275,6 +276,7 @@ def _refinement_record(tamp: Any) -> dict[str, Any]:
                      "alternatives_tried": a.sketches_tried} for a in tamp.actions],
         "failures": [f.summary() for f in tamp.failures],
         "replans": len(tamp.symbolic) - 1,
+        "cut_by_time_limit": tamp.cut_by_time_limit,
     }
 
 

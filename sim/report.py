@@ -57,6 +57,7 @@ def rollout_record(result: RolloutResult) -> dict[str, Any]:
         "execution_wall_s": result.execution_wall_s,
         "real_time_factor": result.real_time_factor,
         "max_tracking_error_rad": result.max_tracking_error_rad,
+        "cut_by_time_limit": result.cut_by_time_limit,
         "wall_s": result.wall_s,
     }
 

@@ -29,7 +29,7 @@ import numpy as np
 from desk_tamp.errors import DeskTampError, InputError
 from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.refine.plan import HOME_Q_RAD, ActionRefinement
-from desk_tamp.refine.retreat import retreat_trajectory
+from desk_tamp.refine.retreat import retreat
 from desk_tamp.refine.tamp import TampResult, TampStatus, plan_and_refine
 from desk_tamp.scene.model import Kind, Scene
 from desk_tamp.sim.camera import select_renderer
@@ -120,6 +120,13 @@ class RolloutResult:
     execution_wall_s: float
     wall_s: float
     reason: str = ""
+    retreat_cut_by_time_limit: bool = False
+
+    @property
+    def cut_by_time_limit(self) -> bool:
+        """True when a wall-clock safety net (planner, free motion) cut any planning call:
+        the rollout then depends on the machine's speed and load, not only on its seed."""
+        return self.retreat_cut_by_time_limit or any(p.cut_by_time_limit for p in self.plans)
 
     @property
     def tidy(self) -> bool:
@@ -240,7 +247,7 @@ def rollout(
             plans=tuple(run.plans), actions=tuple(run.results), verdict=verdict,
             final_scene=state.scene, off_table=state.off_table, sim_time_s=run.sim_time_s,
             execution_wall_s=run.execution_wall_s, wall_s=time.perf_counter() - start,
-            reason=reason)
+            reason=reason, retreat_cut_by_time_limit=run.retreat_cut)
     except BaseException:
         if recorder is not None:
             recorder.abort()
@@ -274,6 +281,7 @@ class _Run:
         self.sim_time_s = self.execution_wall_s = 0.0
         self.no_plan = False
         self.observe_failure = ""
+        self.retreat_cut = False
 
     def _plan(self, *, horizon: int | None) -> TampResult | None:
         self.on_event(RolloutEvent("planning", len(self.results) + 1,
@@ -301,8 +309,9 @@ class _Run:
 
     def _retreat(self) -> bool:
         """Move the arm out of the camera's view; False when no motion was found."""
-        trajectory = retreat_trajectory(self.state.scene, q_start_rad=self.robot.arm_q_rad(),
-                                        seed=self.seed)
+        moved = retreat(self.state.scene, q_start_rad=self.robot.arm_q_rad(), seed=self.seed)
+        self.retreat_cut = self.retreat_cut or moved.cut_by_time_limit
+        trajectory = moved.trajectory
         if trajectory is None:
             return False
         if trajectory.duration_s > 0.0:

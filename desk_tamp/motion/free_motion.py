@@ -13,22 +13,29 @@ the FCL collision world plugs in without this module knowing about it.
 3. Otherwise OMPL's RRTConnect searches, with the space information's state-validity
    checking resolution set so motions are checked every <= ``resolution_rad`` (Euclidean,
    rad) and RRTConnect's range is ``rrt_range_rad``; the path is then shortened by
-   OMPL's ``PathSimplifier`` (vertex reduction), step by step within the time limit.
+   OMPL's ``PathSimplifier`` (vertex reduction), step by step.
 4. The returned path is re-verified at ``resolution_rad`` with the same callable (or
    the ``checker``), independently of OMPL's own (always dense) checks; if the
    simplified path fails, the unsimplified one is tried, and SOLVED is only reported for
    a path that passes.
 
+Budgets: the result is decided by counts, never by the clock. The search stops after
+``max_search_checks`` validity checks (OMPL's termination condition is polled once per
+RRTConnect iteration, so a search ends at the same iteration on any machine, at any
+load); simplification runs its fixed sequence of steps, each only while fewer than
+``max_simplify_checks`` checks were spent on it. ``time_limit_s`` is a safety net
+against a runaway validity check: when it stops the search or the simplification, the
+result says so (``cut_by_time_limit``) and is no longer repeatable.
+
 ompl 2.x notes: states come from ``space.allocState()`` / ``si.allocState()`` and are
 indexed ``state[i]`` or sliced with explicit bounds (``state[0:6]``; open slices such as
 ``state[:]`` do not work); the validity checker is a plain Python callable taking a
 state; OMPL's all-in-one ``PathSimplifier.simplify`` checks its termination condition
-only between phases and overran a 0.2 s budget by 0.5 s here, so simplification is driven
-step by step. ``RNG.setSeed`` reseeds OMPL's process-wide seed generator (it logs an
-error once any RNG exists, but reseeds anyway), so a seeded call is repeatable provided
-no other thread plans at the same time, ``is_valid`` is deterministic, and neither the
-search nor the simplification is cut short by ``time_limit_s``. With ``seed=None`` the
-call takes whatever state OMPL's generator is in (not repeatable).
+only between phases, so simplification is driven step by step. ``RNG.setSeed`` reseeds
+OMPL's process-wide seed generator (it logs an error once any RNG exists, but reseeds
+anyway), so a seeded call is repeatable provided no other thread plans at the same
+time, ``is_valid`` is deterministic, and the safety net does not fire. With
+``seed=None`` the call takes whatever state OMPL's generator is in (not repeatable).
 """
 
 from __future__ import annotations
@@ -53,8 +60,18 @@ from desk_tamp.motion.validity import (
 )
 from desk_tamp.robot.ur5e import N_JOINTS, JointLimits, as_joint_vector
 
-# Share of the time left after RRTConnect that path simplification may use.
-_SIMPLIFY_TIME_SHARE = 0.5
+DEFAULT_MAX_SEARCH_CHECKS = 4000
+"""RRTConnect's budget: validity checks before the search gives up. Measured on the
+refinement of the 36 paper scenes (seed 0): solvable queries needed 257-3194 checks
+(median 436); with 8,600 checks two queries stayed unsolved. An FCL check costs ~0.4 ms
+of CPU, so the budget is ~1.6 s of CPU per hopeless query."""
+DEFAULT_MAX_SIMPLIFY_CHECKS = 2000
+"""Simplification's budget: no further simplification step starts after this many
+validity checks were spent on it (measured on the same queries: median 931, max 5039
+checks for all five rounds; most paths are short after the first two)."""
+DEFAULT_TIME_LIMIT_S = 30.0
+"""The wall-clock safety net (s): ~10x the budgets' CPU time, so it fires only on a
+runaway validity check or a machine many times slower than this project's 2-core CI."""
 # Before vertex reduction the OMPL path is subdivided to states this far apart (rad).
 _SIMPLIFY_SPACING_RAD = 0.3
 _SIMPLIFY_MAX_ROUNDS = 5
@@ -76,8 +93,10 @@ class FreeMotionStatus(enum.Enum):
     NO_PATH = "no_path"
     """The planner stopped without a verified path (OMPL gave up, or its path failed the
     fine re-verification)."""
+    BUDGET_EXHAUSTED = "budget_exhausted"
+    """No path was found within ``max_search_checks`` validity checks."""
     TIMEOUT = "timeout"
-    """No path was found within ``time_limit_s``."""
+    """No path was found before the ``time_limit_s`` safety net fired."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,7 +106,10 @@ class FreeMotionResult:
     ``path_rad`` is a read-only ``(N, 6)`` array of joint waypoints (rad), start first and
     goal last, to be executed as straight joint-space segments; shape ``(0, 6)`` unless
     SOLVED. ``planning_time_s`` is the wall time of the whole call. ``straight_line`` is
-    True when the direct segment was valid and OMPL was not run.
+    True when the direct segment was valid and OMPL was not run. ``search_checks`` and
+    ``simplify_checks`` count the validity checks OMPL's search and the simplification
+    made. ``cut_by_time_limit`` is True when the ``time_limit_s`` safety net stopped the
+    search or the simplification (the result then depends on the machine's speed).
     """
 
     status: FreeMotionStatus
@@ -95,11 +117,60 @@ class FreeMotionResult:
     planning_time_s: float
     detail: str
     straight_line: bool = False
+    search_checks: int = 0
+    simplify_checks: int = 0
+    cut_by_time_limit: bool = False
 
     @property
     def solved(self) -> bool:
         """Whether ``status`` is SOLVED."""
         return self.status is FreeMotionStatus.SOLVED
+
+
+@dataclass
+class _Budget:
+    """The check counts of one call against its budgets, and whether the clock cut it.
+
+    Mutable, local to one :func:`plan_free_motion` call.
+    """
+
+    search: int
+    simplify: int
+    deadline: float
+    search_checks: int = 0
+    simplify_checks: int = 0
+    simplifying: bool = False
+    search_cut_by_time: bool = False
+    cut_by_time_limit: bool = False
+
+    def count(self) -> None:
+        """Count one validity check made by OMPL (search or simplification)."""
+        if self.simplifying:
+            self.simplify_checks += 1
+        else:
+            self.search_checks += 1
+
+    def time_up(self) -> bool:
+        """Whether the safety net's deadline has passed."""
+        return time.perf_counter() >= self.deadline
+
+    def search_done(self) -> bool:
+        """OMPL's termination condition: the check budget is spent, or the clock cut it."""
+        if self.search_checks >= self.search:
+            return True
+        if self.time_up():
+            self.search_cut_by_time = self.cut_by_time_limit = True
+            return True
+        return False
+
+    def simplify_open(self) -> bool:
+        """Whether another simplification step may start."""
+        if self.simplify_checks >= self.simplify:
+            return False
+        if self.time_up():
+            self.cut_by_time_limit = True
+            return False
+        return True
 
 
 @contextlib.contextmanager
@@ -126,6 +197,12 @@ def _check_state(
     return None
 
 
+def _validate_count(value: int, field: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise InputError(field, f"must be an integer >= 1, got {value!r}")
+    return value
+
+
 def _validate_args(time_limit_s: float, seed: int | None) -> None:
     if (
         isinstance(time_limit_s, bool)
@@ -146,19 +223,23 @@ def plan_free_motion(
     *,
     is_valid: ValidityFn,
     limits: JointLimits,
-    time_limit_s: float = 0.5,
+    time_limit_s: float = DEFAULT_TIME_LIMIT_S,
     seed: int | None = None,
     resolution_rad: float = 0.01,
     rrt_range_rad: float = DEFAULT_RRT_RANGE_RAD,
     checker: CertifiedChecker | None = None,
+    max_search_checks: int = DEFAULT_MAX_SEARCH_CHECKS,
+    max_simplify_checks: int = DEFAULT_MAX_SIMPLIFY_CHECKS,
 ) -> FreeMotionResult:
     """Plan a valid joint-space path from ``q_start`` to ``q_goal`` (both (6,), rad).
 
     ``is_valid(q_rad)`` is called on single joint vectors (fresh arrays, rad) and must
     return True for valid states; exceptions it raises propagate. ``limits`` bound the
-    search space. ``time_limit_s`` (s) bounds the whole call: the straight-line check,
-    RRTConnect, simplification and re-verification (the last may overrun it by the cost of
-    one fine pass over the path). ``seed`` (0..2**32-2) makes OMPL's sampling repeatable;
+    search space. ``max_search_checks`` and ``max_simplify_checks`` are the search's and
+    the simplification's budgets in validity checks (they decide the result);
+    ``time_limit_s`` (s) is the safety net over the whole call (the re-verification may
+    overrun it by the cost of one fine pass over the path). ``seed`` (0..2**32-2) makes
+    OMPL's sampling repeatable;
     ``resolution_rad`` is the largest joint-space step (Euclidean, rad) between checked
     states, both in OMPL and in the final re-verification; ``rrt_range_rad`` is
     RRTConnect's extension step (rad). ``checker`` (its ``is_valid`` the same criterion
@@ -172,7 +253,9 @@ def plan_free_motion(
     resolution = check_resolution(resolution_rad)
     rrt_range = check_resolution(rrt_range_rad, field="rrt_range_rad")
     _validate_args(time_limit_s, seed)
-    deadline = t0 + float(time_limit_s)
+    budget = _Budget(search=_validate_count(max_search_checks, "max_search_checks"),
+                     simplify=_validate_count(max_simplify_checks, "max_simplify_checks"),
+                     deadline=t0 + float(time_limit_s))
 
     def result(
         status: FreeMotionStatus,
@@ -182,7 +265,10 @@ def plan_free_motion(
         straight: bool = False,
     ) -> FreeMotionResult:
         array = frozen(np.empty((0, N_JOINTS)) if path is None else path, shape_tail=(N_JOINTS,))
-        return FreeMotionResult(status, array, time.perf_counter() - t0, detail, straight)
+        return FreeMotionResult(status, array, time.perf_counter() - t0, detail, straight,
+                                search_checks=budget.search_checks,
+                                simplify_checks=budget.simplify_checks,
+                                cut_by_time_limit=budget.cut_by_time_limit)
 
     for q, status, name in (
         (qs, FreeMotionStatus.START_INVALID, "start"),
@@ -206,16 +292,21 @@ def plan_free_motion(
             straight,
             straight=True,
         )
-    if time.perf_counter() >= deadline:
-        return result(FreeMotionStatus.TIMEOUT, "time limit spent on the straight-line check")
+    if budget.time_up():
+        return result(FreeMotionStatus.TIMEOUT,
+                      "time limit (safety net) spent on the straight-line check")
 
     raw, simplified, detail = _rrt_connect(
-        qs, qg, is_valid=is_valid, limits=limits, deadline=deadline, seed=seed,
+        qs, qg, is_valid=is_valid, limits=limits, budget=budget, seed=seed,
         resolution_rad=resolution, range_rad=rrt_range,
     )
     if raw is None:
-        timed_out = time.perf_counter() >= deadline
-        status = FreeMotionStatus.TIMEOUT if timed_out else FreeMotionStatus.NO_PATH
+        if budget.search_cut_by_time:
+            status = FreeMotionStatus.TIMEOUT
+        elif budget.search_checks >= budget.search:
+            status = FreeMotionStatus.BUDGET_EXHAUSTED
+        else:
+            status = FreeMotionStatus.NO_PATH
         return result(status, detail)
     for candidate, what in ((simplified, "simplified"), (raw, "unsimplified")):
         if candidate is None:
@@ -237,7 +328,7 @@ def _rrt_connect(
     *,
     is_valid: ValidityFn,
     limits: JointLimits,
-    deadline: float,
+    budget: _Budget,
     seed: int | None,
     resolution_rad: float,
     range_rad: float,
@@ -245,7 +336,8 @@ def _rrt_connect(
     """Run OMPL RRTConnect + simplification: (raw path, simplified path, detail).
 
     The raw path is None when no exact solution was found; errors raised by ``is_valid``
-    stop the planner and are re-raised.
+    stop the planner and are re-raised. ``budget`` counts the checks (and records a cut
+    by the safety net).
     """
     from ompl import base as ob
     from ompl import geometric as og
@@ -254,6 +346,7 @@ def _rrt_connect(
     errors: list[BaseException] = []
 
     def check(state: object) -> bool:
+        budget.count()
         if errors:
             return False
         try:
@@ -287,60 +380,60 @@ def _rrt_connect(
         planner = og.RRTConnect(si)
         planner.setRange(range_rad)
         setup.setPlanner(planner)
-        t_solve = time.perf_counter()
         planner_status = setup.solve(
-            ob.PlannerTerminationCondition(
-                lambda: bool(errors) or time.perf_counter() >= deadline
-            )
+            ob.PlannerTerminationCondition(lambda: bool(errors) or budget.search_done())
         )
-        solve_ms = 1e3 * (time.perf_counter() - t_solve)
         if errors:
             raise errors[0]
         if planner_status.getStatus() != ob.PlannerStatus.PlannerStatusType.EXACT_SOLUTION:
-            return None, None, f"RRTConnect: {planner_status.asString()} after {solve_ms:.1f} ms"
+            why = (" (stopped by the time-limit safety net)" if budget.search_cut_by_time
+                   else f" (budget: {budget.search} checks)"
+                   if budget.search_checks >= budget.search else "")
+            return None, None, (f"RRTConnect: {planner_status.asString()} after "
+                                f"{budget.search_checks} state checks{why}")
         path = setup.getSolutionPath()
         raw = _path_array(path)
-        simplify_deadline = time.perf_counter() + _SIMPLIFY_TIME_SHARE * max(
-            0.0, deadline - time.perf_counter()
-        )
-        rounds = _simplify(og.PathSimplifier(si), path, deadline=simplify_deadline)
+        budget.simplifying = True
+        rounds = _simplify(og.PathSimplifier(si), path, budget=budget)
         if errors:
             raise errors[0]
         simplified = _path_array(path) if rounds else None
-    detail = (
-        f"RRTConnect {solve_ms:.1f} ms, {len(raw)} waypoints ({_length(raw):.3f} rad)"
-    )
+    detail = (f"RRTConnect {budget.search_checks} state checks, {len(raw)} waypoints "
+              f"({_length(raw):.3f} rad)")
     if simplified is None:
-        detail += ", not simplified (no time left)"
+        detail += ", not simplified"
     else:
         detail += (
-            f", simplified in {rounds} rounds to {len(simplified)} waypoints "
-            f"({_length(simplified):.3f} rad)"
+            f", simplified in {rounds} steps ({budget.simplify_checks} checks) to "
+            f"{len(simplified)} waypoints ({_length(simplified):.3f} rad)"
         )
+    if budget.cut_by_time_limit:
+        detail += "; simplification stopped by the time-limit safety net"
     return raw, simplified, detail
 
 
-def _simplify(simplifier: object, path: object, *, deadline: float) -> int:
+def _simplify(simplifier: object, path: object, *, budget: _Budget) -> int:
     """Shorten an OMPL path in place, in bounded steps; return the number of steps run.
 
     OMPL's all-in-one ``simplify`` checks its time limit only between phases (and its
     B-spline phase can be long), so it is driven here step by step: the path is first
     subdivided into states <= ``_SIMPLIFY_SPACING_RAD`` apart (more vertices give vertex
-    reduction more shortcuts to try), then ``reduceVertices`` runs until it stops helping,
-    then ``collapseCloseVertices``, each step only if the deadline has not passed.
+    reduction more shortcuts to try), then ``reduceVertices`` runs until it stops helping
+    (at most ``_SIMPLIFY_MAX_ROUNDS`` rounds), then ``collapseCloseVertices``; each step
+    starts only while the simplification budget lasts (``budget.simplify_open()``).
     """
     steps = 0
-    if time.perf_counter() >= deadline:
+    if not budget.simplify_open():
         return steps
     length = path.length()  # type: ignore[attr-defined]
     path.interpolate(max(2, math.ceil(length / _SIMPLIFY_SPACING_RAD)))  # type: ignore[attr-defined]
     for _ in range(_SIMPLIFY_MAX_ROUNDS):
-        if time.perf_counter() >= deadline:
+        if not budget.simplify_open():
             break
         steps += 1
         if not simplifier.reduceVertices(path):  # type: ignore[attr-defined]
             break
-    if time.perf_counter() < deadline:
+    if budget.simplify_open():
         steps += 1
         simplifier.collapseCloseVertices(path)  # type: ignore[attr-defined]
     return steps

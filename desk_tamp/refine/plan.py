@@ -93,6 +93,8 @@ class PlanRefinement:
     scene: Scene
     q_end_rad: NDArray[np.float64]
     time_s: float
+    cut_by_time_limit: bool = False
+    """True when a wall-clock safety net cut a free motion of any alternative tried."""
 
 
 def step_objects(step: PlanStep) -> tuple[str, ...]:
@@ -125,11 +127,12 @@ def refine_plan(
     world = CollisionWorld.from_scene(scene, robot_margin_m=ROBOT_MARGIN_M)
     q = np.asarray(q_start_rad, dtype=np.float64)
     done: list[ActionRefinement] = []
+    cut = False
 
     def finish(status: RefineStatus, failure: RefinementFailure | None) -> PlanRefinement:
         return PlanRefinement(status=status, actions=tuple(done), failure=failure,
                               scene=current, q_end_rad=frozen_array(q),
-                              time_s=time.perf_counter() - start)
+                              time_s=time.perf_counter() - start, cut_by_time_limit=cut)
 
     for index, step in enumerate(plan):
         objects = tuple(_scene_id(current, a) for a in step_objects(step))
@@ -140,6 +143,7 @@ def refine_plan(
             for tried, sketch in enumerate(sketches, start=1):
                 outcome = refine_sketch(sketch, world=world, q_start_rad=q, limits=limits,
                                         speed_fraction=speed_fraction, seed=seed)
+                cut = cut or outcome.timing.cut_by_time_limit
                 if outcome.ok:
                     assert outcome.trajectory is not None and outcome.q_end_rad is not None
                     refined = ActionRefinement(index=index, step=step, variant=sketch.variant,

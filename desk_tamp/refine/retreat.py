@@ -14,6 +14,7 @@ straight up, touching at most the holder, by the least of ``LIFT_OUT_M`` that fr
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,6 +42,15 @@ LIFT_OUT_M = (0.03, 0.06, 0.1, 0.15)
 _NEAR_HOLDER = AllowedContacts.of(("finger_*", HOLDER), ("gripper_body", HOLDER))
 
 
+@dataclass(frozen=True)
+class Retreat:
+    """A retreat's timed trajectory (None when no motion was found) and whether the free
+    motion's wall-clock safety net cut it (then the outcome depends on the machine)."""
+
+    trajectory: Trajectory | None
+    cut_by_time_limit: bool = False
+
+
 def retreat_trajectory(
     scene: Scene,
     *,
@@ -53,31 +63,46 @@ def retreat_trajectory(
 
     Checked against ``scene``'s collision world (robot inflated as in refinement).
     Returns an empty trajectory when the arm is already there, None when no motion is
-    found in the time budget.
+    found within the free motion's budget. :func:`retreat` also says whether it was cut.
     """
+    return retreat(scene, q_start_rad=q_start_rad, q_goal_rad=q_goal_rad, limits=limits,
+                   seed=seed).trajectory
+
+
+def retreat(
+    scene: Scene,
+    *,
+    q_start_rad: NDArray[np.float64],
+    q_goal_rad: NDArray[np.float64] = OBSERVE_Q_RAD,
+    limits: JointLimits | None = None,
+    seed: int | None = 0,
+) -> Retreat:
+    """:func:`retreat_trajectory` with the safety-net flag (see :class:`Retreat`)."""
     limits = limits or JointLimits.ur5e_default()
     q0 = np.asarray(q_start_rad, dtype=np.float64)
     q1 = np.asarray(q_goal_rad, dtype=np.float64)
     if np.max(np.abs(q1 - q0)) < AT_POSE_TOL_RAD:
-        return Trajectory.empty()
+        return Retreat(Trajectory.empty())
     world = CollisionWorld.from_scene(scene, robot_margin_m=ROBOT_MARGIN_M)
     checker = path_checker(world, NO_CONTACTS)
     trajectory = Trajectory.empty()
     if not checker.is_valid(q0):
         lift = _lift_out(world, checker, q0, limits=limits)
         if lift is None:
-            return None
+            return Retreat(None)
         trajectory = trajectory.then_segment(lift[1], kind="cartesian",
                                              label="lift out of the holder")
         q0 = lift[0]
     motion = plan_free_motion(q0, q1, is_valid=checker.is_valid, limits=limits,
                               time_limit_s=FREE_MOTION_TIME_LIMIT_S, seed=seed, checker=checker)
     if not motion.solved:
-        return None
+        return Retreat(None, motion.cut_by_time_limit)
     timed = time_parameterize(motion.path_rad, limits=limits, speed_fraction=1.0)
     if not timed.ok or timed.segment is None:
-        return None
-    return trajectory.then_segment(timed.segment, kind="free", label="out of the camera's view")
+        return Retreat(None, motion.cut_by_time_limit)
+    return Retreat(trajectory.then_segment(timed.segment, kind="free",
+                                           label="out of the camera's view"),
+                   motion.cut_by_time_limit)
 
 
 def _lift_out(world: CollisionWorld, checker: CertifiedChecker, q0: NDArray[np.float64], *,

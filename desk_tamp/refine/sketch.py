@@ -20,14 +20,15 @@ from desk_tamp.collision.allowed import NO_CONTACTS, AllowedContacts
 from desk_tamp.collision.world import DISTANCE_ERROR_ALLOWANCE_M, CollisionWorld
 from desk_tamp.motion.cartesian import plan_cartesian
 from desk_tamp.motion.clearance import CertifiedChecker
-from desk_tamp.motion.free_motion import plan_free_motion
+from desk_tamp.motion.free_motion import DEFAULT_TIME_LIMIT_S, plan_free_motion
 from desk_tamp.motion.timing import time_parameterize
 from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.primitives.base import Grip, MoveTo, Sketch
 from desk_tamp.robot import JointLimits, fk_tcp, ik_all_tcp
 
-FREE_MOTION_TIME_LIMIT_S = 0.5
-"""OMPL budget per free motion (s)."""
+FREE_MOTION_TIME_LIMIT_S = DEFAULT_TIME_LIMIT_S
+"""Wall-clock safety net per free motion (s); OMPL's check budgets decide the result
+(:mod:`desk_tamp.motion.free_motion`)."""
 CARRY_SPEED_FRACTION = 0.5
 """Speed scaling of every motion while an object is held (from a "close" of a sketch that
 carries one to the next "open"): the paper's MoveIt velocity scaling of 0.5 (accelerations
@@ -37,11 +38,14 @@ ruler swung out of the fingers on a full-speed carry and stayed held at this sca
 
 @dataclass(frozen=True)
 class SketchTiming:
-    """Where the time of one sketch's refinement went (s)."""
+    """Where the time of one sketch's refinement went (s), and whether a wall-clock
+    safety net cut any of its free motions (``cut_by_time_limit``: then the outcome
+    depends on the machine's speed)."""
 
     ompl_s: tuple[float, ...] = ()
     toppra_s: tuple[float, ...] = ()
     total_s: float = 0.0
+    cut_by_time_limit: bool = False
 
 
 @dataclass(frozen=True)
@@ -121,6 +125,7 @@ class _Progress:
     ompl_s: list[float]
     toppra_s: list[float]
     carrying: bool = False
+    cut: bool = False
 
 
 def refine_sketch(
@@ -146,7 +151,7 @@ def refine_sketch(
 
     def timing() -> SketchTiming:
         return SketchTiming(tuple(state.ompl_s), tuple(state.toppra_s),
-                            time.perf_counter() - start)
+                            time.perf_counter() - start, cut_by_time_limit=state.cut)
 
     for first, chunk in _chunks(sketch.steps):
         head = chunk[0]
@@ -161,6 +166,7 @@ def refine_sketch(
             reason = _run_chunk(chunk, first, q_goal, trial, sketch=sketch, limits=limits,
                                 speed_fraction=speed_fraction, seed=seed)
             state.ompl_s, state.toppra_s = trial.ompl_s, trial.toppra_s
+            state.cut = trial.cut
             if not reason:
                 state = trial
                 break
@@ -199,6 +205,7 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
                                       limits=limits, time_limit_s=FREE_MOTION_TIME_LIMIT_S,
                                       seed=seed, checker=checker)
             state.ompl_s.append(motion.planning_time_s)
+            state.cut = state.cut or motion.cut_by_time_limit
             if not motion.solved:
                 return f"{where}: free motion {motion.status.value}: {motion.detail}"
             path, kind = motion.path_rad, "free"

@@ -52,6 +52,9 @@ class TampResult:
     scene: Scene
     reason: str
     time_s: float
+    cut_by_time_limit: bool = False
+    """True when a wall-clock safety net (the planner's limit, a free motion's) cut any
+    call of this loop: the result then depends on the machine's speed and load."""
 
     def trajectory(self) -> Trajectory:
         """All actions' trajectories joined on one clock."""
@@ -87,11 +90,13 @@ def plan_and_refine(
     actions: list[ActionRefinement] = []
     failures: list[RefinementFailure] = []
     symbolic: list[PlanResult] = []
+    cut = False
 
     def result(status: TampStatus, reason: str = "") -> TampResult:
         return TampResult(status=status, actions=tuple(actions), failures=tuple(failures),
                           symbolic=tuple(symbolic), scene=current, reason=reason,
-                          time_s=time.perf_counter() - start)
+                          time_s=time.perf_counter() - start,
+                          cut_by_time_limit=cut or any(r.cut_by_time_limit for r in symbolic))
 
     for _ in range(MAX_REPLANS + 1):
         sp = plan_scene(current, planner=planner if not excluded else "pyperplan",
@@ -109,6 +114,7 @@ def plan_and_refine(
         refined = refine_plan(current, todo, limits=limits,
                               speed_fraction=speed_fraction, seed=seed, q_start_rad=q,
                               params=params)
+        cut = cut or refined.cut_by_time_limit
         offset = len(actions)
         actions.extend(
             ActionRefinement(index=offset + a.index, step=a.step, variant=a.variant,

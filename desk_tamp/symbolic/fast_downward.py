@@ -85,7 +85,8 @@ class FastDownwardPlanner:
                 _kill_group(proc)
                 return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,
                                   time_s=time.perf_counter() - start,
-                                  reason=f"no plan within the {time_limit_s:g} s limit")
+                                  reason=f"no plan within the {time_limit_s:g} s limit",
+                                  cut_by_time_limit=True)
             except BaseException:
                 _kill_group(proc)
                 raise
@@ -101,7 +102,8 @@ class FastDownwardPlanner:
                                                          f"unsolvable (exit {proc.returncode})")
             if proc.returncode in _OUT_OF_TIME:
                 return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,
-                                  time_s=elapsed, reason="Fast Downward ran out of time")
+                                  time_s=elapsed, reason="Fast Downward ran out of time",
+                                  cut_by_time_limit=True)
             tail = (stderr or stdout).strip().splitlines()[-1:] or ["no output"]
             raise PlannerUnavailableError(
                 f"Fast Downward failed with exit {proc.returncode}: {tail[0]}")

@@ -19,7 +19,10 @@ class PlanStatus(StrEnum):
 
     SOLVED = "solved"
     UNSOLVABLE = "unsolvable"
+    BUDGET_EXHAUSTED = "budget_exhausted"
+    """The search spent its deterministic budget (pyperplan: heuristic evaluations)."""
     TIMEOUT = "timeout"
+    """The wall-clock limit stopped the call (``cut_by_time_limit`` is set)."""
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,8 @@ class PlanResult:
 
     ``plan`` is empty unless ``status`` is SOLVED; ``reason`` says why when it is not;
     ``time_s`` is the wall time of the call (s), grounding included.
+    ``cut_by_time_limit`` is True when the wall-clock limit, not the search or its
+    deterministic budget, ended the call (the result then depends on the machine).
     """
 
     status: PlanStatus
@@ -58,6 +63,7 @@ class PlanResult:
     time_s: float
     reason: str = ""
     expanded: int | None = None
+    cut_by_time_limit: bool = False
 
     @property
     def solved(self) -> bool:

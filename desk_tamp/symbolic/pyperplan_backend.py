@@ -1,6 +1,10 @@
-"""pyperplan in-process: GBFS with hFF and preferred operators, under an enforced time limit.
+"""pyperplan in-process: GBFS with hFF and preferred operators, under a budget and a time limit.
 
-pyperplan has no time limit of its own. Two mechanisms enforce one: a SIGALRM
+The search's budget is a count of heuristic evaluations (``max_evaluations``), so a
+search ends at the same node on any machine and at any load. The wall-clock limit is
+a safety net (and the only bound on pyperplan's parsing and grounding); when it fires
+the result says so (``cut_by_time_limit``). pyperplan has no time limit of its own. Two
+mechanisms enforce one: a SIGALRM
 interval timer (main thread only, repeating until the planner stops, in case an
 interrupt lands where Python swallows it) interrupts parsing, grounding and search,
 and a deadline check inside every heuristic call stops search from any thread.
@@ -18,10 +22,20 @@ import time
 from contextlib import contextmanager
 from typing import Any
 
+from desk_tamp.errors import InputError
 from desk_tamp.symbolic.planner import ActionKey, PlanResult, PlanStatus, PlanStep
+
+DEFAULT_MAX_EVALUATIONS = 2000
+"""Heuristic evaluations before the search gives up. Measured: the 36 paper scenes need
+at most ~20, random 40-object desks 760-900 (3.5 ms each, ~3 s of CPU); 80-object desks
+spend more than 10 s in pyperplan's grounding alone, so the time limit bounds those."""
 
 
 class _DeadlineError(Exception):
+    pass
+
+
+class _BudgetError(Exception):
     pass
 
 
@@ -67,11 +81,13 @@ def _ordered_ff(task: Any) -> Any:
 
 
 class _DeadlineHeuristic:
-    """Wraps a pyperplan heuristic; raises _DeadlineError once the deadline has passed."""
+    """Wraps a pyperplan heuristic; raises _BudgetError once ``max_calls`` evaluations
+    were made and _DeadlineError once the deadline has passed."""
 
-    def __init__(self, inner: Any, deadline: float) -> None:
+    def __init__(self, inner: Any, deadline: float, *, max_calls: int) -> None:
         self.inner = inner
         self.deadline = deadline
+        self.max_calls = max_calls
         self.calls = 0
 
     def __call__(self, node: Any) -> float:
@@ -83,6 +99,8 @@ class _DeadlineHeuristic:
         return self.inner.calc_h_with_plan(node)
 
     def _check(self) -> None:
+        if self.calls >= self.max_calls:
+            raise _BudgetError
         self.calls += 1
         if time.perf_counter() > self.deadline:
             raise _DeadlineError
@@ -134,6 +152,12 @@ class PyperplanPlanner:
 
     name = "pyperplan"
 
+    def __init__(self, *, max_evaluations: int = DEFAULT_MAX_EVALUATIONS) -> None:
+        if (isinstance(max_evaluations, bool) or not isinstance(max_evaluations, int)
+                or max_evaluations < 1):
+            raise InputError("max_evaluations", f"{max_evaluations!r}; valid: an integer >= 1")
+        self.max_evaluations = max_evaluations
+
     def solve(
         self,
         domain_pddl: str,
@@ -142,7 +166,8 @@ class PyperplanPlanner:
         time_limit_s: float,
         excluded: frozenset[ActionKey] = frozenset(),
     ) -> PlanResult:
-        """Plan within ``time_limit_s`` seconds without the ``excluded`` ground actions."""
+        """Plan without the ``excluded`` ground actions, within ``max_evaluations``
+        heuristic evaluations; ``time_limit_s`` seconds of wall time is the safety net."""
         from pyperplan import grounding
         from pyperplan.search.a_star import greedy_best_first_search
 
@@ -158,16 +183,24 @@ class PyperplanPlanner:
                                          if PlanStep.parse(op.name).key not in excluded),
                                         key=lambda op: op.name)
                 task.facts = sorted(task.facts)
-                heuristic = _DeadlineHeuristic(_ordered_ff(task), deadline)
+                heuristic = _DeadlineHeuristic(_ordered_ff(task), deadline,
+                                               max_calls=self.max_evaluations)
                 steps = greedy_best_first_search(task, heuristic, use_relaxed_plan=True)
                 complete_rerun = steps is None
                 if complete_rerun:
                     steps = greedy_best_first_search(task, heuristic, use_relaxed_plan=False)
+        except _BudgetError:
+            return PlanResult(status=PlanStatus.BUDGET_EXHAUSTED, plan=(), planner=self.name,
+                              time_s=time.perf_counter() - start,
+                              reason=f"no plan within {self.max_evaluations} heuristic "
+                                     "evaluations",
+                              expanded=heuristic.calls if heuristic else None)
         except _DeadlineError:
             return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,
                               time_s=time.perf_counter() - start,
                               reason=f"no plan within the {time_limit_s:g} s limit",
-                              expanded=heuristic.calls if heuristic else None)
+                              expanded=heuristic.calls if heuristic else None,
+                              cut_by_time_limit=True)
         elapsed = time.perf_counter() - start
         if steps is None:
             return PlanResult(status=PlanStatus.UNSOLVABLE, plan=(), planner=self.name,

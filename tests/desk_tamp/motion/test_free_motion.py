@@ -95,20 +95,56 @@ def test_invalid_start_and_goal_are_reported() -> None:
     assert out.status is FreeMotionStatus.START_INVALID and "limits" in out.detail
 
 
-def test_time_limit_is_honoured_when_goal_is_enclosed() -> None:
-    # The goal sits in a pocket enclosed by an invalid joint-space shell: no path exists.
-    def pocket(q: np.ndarray) -> bool:
-        d = float(np.linalg.norm(q - Q_B))
-        return (d < 0.1 or d > 0.3) and CHECK_WORLD(q)
+def _pocket(q: np.ndarray) -> bool:
+    """The goal sits in a pocket enclosed by an invalid joint-space shell: no path exists."""
+    d = float(np.linalg.norm(q - Q_B))
+    return (d < 0.1 or d > 0.3) and CHECK_WORLD(q)
 
+
+def test_time_limit_is_honoured_when_goal_is_enclosed() -> None:
     t0 = time.perf_counter()
-    result = plan_free_motion(Q_A, Q_B, is_valid=pocket, limits=LIMITS, seed=0,
-                              time_limit_s=0.3)
+    result = plan_free_motion(Q_A, Q_B, is_valid=_pocket, limits=LIMITS, seed=0,
+                              time_limit_s=0.3, max_search_checks=10**9)
     wall = time.perf_counter() - t0
     assert result.status is FreeMotionStatus.TIMEOUT, result.detail
+    assert result.cut_by_time_limit and "safety net" in result.detail
     # Generous margins: the 2-core CI machine is noisy; running on for seconds is the bug.
     assert result.planning_time_s <= 0.3 + 0.2
     assert wall <= 0.3 + 0.4
+
+
+def test_the_check_budget_ends_a_hopeless_search_at_the_same_point_every_time() -> None:
+    runs = [plan_free_motion(Q_A, Q_B, is_valid=_pocket, limits=LIMITS, seed=0,
+                             max_search_checks=600) for _ in range(2)]
+    for result in runs:
+        assert result.status is FreeMotionStatus.BUDGET_EXHAUSTED, result.detail
+        assert not result.cut_by_time_limit
+        assert 600 <= result.search_checks < 600 + 200  # stops within one RRT iteration
+    assert runs[0].search_checks == runs[1].search_checks
+    assert runs[0].detail == runs[1].detail  # no wall time in the detail
+
+
+def test_a_slow_machine_plans_the_same_path() -> None:
+    """The budgets count checks, so a validity check of 1.5 ms (about 4x an FCL check, a
+    loaded machine) changes neither the search nor the simplification. With the old clock
+    budget (0.5 s, half of what the search left for simplification) the slow run came
+    back unsimplified and the fast one simplified."""
+    def slow(q: np.ndarray) -> bool:
+        end = time.perf_counter() + 1.5e-3
+        while time.perf_counter() < end:
+            pass
+        return PLANNER_WORLD(q)
+
+    fast = plan_free_motion(Q_A, Q_B, is_valid=PLANNER_WORLD, limits=LIMITS, seed=3)
+    loaded = plan_free_motion(Q_A, Q_B, is_valid=slow, limits=LIMITS, seed=3)
+    assert fast.solved and loaded.solved, (fast.detail, loaded.detail)
+    assert not fast.cut_by_time_limit and not loaded.cut_by_time_limit
+    assert loaded.planning_time_s > 2 * fast.planning_time_s
+    assert (fast.search_checks, fast.simplify_checks) == (loaded.search_checks,
+                                                          loaded.simplify_checks)
+    assert fast.simplify_checks > 0
+    np.testing.assert_array_equal(fast.path_rad, loaded.path_rad)
+    assert fast.detail == loaded.detail
 
 
 def test_validity_errors_propagate() -> None:
@@ -129,6 +165,8 @@ def test_validity_errors_propagate() -> None:
         ({"time_limit_s": 0.0}, "time_limit_s"),
         ({"seed": -1}, "seed"),
         ({"resolution_rad": 0.0}, "resolution_rad"),
+        ({"max_search_checks": 0}, "max_search_checks"),
+        ({"max_simplify_checks": 1.5}, "max_simplify_checks"),
     ],
 )
 def test_bad_arguments_name_the_field(kwargs: dict, field: str) -> None:

@@ -84,9 +84,36 @@ def test_time_limit_is_enforced():
     result = plan_scene(scene, time_limit_s=0.05)
     elapsed = time.perf_counter() - start
     assert result.result.status is PlanStatus.TIMEOUT
+    assert result.result.cut_by_time_limit
     assert "0.05" in result.result.reason
     assert result.result.time_s < 0.5
     assert elapsed - result.grounding_time_s < 0.5
+
+
+def test_the_evaluation_budget_decides_whatever_the_clock():
+    """The search stops after the same number of heuristic evaluations with a generous and a
+    tight (but sufficient) time limit; a solved plan is the same either way."""
+    from desk_tamp.symbolic.pyperplan_backend import PyperplanPlanner
+
+    scene = random_desk(20, seed=0)  # needs ~170 evaluations
+    short = [plan_scene(scene, planner=PyperplanPlanner(max_evaluations=60), time_limit_s=t)
+             for t in (60.0, 5.0)]
+    for r in short:
+        assert r.result.status is PlanStatus.BUDGET_EXHAUSTED, r.result.reason
+        assert not r.result.cut_by_time_limit and r.result.expanded == 60
+        assert "60 heuristic evaluations" in r.result.reason
+    solved = [plan_scene(scene, planner=PyperplanPlanner(), time_limit_s=t) for t in (60.0, 5.0)]
+    assert all(r.result.solved and not r.result.cut_by_time_limit for r in solved)
+    assert solved[0].result.plan == solved[1].result.plan
+    assert solved[0].result.expanded == solved[1].result.expanded
+
+
+def test_a_bad_evaluation_budget_is_an_input_error():
+    from desk_tamp.errors import InputError
+    from desk_tamp.symbolic.pyperplan_backend import PyperplanPlanner
+
+    with pytest.raises(InputError, match="max_evaluations"):
+        PyperplanPlanner(max_evaluations=0)
 
 
 def test_unknown_planner_is_an_input_error():

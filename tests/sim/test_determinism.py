@@ -1,0 +1,71 @@
+"""Same seed, same rollout, whatever the load: the budgets count work, not seconds."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+
+import pytest
+
+from desk_tamp.scene.builtin import builtin_scene
+from desk_tamp.sim.report import rollout_record
+from desk_tamp.sim.rollout import RolloutResult, rollout
+
+# Keys of a rollout record that measure the machine, not the rollout.
+WALL_KEYS = frozenset({"wall_s", "execution_wall_s", "real_time_factor", "time_s"})
+
+
+def _without_wall_times(value: object) -> object:
+    if isinstance(value, dict):
+        return {k: _without_wall_times(v) for k, v in value.items() if k not in WALL_KEYS}
+    if isinstance(value, list):
+        return [_without_wall_times(v) for v in value]
+    return value
+
+
+def rollout_fingerprint(result: RolloutResult) -> tuple[str, list[str]]:
+    """The record without wall times, and every refined trajectory as file text."""
+    record = json.dumps(_without_wall_times(rollout_record(result)), sort_keys=True)
+    trajectories = [a.trajectory.to_json() for p in result.plans for a in p.actions]
+    return record, trajectories
+
+
+@contextlib.contextmanager
+def busy_cores(count: int) -> Iterator[None]:
+    """``count`` processes spinning on the CPU for the duration of the block."""
+    procs = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+             for _ in range(count)]
+    try:
+        time.sleep(0.5)  # let them start spinning
+        assert all(p.poll() is None for p in procs)
+        yield
+    finally:
+        for p in procs:
+            p.kill()
+        for p in procs:
+            p.wait()
+
+
+@pytest.mark.slow
+def test_one_rollout_quiet_and_with_the_cores_saturated_is_the_same():
+    """C211 plans a free motion with RRTConnect: with the old 0.5 s clock budget its
+    simplification (and, slowed enough, its search) was cut at a different point under
+    load. Now every trajectory matches byte for byte, and so do the verdicts."""
+    scene = builtin_scene("C211")
+    quiet = rollout(scene, seed=0)
+    with busy_cores(os.cpu_count() or 2):
+        start = time.process_time()
+        loaded = rollout(scene, seed=0)
+        assert time.process_time() - start > 0.0
+    assert not quiet.cut_by_time_limit and not loaded.cut_by_time_limit
+    assert loaded.status is quiet.status and loaded.verdict == quiet.verdict
+    quiet_record, quiet_trajectories = rollout_fingerprint(quiet)
+    loaded_record, loaded_trajectories = rollout_fingerprint(loaded)
+    assert quiet_trajectories and loaded_trajectories == quiet_trajectories
+    assert loaded_record == quiet_record
+    assert loaded.wall_s > quiet.wall_s  # the load was real
