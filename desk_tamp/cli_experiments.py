@@ -35,6 +35,9 @@ def _add_sweep_arguments(parser: argparse.ArgumentParser, *, out: str) -> None:
     parser.add_argument("--out", type=Path, default=Path(out),
                         help=f"output folder: report, figures, trials/*.json (default: {out}); "
                              "finished trials there are not run again")
+    parser.add_argument("--compare", type=Path, default=None, metavar="DIR",
+                        help="the --out folder of an earlier sweep: print how many trials "
+                             "ended differently and whether the platforms match")
 
 
 def add_bench_scenes_arguments(parser: argparse.ArgumentParser) -> None:
@@ -125,12 +128,18 @@ def _sweep_and_report(specs: Sequence[Any], args: argparse.Namespace, *,
                       write_report: Callable[..., Any],
                       tables: Callable[[Any], Sequence[Any]]) -> int:
     """Run ``specs``, write the report, print its tables (stdout) and its path (stderr)."""
+    from desk_tamp.sim.experiments.compare import compare_records, load_earlier
     from desk_tamp.sim.experiments.report import markdown_table
     from desk_tamp.sim.experiments.sweep import run_sweep
 
+    earlier = load_earlier(args.compare) if args.compare is not None else None
     records = run_sweep(specs, out_dir=args.out, workers=args.workers)
     report = write_report(records, args.out, command=_command_line())
     for table in tables(records):
         print(markdown_table(table))
+    if earlier is not None:
+        comparison = compare_records(records, earlier)
+        print(markdown_table(comparison.table()))
+        print(f"compared with {args.compare}: {comparison.summary()}", file=sys.stderr)
     print(f"report: {report}", file=sys.stderr)
     return 0

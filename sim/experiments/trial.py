@@ -36,6 +36,7 @@ from desk_tamp.geometry import Pose2D
 from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
+from desk_tamp.sim.experiments.fingerprint import platform_fingerprint
 from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.report import rollout_record
 from desk_tamp.sim.rollout import GROUND_TRUTH, RolloutEvent, rollout
@@ -227,5 +228,5 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
         study=spec.study, key=spec.key, labels=dict(spec.labels), spec=spec.record(),
         outcome=classify(record, target=spec.target),
         scene_score=sum(met) / len(met) if met else 1.0, placements=sum(met), code=code,
-        trial_wall_s=time.perf_counter() - start)
+        platform=platform_fingerprint(), trial_wall_s=time.perf_counter() - start)
     return record

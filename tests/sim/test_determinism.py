@@ -13,24 +13,14 @@ from collections.abc import Iterator
 import pytest
 
 from desk_tamp.scene.builtin import builtin_scene
+from desk_tamp.sim.experiments.compare import outcome
 from desk_tamp.sim.report import rollout_record
 from desk_tamp.sim.rollout import RolloutResult, rollout
-
-# Keys of a rollout record that measure the machine, not the rollout.
-WALL_KEYS = frozenset({"wall_s", "execution_wall_s", "real_time_factor", "time_s"})
-
-
-def _without_wall_times(value: object) -> object:
-    if isinstance(value, dict):
-        return {k: _without_wall_times(v) for k, v in value.items() if k not in WALL_KEYS}
-    if isinstance(value, list):
-        return [_without_wall_times(v) for v in value]
-    return value
 
 
 def rollout_fingerprint(result: RolloutResult) -> tuple[str, list[str]]:
     """The record without wall times, and every refined trajectory as file text."""
-    record = json.dumps(_without_wall_times(rollout_record(result)), sort_keys=True)
+    record = json.dumps(outcome(rollout_record(result)), sort_keys=True)
     trajectories = [a.trajectory.to_json() for p in result.plans for a in p.actions]
     return record, trajectories
 
