@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any, NoReturn
 
+from desk_tamp.cli_args import seed
 from desk_tamp.errors import DeskTampError, InputError
 from desk_tamp.quiet_stdout import QuietStdout
 
@@ -80,12 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--speed", type=_fraction, default=1.0, metavar="FRACTION",
                       help="scale of the joint velocity limits, 0 < f <= 1 (acceleration by "
                            "f²; default: 1)")
-    plan.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
+    plan.add_argument("--seed", type=seed, default=0, help="seed of the motion planner")
 
     run = sub.add_parser("run", help="plan, refine and execute a desk in pybullet; judge it")
     run.add_argument("scene", nargs="?", default=None,
                      help="scene file or built-in name (default: the demo desk)")
-    run.add_argument("--seed", type=int, default=0,
+    run.add_argument("--seed", type=seed, default=0,
                      help="seed of the motion planner and the world's random parts")
     run.add_argument("--json", action="store_true", help="machine-readable record on stdout")
     run.add_argument("--gui", action="store_true", help="show the pybullet GUI (needs a display)")
@@ -128,12 +129,12 @@ def build_parser() -> argparse.ArgumentParser:
                                       help="scene -> timed trajectories; motion time")
     refinement.add_argument("scenes", nargs="*", help="built-in scenes (default: the 36 paper "
                                                       "scenes)")
-    refinement.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
+    refinement.add_argument("--seed", type=seed, default=0, help="seed of the motion planner")
     rollout = bench_sub.add_parser("rollout", help="pybullet rollouts: verdict, wall time, "
                                                    "real-time factor")
     rollout.add_argument("scenes", nargs="*", help="built-in scenes (default: C211 C221 C331 "
                                                    "C351 demo)")
-    rollout.add_argument("--seed", type=int, default=0, help="seed of the rollouts")
+    rollout.add_argument("--seed", type=seed, default=0, help="seed of the rollouts")
     rollout.add_argument("--json", action="store_true", help="print the records as JSON")
     rollout.add_argument("--perception", action="store_true",
                          help="plan from the rendered desk camera, as run --perception")

@@ -17,18 +17,22 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from desk_tamp.cli_args import MAX_SEED, bounded_float, seed
 from desk_tamp.errors import InputError
 
 
 def _positive_int(text: str) -> int:
-    value = int(text)
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"{text}: must be an integer >= 1")
     return value
 
 
 def _add_sweep_arguments(parser: argparse.ArgumentParser, *, out: str) -> None:
-    parser.add_argument("--seed", type=int, default=0,
+    parser.add_argument("--seed", type=seed, default=0,
                         help="first trial seed; trial k uses seed + k (default: 0)")
     parser.add_argument("--workers", type=_positive_int, default=1,
                         help="parallel worker processes (default: 1)")
@@ -46,11 +50,23 @@ def add_bench_scenes_arguments(parser: argparse.ArgumentParser) -> None:
                         help="built-in scenes (default: the 36 paper scenes C211 … C513)")
     parser.add_argument("--seeds", type=_positive_int, default=5,
                         help="trials (perturbed copies) per scene (default: 5, as the paper)")
-    parser.add_argument("--perturb-xy-m", type=float, default=0.01, metavar="M",
+    parser.add_argument("--perturb-xy-m", type=bounded_float(0.0, 0.1, unit="m"), default=0.01,
+                        metavar="M",
                         help="position noise half-width per stack (default: 0.01 m; 0: none)")
-    parser.add_argument("--perturb-yaw-deg", type=float, default=3.0, metavar="DEG",
+    parser.add_argument("--perturb-yaw-deg", type=bounded_float(0.0, 45.0, unit="deg"),
+                        default=3.0, metavar="DEG",
                         help="yaw noise half-width per stack (default: 3°; 0: none)")
+    parser.add_argument("--attempts", type=_positive_int, default=1, metavar="N",
+                        help="tries per ground action (default: 1, as the paper counts; "
+                             "3 is what 'desk-tamp run' does)")
     _add_sweep_arguments(parser, out="bench-results/scenes")
+
+
+def _check_seed_range(first: int, count: int) -> None:
+    """Trial seeds run from ``first`` to ``first + count - 1``: all must be valid seeds."""
+    if first + count - 1 > MAX_SEED:
+        raise InputError("--seed", f"{first} + {count} trials passes {MAX_SEED}; valid: a "
+                                   f"first seed of at most {MAX_SEED - count + 1}")
 
 
 def _command_line() -> str:
@@ -59,14 +75,15 @@ def _command_line() -> str:
 
 def cmd_bench_scenes(args: argparse.Namespace) -> int:
     """Run the whole-task benchmark, write the report, print its tables; return 0."""
+    from desk_tamp.quiet_stdout import QuietStdout
     from desk_tamp.scene.builtin import BUILTIN_NAMES
-    from desk_tamp.sim.experiments.sweep import quiet_stdout_fd
 
     unknown = [n for n in args.scenes if n not in BUILTIN_NAMES]
     if unknown:
         raise InputError("scenes", f"{unknown[0]!r} is not a built-in scene; see "
                                    "'desk-tamp scenes'")
-    with quiet_stdout_fd():
+    _check_seed_range(args.seed, args.seeds)
+    with QuietStdout():
         from desk_tamp.sim.experiments.scenes_bench import (
             PAPER_SCENES,
             scene_tables,
@@ -77,7 +94,8 @@ def cmd_bench_scenes(args: argparse.Namespace) -> int:
 
     specs = scene_trials(names=tuple(args.scenes) or PAPER_SCENES, seeds=args.seeds,
                          base_seed=args.seed, xy_m=args.perturb_xy_m,
-                         yaw_rad=math.radians(args.perturb_yaw_deg))
+                         yaw_rad=math.radians(args.perturb_yaw_deg),
+                         max_attempts=args.attempts)
     return _sweep_and_report(specs, args, write_report=write_scene_report, tables=scene_tables)
 
 
@@ -88,24 +106,30 @@ def add_bench_primitives_arguments(parser: argparse.ArgumentParser) -> None:
                         help="which studies to run (default: all)")
     parser.add_argument("--trials", type=_positive_int, default=10,
                         help="trials per condition (default: 10, as the paper)")
-    parser.add_argument("--heights-mm", type=float, nargs="+", metavar="MM",
+    parser.add_argument("--heights-mm", type=bounded_float(1, 100, unit="mm"),
+                        nargs="+", metavar="MM",
                         help="contact study block heights (default: 5 7 9 12 16 20)")
-    parser.add_argument("--gsms", type=float, nargs="+", metavar="GSM",
+    parser.add_argument("--gsms", type=bounded_float(30, 300, unit="g/m²"),
+                        nargs="+", metavar="GSM",
                         help="paper study grammages (default: 60 80 100 120 150)")
-    parser.add_argument("--positions-mm", type=float, nargs="+", metavar="MM",
+    parser.add_argument("--positions-mm", type=bounded_float(5, 150, unit="mm"),
+                        nargs="+", metavar="MM",
                         help="paper study grasp positions (default: 30 50 70 90)")
-    parser.add_argument("--thicknesses-mm", type=float, nargs="+", metavar="MM",
+    parser.add_argument("--thicknesses-mm", type=bounded_float(1, 60, unit="mm"),
+                        nargs="+", metavar="MM",
                         help="pry study book thicknesses (default: 2.5 6.5 9 12 24)")
-    parser.add_argument("--angles-deg", type=float, nargs="+", metavar="DEG",
+    parser.add_argument("--angles-deg", type=bounded_float(0, 45, unit="deg"),
+                        nargs="+", metavar="DEG",
                         help="pry study prying angles (default: 0 3 6 9 12 15)")
     _add_sweep_arguments(parser, out="bench-results/primitives")
 
 
 def cmd_bench_primitives(args: argparse.Namespace) -> int:
     """Run the primitive studies, write the report, print its tables; return 0."""
-    from desk_tamp.sim.experiments.sweep import quiet_stdout_fd
+    from desk_tamp.quiet_stdout import QuietStdout
 
-    with quiet_stdout_fd():
+    _check_seed_range(args.seed, args.trials)
+    with QuietStdout():
         from desk_tamp.sim.experiments.primitives_bench import primitive_tables, primitive_trials
         from desk_tamp.sim.experiments.primitives_report import write_primitive_report
         from desk_tamp.sim.experiments.sweep import run_sweep  # noqa: F401 (banner muted)

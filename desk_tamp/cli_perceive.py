@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from desk_tamp.cli_args import bounded_float, seed
 from desk_tamp.errors import InputError
 from desk_tamp.quiet_stdout import QuietStdout
 
@@ -97,11 +98,12 @@ def add_perceive_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--from-sim", metavar="SCENE", default=None,
                         help="render SCENE (file or built-in name) in pybullet first; "
                              "needs --save")
-    parser.add_argument("--seed", type=int, default=0,
+    parser.add_argument("--seed", type=seed, default=0,
                         help="seed of the rendered world and the depth noise (default: 0)")
     parser.add_argument("--save", metavar="DIR", type=Path, default=None,
                         help="with --from-sim: write the rendered snapshot into DIR")
-    parser.add_argument("--camera-height", type=float, default=None, metavar="M",
+    parser.add_argument("--camera-height", type=bounded_float(0.2, 3.0, unit="m"), default=None,
+                        metavar="M",
                         help="with --from-sim: camera height above the table (default: 0.93)")
     parser.add_argument("--json", action="store_true", help="print the scene JSON on stdout")
     parser.add_argument("--out", metavar="FILE", type=Path, default=None,
@@ -235,7 +237,7 @@ def add_bench_perception_arguments(parser: argparse.ArgumentParser) -> None:
     """The ``bench perception`` subcommand's arguments (call with its sub-parser)."""
     parser.add_argument("scenes", nargs="*", help="built-in scenes (default: the 36 paper "
                                                   "scenes)")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2],
+    parser.add_argument("--seeds", type=seed, nargs="+", default=[0, 1, 2],
                         help="world and depth-noise seeds per scene (default: 0 1 2)")
     parser.add_argument("--no-plan", action="store_true",
                         help="skip the symbolic-plan comparison")

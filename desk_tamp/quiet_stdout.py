@@ -1,4 +1,4 @@
-"""Muting file descriptor 1 while C libraries print banners (keeps ``--json`` clean)."""
+"""Muting file descriptors while C libraries print (banners on 1, libpng's errors on 2)."""
 
 from __future__ import annotations
 
@@ -22,4 +22,23 @@ class QuietStdout:
 
         ctypes.CDLL(None).fflush(None)  # C stdio's buffer too, while fd 1 is still muted
         os.dup2(self._saved, 1)
+        os.close(self._saved)
+
+
+class QuietStderr:
+    """Silence fd 2 while C code prints what the caller reports itself (libpng's errors
+    on a corrupt PNG, which the snapshot loader turns into one line)."""
+
+    def __enter__(self) -> None:
+        sys.stderr.flush()
+        self._saved = os.dup(2)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 2)
+        os.close(devnull)
+
+    def __exit__(self, *exc: object) -> None:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+        os.dup2(self._saved, 2)
         os.close(self._saved)

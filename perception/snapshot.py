@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -31,6 +32,8 @@ from numpy.typing import NDArray
 
 from desk_tamp.errors import InputError
 from desk_tamp.perception.camera import CameraModel, Intrinsics
+from desk_tamp.quiet_stdout import QuietStderr
+from desk_tamp.userfile import decode_text, parse_json, path_text, read_bytes, short
 
 FORMAT = "desk-tamp-rgbd"
 VERSION = 1
@@ -39,6 +42,15 @@ DEPTH_FILE = "depth.png"
 CAMERA_FILE = "camera.json"
 PLAUSIBLE_DEPTH_M = (0.1, 10.0)
 """Range the median valid depth must fall in (m); outside it the units are wrong."""
+MAX_SIDE_PX = 4096
+"""Largest image width or height accepted (px): the D415's largest stream is 1920x1080."""
+MAX_IMAGE_BYTES = 64 * 1024 * 1024
+"""Largest PNG file read (bytes): a 4096x4096 16-bit PNG without compression is 32 MiB."""
+MAX_CAMERA_BYTES = 64 * 1024
+"""Largest camera JSON read (bytes); a real one is ~600 bytes."""
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+PNG_RGB, PNG_RGBA, PNG_GREY = 2, 6, 0
+"""PNG colour types (IHDR): truecolour, truecolour with alpha, greyscale."""
 
 
 @dataclass(frozen=True)
@@ -121,8 +133,9 @@ def camera_from_dict(raw: Any, *, source: str = CAMERA_FILE) -> tuple[CameraMode
         sizes = {}
         for key in ("width_px", "height_px"):
             value = _number(intr, key, "intrinsics")
-            if value != int(value) or value < 2:
-                raise InputError(f"intrinsics.{key}", f"{value}; valid: an integer >= 2")
+            if value != int(value) or not 2 <= value <= MAX_SIDE_PX:
+                raise InputError(f"intrinsics.{key}", f"{value}; valid: an integer from 2 to "
+                                                      f"{MAX_SIDE_PX}")
             sizes[key] = int(value)
         intrinsics = Intrinsics(**sizes, **{k: _number(intr, k, "intrinsics")
                                             for k in ("fx_px", "fy_px", "cx_px", "cy_px")})
@@ -135,19 +148,45 @@ def camera_from_dict(raw: Any, *, source: str = CAMERA_FILE) -> tuple[CameraMode
         unit = _number(raw, "depth_unit_m", "camera") if "depth_unit_m" in raw else 0.001
         if not 1e-5 <= unit <= 0.01:
             raise InputError("depth_unit_m", f"{unit}; valid: 1e-5 to 0.01 (0.001 = mm)")
-        model = CameraModel(intrinsics=intrinsics, T_base_camera=matrix,
-                            model=str(raw.get("model", "generic pinhole")))
+        model_name = raw.get("model", "generic pinhole")
+        if not isinstance(model_name, str) or len(model_name) > 200:
+            raise InputError("model", f"{short(model_name)}; valid: a text of at most 200 "
+                                      "characters")
+        model = CameraModel(intrinsics=intrinsics, T_base_camera=matrix, model=model_name)
     except InputError as err:
         raise err.with_source(source) from None
     return model, unit
 
 
-def _read_png(path: Path, name: str) -> NDArray[Any]:
-    if not path.is_file():
-        raise InputError(name, f"missing: no file {str(path)!r}")
-    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    if image is None:
-        raise InputError(name, f"{str(path)!r} is not a readable PNG image")
+def _png_header(data: bytes, name: str) -> tuple[int, int, int, int]:
+    """(width px, height px, bit depth, colour type) from a PNG's IHDR chunk."""
+    if len(data) < 33 or data[:8] != PNG_SIGNATURE or data[12:16] != b"IHDR":
+        raise InputError(name, "not a PNG image (no PNG signature and IHDR header); valid: "
+                               "a PNG file")
+    width, height, depth, colour = struct.unpack(">IIBB", data[16:26])
+    return width, height, depth, colour
+
+
+def _read_png(path: Path, name: str, *, size_px: tuple[int, int],
+              formats: dict[tuple[int, int], str]) -> NDArray[Any]:
+    """Decode the PNG at ``path`` after checking its header: ``size_px`` = (width, height)
+    and (bit depth, colour type) one of ``formats`` (whose values describe them)."""
+    if not path.exists() and not path.is_symlink():
+        raise InputError(name, f"missing: no file {path_text(path)!r}")
+    data = read_bytes(path, field=name, max_bytes=MAX_IMAGE_BYTES)
+    width, height, depth, colour = _png_header(data, name)
+    valid = " or ".join(formats.values())
+    if (depth, colour) not in formats:
+        raise InputError(name, f"PNG of bit depth {depth}, colour type {colour}; valid: "
+                               f"{valid}")
+    if (width, height) != size_px:
+        raise InputError(name, f"{width}x{height} px; valid: {size_px[0]}x{size_px[1]} as "
+                               "camera.json's intrinsics")
+    with QuietStderr():  # libpng prints its own error line; ours follows
+        image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
+    if image is None or image.shape[:2] != (height, width):
+        raise InputError(name, f"{path_text(path)!r} is a corrupt PNG (it does not decode); "
+                               f"valid: a {valid} PNG")
     return image
 
 
@@ -158,16 +197,19 @@ def load_snapshot(directory: str | Path) -> Snapshot:
         raise InputError("snapshot", f"no such directory {str(d)!r}; valid: a directory with "
                                      f"{COLOR_FILE}, {DEPTH_FILE} and {CAMERA_FILE}")
     cam_path = d / CAMERA_FILE
-    if not cam_path.is_file():
-        raise InputError(CAMERA_FILE, f"missing: no file {str(cam_path)!r}")
-    try:
-        raw = json.loads(cam_path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(CAMERA_FILE, f"not valid JSON ({exc})") from None
-    camera, unit = camera_from_dict(raw, source=str(cam_path))
-    color = _read_png(d / COLOR_FILE, COLOR_FILE)
-    depth = _read_png(d / DEPTH_FILE, DEPTH_FILE)
+    if not cam_path.exists() and not cam_path.is_symlink():
+        raise InputError(CAMERA_FILE, f"missing: no file {path_text(cam_path)!r}")
+    text = decode_text(read_bytes(cam_path, field=CAMERA_FILE, max_bytes=MAX_CAMERA_BYTES),
+                       field=CAMERA_FILE)
+    raw = parse_json(text, field=CAMERA_FILE)
+    camera, unit = camera_from_dict(raw, source=path_text(cam_path))
     i = camera.intrinsics
+    size = (i.width_px, i.height_px)
+    color = _read_png(d / COLOR_FILE, COLOR_FILE, size_px=size,
+                      formats={(8, PNG_RGB): "8-bit RGB", (8, PNG_RGBA): "8-bit RGBA"})
+    depth = _read_png(d / DEPTH_FILE, DEPTH_FILE, size_px=size,
+                      formats={(16, PNG_GREY): "16-bit single channel in units of "
+                                               "depth_unit_m (mm)"})
     if color.dtype != np.uint8 or color.ndim != 3 or color.shape[2] not in (3, 4):
         raise InputError(COLOR_FILE, f"{color.dtype} with shape {color.shape}; valid: 8-bit "
                                      "RGB or RGBA")

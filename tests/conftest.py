@@ -1,13 +1,26 @@
-"""Shared fixtures: a small valid scene as a JSON-style dict, and a helper to write it."""
+"""Shared fixtures: a small valid scene as a JSON-style dict, and a helper to write it.
+
+Hypothesis profiles: ``ci`` (the default) draws a fixed sequence of examples
+(``derandomize``), so CI runs the same generated cases every time; ``thorough``
+(``HYPOTHESIS_PROFILE=thorough``) draws fresh random cases, ten times as many.
+"""
 
 from __future__ import annotations
 
 import copy
 import json
+import os
 from pathlib import Path
 from typing import Any
 
 import pytest
+from hypothesis import HealthCheck, settings
+
+settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("thorough", max_examples=1000, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 BASE_SCENE: dict[str, Any] = {
     "format": "desk-tamp-scene",

@@ -56,6 +56,7 @@ from desk_tamp.errors import InputError
 from desk_tamp.motion.timing import TimedSegment
 from desk_tamp.motion.validity import frozen
 from desk_tamp.robot.ur5e import ARM_JOINT_NAMES, N_JOINTS
+from desk_tamp.userfile import decode_text, parse_json, path_text, read_bytes, short
 
 FORMAT_NAME = "desk-tamp-trajectory"
 FORMAT_VERSION = 1
@@ -63,6 +64,8 @@ SEGMENT_KINDS = ("free", "cartesian")
 GRIPPER_COMMANDS = ("open", "close", "relax")
 # Consecutive segments must join to this (rad, per joint).
 JOIN_TOL_RAD = 1e-6
+MAX_FILE_BYTES = 64 * 1024 * 1024
+"""Largest trajectory file read (bytes): a minute of motion sampled every 2 ms is ~11 MB."""
 
 
 class TrajectoryFileError(InputError):
@@ -79,11 +82,12 @@ class GripperEvent:
     def __post_init__(self) -> None:
         if self.command not in GRIPPER_COMMANDS:
             raise TrajectoryFileError(
-                "command", f"unknown gripper command {self.command!r}; use one of "
+                "command", f"unknown gripper command {short(self.command)}; use one of "
                 f"{', '.join(GRIPPER_COMMANDS)}")
-        t = float(self.time_s)
-        if not np.isfinite(t) or t < 0.0:
-            raise TrajectoryFileError("time_s", f"must be a finite time >= 0, got {self.time_s!r}")
+        t = _finite(self.time_s)
+        if t is None or t < 0.0:
+            raise TrajectoryFileError("time_s", f"must be a finite time >= 0, got "
+                                                f"{short(self.time_s)}")
         object.__setattr__(self, "time_s", t)
 
 
@@ -101,9 +105,10 @@ class TrajectorySegment:
     def __post_init__(self) -> None:
         if self.kind not in SEGMENT_KINDS:
             kinds = ", ".join(SEGMENT_KINDS)
-            raise TrajectoryFileError("kind", f"unknown kind {self.kind!r}; use one of {kinds}")
+            raise TrajectoryFileError("kind", f"unknown kind {short(self.kind)}; use one of "
+                                              f"{kinds}")
         if not isinstance(self.label, str):
-            raise TrajectoryFileError("label", f"must be a string, got {self.label!r}")
+            raise TrajectoryFileError("label", f"must be a string, got {short(self.label)}")
         t = _array(self.t_s, "t_s", (None,))
         n = len(t)
         if n < 1 or np.any(np.diff(t) <= 0.0) or t[0] < 0.0:
@@ -127,10 +132,38 @@ class TrajectorySegment:
         return replace(self, t_s=self.t_s + float(offset_s))
 
 
+def _finite(value: Any) -> float | None:
+    """``value`` as a float when it is a finite JSON number (not a boolean), else None."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    try:
+        number = float(value)
+    except OverflowError:
+        return None
+    return number if np.isfinite(number) else None
+
+
+def _has_bool(values: Any) -> bool:
+    """Whether nested lists hold a JSON ``true``/``false`` (numpy would read it as 1/0)."""
+    stack = [values]
+    while stack:
+        value = stack.pop()
+        if isinstance(value, bool):
+            return True
+        if isinstance(value, list | tuple):
+            stack.extend(value)
+    return False
+
+
 def _array(values: Any, field: str, shape: tuple[int | None, ...]) -> NDArray[np.float64]:
     try:
-        array = np.array(values, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        if _has_bool(values):
+            raise TypeError("booleans")
+        raw = np.array(values)
+        if raw.dtype.kind not in "iuf":
+            raise TypeError(f"{raw.dtype} values")
+        array = raw.astype(np.float64)
+    except (TypeError, ValueError, OverflowError) as exc:
         raise TrajectoryFileError(field, "expected numbers") from exc
     if array.ndim != len(shape) or any(
         s is not None and s != a for s, a in zip(shape, array.shape, strict=True)
@@ -237,11 +270,11 @@ class Trajectory:
             raise TrajectoryFileError("(root)", "expected a JSON object")
         if data.get("format") != FORMAT_NAME:
             got = data.get("format")
-            raise TrajectoryFileError("format", f"expected {FORMAT_NAME!r}, got {got!r}")
+            raise TrajectoryFileError("format", f"expected {FORMAT_NAME!r}, got {short(got)}")
         if data.get("version") != FORMAT_VERSION:
             got = data.get("version")
             raise TrajectoryFileError(
-                "version", f"unsupported version {got!r}; this reads {FORMAT_VERSION}")
+                "version", f"unsupported version {short(got)}; this reads {FORMAT_VERSION}")
         names = data.get("joint_names")
         if not isinstance(names, list) or tuple(names) != ARM_JOINT_NAMES:
             raise TrajectoryFileError("joint_names", f"expected {list(ARM_JOINT_NAMES)}")
@@ -265,10 +298,11 @@ class Trajectory:
                 events.append(GripperEvent(raw["time_s"], raw["command"]))
             except (TrajectoryFileError, TypeError, ValueError) as exc:
                 raise TrajectoryFileError(f"gripper_events[{i}]", str(exc)) from exc
-        duration = data.get("duration_s")
-        if isinstance(duration, bool) or not isinstance(duration, int | float):
-            raise TrajectoryFileError("duration_s", f"expected a number, got {duration!r}")
-        return cls(tuple(segments), tuple(events), float(duration))
+        duration = _finite(data.get("duration_s"))
+        if duration is None:
+            raise TrajectoryFileError("duration_s", f"expected a finite number, got "
+                                                    f"{short(data.get('duration_s'))}")
+        return cls(tuple(segments), tuple(events), duration)
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the trajectory to ``path`` as JSON, atomically (temp file + rename)."""
@@ -294,16 +328,14 @@ def _list(data: dict[str, Any], key: str) -> list[Any]:
 
 
 def load(path: str | os.PathLike[str]) -> Trajectory:
-    """Read and validate a trajectory file written by :meth:`Trajectory.save`."""
-    source = str(path)
+    """Read and validate a trajectory file written by :meth:`Trajectory.save` (a regular
+    file of at most :data:`MAX_FILE_BYTES`; duplicate keys and deep nesting rejected)."""
+    source = path_text(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
-        data = json.loads(text)
-    except (OSError, UnicodeDecodeError) as exc:
-        raise TrajectoryFileError("(file)", f"cannot read: {exc}", source=source) from exc
-    except json.JSONDecodeError as exc:
-        raise TrajectoryFileError("(file)", f"not valid JSON: {exc}", source=source) from exc
-    try:
+        raw = read_bytes(path, field="(file)", max_bytes=MAX_FILE_BYTES,
+                         error=TrajectoryFileError)
+        data = parse_json(decode_text(raw, field="(file)", error=TrajectoryFileError),
+                          field="(file)", error=TrajectoryFileError)
         return Trajectory.from_dict(data)
     except TrajectoryFileError as exc:
-        raise exc.with_source(source) from exc
+        raise exc.with_source(source) from None

@@ -30,6 +30,7 @@ from desk_tamp.scene.model import (
     make_table,
     paper_thickness_m,
 )
+from desk_tamp.userfile import decode_text, parse_json, path_text, read_bytes, short
 
 FORMAT = "desk-tamp-scene"
 VERSION = 1
@@ -39,6 +40,11 @@ SUPPORTING_KINDS = (Kind.BOOK, Kind.PAPER)
 RESERVED_IDS = frozenset({TABLE, HOLDER, "none", "many", "and", "not", "either", "object",
                           "define", "domain", "problem"})
 RESERVED_ID_PATTERN = re.compile(r"^[ld][0-9]+$")
+MAX_FILE_BYTES = 256 * 1024
+"""Largest scene file read (bytes): an 80-object random desk, the largest any tool here
+makes, is ~25 KB; the schema allows at most 200 objects."""
+MAX_OBJECTS = 200
+"""Most objects a scene may hold (the schema's ``objects.maxItems``), checked first."""
 
 
 @cache
@@ -77,9 +83,9 @@ def _schema_error(data: Any) -> SceneError | None:
                           f"unknown field; valid fields: {allowed}")
     if kind == "enum":
         valid = ", ".join(dict.fromkeys(str(v).removesuffix(".0") for v in err.validator_value))
-        return SceneError(where, f"{value!r} is not valid; valid: {valid}")
+        return SceneError(where, f"{short(value)} is not valid; valid: {valid}")
     if kind == "const":
-        return SceneError(where, f"must be {err.validator_value!r}, got {value!r}")
+        return SceneError(where, f"must be {err.validator_value!r}, got {short(value)}")
     if kind in ("exclusiveMinimum", "minimum", "maximum") and isinstance(value, int | float):
         if kind == "exclusiveMinimum" or (isinstance(value, float) and math.isnan(value)):
             bounds = err.schema
@@ -88,13 +94,19 @@ def _schema_error(data: Any) -> SceneError | None:
         return SceneError(where, f"must be between {err.schema.get('minimum')} and "
                                  f"{err.schema.get('maximum')}, got {value!r}")
     if kind == "type":
-        return SceneError(where, f"must be of type {err.validator_value}, got {value!r}")
+        return SceneError(where, f"must be of type {err.validator_value}, got {short(value)}")
     if kind == "pattern":
-        return SceneError(where, f"{value!r} must start with a letter and use only letters, "
-                                 "digits, '_' and '-'")
+        return SceneError(where, f"{short(value)} must start with a letter and use only "
+                                 "letters, digits, '_' and '-'")
     if kind in ("minItems", "maxItems"):
-        return SceneError(where, err.message)
-    return SceneError(where, err.message)
+        bound = "at least" if kind == "minItems" else "at most"
+        return SceneError(where, f"has {len(value)} items; valid: {bound} "
+                                 f"{err.validator_value}")
+    if kind in ("minLength", "maxLength"):
+        bound = "at least" if kind == "minLength" else "at most"
+        return SceneError(where, f"is {len(value)} characters long; valid: {bound} "
+                                 f"{err.validator_value}")
+    return SceneError(where, short(err.message))
 
 
 def _size_of(index: int, raw: dict[str, Any]) -> Size:
@@ -272,6 +284,10 @@ def _non_finite(data: Any, parts: tuple[Any, ...] = ()) -> SceneError | None:
 
 
 def _scene_from_dict(data: Any) -> Scene:
+    if isinstance(data, dict) and isinstance(data.get("objects"), list) and len(
+            data["objects"]) > MAX_OBJECTS:
+        raise SceneError("objects", f"has {len(data['objects'])} items; valid: at most "
+                                    f"{MAX_OBJECTS}")
     err = _non_finite(data) or _schema_error(data)
     if err is not None:
         raise err
@@ -354,26 +370,23 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
 
 
 def loads(text: str, *, source: str | None = None) -> Scene:
-    """Parse a scene from JSON text."""
+    """Parse a scene from JSON text (duplicate keys and deep nesting rejected)."""
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise SceneError("json", f"not valid JSON: {exc.msg} at line {exc.lineno} column "
-                                 f"{exc.colno}", source=source) from None
+        data = parse_json(text, field="json", error=SceneError)
+    except SceneError as err:
+        raise (err.with_source(source) if source else err) from None
     return scene_from_dict(data, source=source)
 
 
 def load(path: str | Path) -> Scene:
-    """Read and validate a scene file."""
+    """Read and validate a scene file (a regular file of at most MAX_FILE_BYTES)."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SceneError("scene", f"no such file {str(p)!r}; give a scene file or a built-in "
-                                  "name (see 'desk-tamp scenes')") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError("scene", f"cannot read {str(p)!r}: {exc}") from None
-    return loads(text, source=str(p))
+    if not p.exists() and not p.is_symlink():
+        raise SceneError("scene", f"no such file {path_text(p)!r}; give a scene file or a "
+                                  "built-in name (see 'desk-tamp scenes')")
+    raw = read_bytes(p, field="scene", max_bytes=MAX_FILE_BYTES, error=SceneError)
+    return loads(decode_text(raw, field="scene", error=SceneError),
+                 source=path_text(p))
 
 
 def dumps(scene: Scene) -> str:

@@ -65,9 +65,10 @@ def ruler_kind(scene: Scene) -> str | None:
 
 
 def scene_trials(*, names: Sequence[str] = PAPER_SCENES, seeds: int = 5, base_seed: int = 0,
-                 xy_m: float = DEFAULT_XY_M, yaw_rad: float = DEFAULT_YAW_RAD
-                 ) -> list[TrialSpec]:
-    """The trial specs: each scene in ``names`` x ``seeds`` perturbed copies (m, rad noise)."""
+                 xy_m: float = DEFAULT_XY_M, yaw_rad: float = DEFAULT_YAW_RAD,
+                 max_attempts: int = 1) -> list[TrialSpec]:
+    """The trial specs: each scene in ``names`` x ``seeds`` perturbed copies (m, rad noise),
+    rolled out with ``max_attempts`` tries per ground action (1: the paper's counting)."""
     specs = []
     for name in names:
         base = builtin_scene(name)
@@ -79,7 +80,7 @@ def scene_trials(*, names: Sequence[str] = PAPER_SCENES, seeds: int = 5, base_se
                 scene_json=json.dumps(scene_to_dict(p.scene), sort_keys=True), seed=seed,
                 labels=(("scene", name), ("combination", combination_of(name)),
                         ("ruler", ruler_kind(base))),
-                perturbation=json.dumps(p.record(), sort_keys=True)))
+                perturbation=json.dumps(p.record(), sort_keys=True), max_attempts=max_attempts))
     return specs
 
 
@@ -141,10 +142,15 @@ def action_table(records: Sequence[Record]) -> Table:
             done[name] += 1
             ok[name] += a["status"] == "succeeded"
     rows = tuple((name, n, pct(ok[name], n)) for name, n in sorted(done.items()))
+    attempts = sorted({r.get("spec", {}).get("max_attempts", 1) for r in records})
+    note = ("Trials run one attempt per action, as the paper counts (`--attempts 1`; "
+            "`desk-tamp run` recovers by default), so each failure ends a trial."
+            if attempts == [1] else
+            f"Trials run up to {'/'.join(map(str, attempts))} attempts per action "
+            "(`--attempts`): a failed action is recovered from by observing again and "
+            "replanning, and every failed attempt is counted here.")
     return Table("Executed actions by primitive and object kind",
-                 ("action (object kind)", "executed", "succeeded"), rows,
-                 "Trials run one attempt per action, as the paper counts (`max_attempts=1`; "
-                 "`desk-tamp run` recovers by default), so each failure ends a trial.")
+                 ("action (object kind)", "executed", "succeeded"), rows, note)
 
 
 def combination_table(records: Sequence[Record]) -> Table:

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from desk_tamp.errors import InputError
+from desk_tamp.quiet_stdout import QuietStdout
 from desk_tamp.sim.experiments.trial import TrialSpec, run_trial
 
 TRIALS_DIR = "trials"
@@ -66,18 +67,10 @@ def _write(out_dir: Path, record: dict[str, Any]) -> None:
 
 @contextmanager
 def quiet_stdout_fd() -> Iterator[None]:
-    """Send file descriptor 1 to /dev/null for the block (pybullet's C code prints there)."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(devnull, 1)
-    os.close(devnull)
-    try:
+    """Send file descriptor 1 to /dev/null for the block (pybullet's C code prints there);
+    C stdio's buffer is flushed while it is muted (:class:`~desk_tamp.quiet_stdout.QuietStdout`)."""
+    with QuietStdout():
         yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
 
 
 def _quiet_worker() -> None:

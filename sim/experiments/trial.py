@@ -84,7 +84,9 @@ class TrialSpec:
     ``scene_json`` is the (already perturbed) scene file text; ``seed`` seeds the
     rollout; ``target`` is the object the study is about (tracked, and offset by
     ``grasp_offset_m`` = (along its length, along its width) in m, in its own frame);
-    ``perturbation`` records how the scene was perturbed.
+    ``perturbation`` records how the scene was perturbed; ``max_attempts`` bounds the
+    tries per ground action (1, as the paper's tables count: a failed step fails the
+    trial; more lets the rollout recover).
     """
 
     study: str
@@ -96,6 +98,7 @@ class TrialSpec:
     target: str | None = None
     grasp_offset_m: tuple[float, float] = (0.0, 0.0)
     perturbation: str = "{}"
+    max_attempts: int = 1
 
     def record(self) -> dict[str, Any]:
         """The spec as JSON-ready data (what a stored record is compared against)."""
@@ -215,9 +218,9 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     if any(spec.grasp_offset_m):
         observation += (f", {spec.target} observed offset by ({spec.grasp_offset_m[0]:+.4f}, "
                         f"{spec.grasp_offset_m[1]:+.4f}) m in its own frame")
-    # One attempt per action, as the paper's tables count: a failed step fails the trial.
     result = rollout(scene, seed=spec.seed, observe=tracker.observe,
-                     observation=observation, max_attempts=1, on_event=tracker.on_event,
+                     observation=observation, max_attempts=spec.max_attempts,
+                     on_event=tracker.on_event,
                      params=spec.overrides.primitive_params())
     record = rollout_record(result)
     for action in record["actions"]:

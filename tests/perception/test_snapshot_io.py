@@ -65,7 +65,7 @@ def test_depth_in_metres_is_caught(snapshot_dir: Path) -> None:
 def test_eight_bit_depth_is_rejected(snapshot_dir: Path) -> None:
     depth = cv2.imread(str(snapshot_dir / "depth.png"), cv2.IMREAD_UNCHANGED)
     cv2.imwrite(str(snapshot_dir / "depth.png"), (depth // 8).astype(np.uint8))
-    assert "depth.png: uint8" in _error(snapshot_dir)
+    assert "depth.png: PNG of bit depth 8" in _error(snapshot_dir)  # checked before decoding
 
 
 @pytest.mark.parametrize(("edit", "field"), [
