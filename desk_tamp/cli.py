@@ -141,6 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     rollout.add_argument("--attempts", type=_positive_int, default=3, metavar="N",
                          help="tries per ground action, as run --attempts (default: 3)")
     from desk_tamp.cli_experiments import (
+        add_bench_faults_arguments,
         add_bench_primitives_arguments,
         add_bench_scenes_arguments,
     )
@@ -149,6 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
         "scenes", help="the 36 paper scenes x seeds, perturbed, beside the paper's table"))
     add_bench_primitives_arguments(bench_sub.add_parser(
         "primitives", help="the paper's primitive studies in physics, beside its numbers"))
+    add_bench_faults_arguments(bench_sub.add_parser(
+        "faults", help="scenes under injected faults, with and without recovery, "
+                       "verdicts cross-checked"))
     bench_perception = bench_sub.add_parser("perception",
                                             help="perception time and per-class accuracy")
     add_bench_perception_arguments(bench_perception)
@@ -335,10 +339,15 @@ def cmd_scenes(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """``desk-tamp bench ...``: run a benchmark and print its figures."""
-    if args.bench in ("scenes", "primitives"):
-        from desk_tamp.cli_experiments import cmd_bench_primitives, cmd_bench_scenes
+    if args.bench in ("scenes", "primitives", "faults"):
+        from desk_tamp.cli_experiments import (
+            cmd_bench_faults,
+            cmd_bench_primitives,
+            cmd_bench_scenes,
+        )
 
-        return cmd_bench_scenes(args) if args.bench == "scenes" else cmd_bench_primitives(args)
+        return {"scenes": cmd_bench_scenes, "primitives": cmd_bench_primitives,
+                "faults": cmd_bench_faults}[args.bench](args)
     if args.bench == "perception":
         from desk_tamp.cli_perceive import cmd_bench_perception
 

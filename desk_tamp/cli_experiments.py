@@ -99,6 +99,49 @@ def cmd_bench_scenes(args: argparse.Namespace) -> int:
     return _sweep_and_report(specs, args, write_report=write_scene_report, tables=scene_tables)
 
 
+FAULT_CONDITIONS = ("none", "noise", "friction", "pressure", "drop", "nudge", "all")
+"""``bench faults --conditions`` choices (``desk_tamp.sim.experiments.faults.CONDITIONS``)."""
+
+
+def add_bench_faults_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``desk-tamp bench faults``."""
+    parser.add_argument("scenes", nargs="*",
+                        help="built-in scenes (default: the 36 paper scenes C211 … C513)")
+    parser.add_argument("--seeds", type=_positive_int, default=1,
+                        help="perturbed copies per scene, as bench scenes (default: 1)")
+    parser.add_argument("--conditions", nargs="+", choices=FAULT_CONDITIONS,
+                        default=list(FAULT_CONDITIONS),
+                        help="faults to inject: none, each alone, all together (default: "
+                             "every condition)")
+    parser.add_argument("--attempts", type=_positive_int, nargs="+", default=[1, 3],
+                        metavar="N", help="tries per ground action to compare (default: 1 3)")
+    _add_sweep_arguments(parser, out="bench-results/faults")
+
+
+def cmd_bench_faults(args: argparse.Namespace) -> int:
+    """Run the fault-injection benchmark, write the report, print its tables; return 0."""
+    from desk_tamp.quiet_stdout import QuietStdout
+    from desk_tamp.scene.builtin import BUILTIN_NAMES
+
+    unknown = [n for n in args.scenes if n not in BUILTIN_NAMES]
+    if unknown:
+        raise InputError("scenes", f"{unknown[0]!r} is not a built-in scene; see "
+                                   "'desk-tamp scenes'")
+    _check_seed_range(args.seed, args.seeds)
+    with QuietStdout():
+        from desk_tamp.sim.experiments.faults_bench import (
+            fault_tables,
+            fault_trials,
+            write_fault_report,
+        )
+        from desk_tamp.sim.experiments.scenes_bench import PAPER_SCENES
+
+    specs = fault_trials(names=tuple(args.scenes) or PAPER_SCENES, seeds=args.seeds,
+                         base_seed=args.seed, conditions=tuple(args.conditions),
+                         attempts=tuple(dict.fromkeys(args.attempts)))
+    return _sweep_and_report(specs, args, write_report=write_fault_report, tables=fault_tables)
+
+
 def add_bench_primitives_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``desk-tamp bench primitives``."""
     parser.add_argument("--studies", nargs="+", choices=("contact", "paper", "pry", "rulers"),

@@ -64,6 +64,7 @@ class SoftGripperModel:
         self._slide = list(slide_joints)
         self._dt_s = dt_s
         self.command = "relax"
+        self.pressure_scale = 1.0
         self._tau_target_nm = 0.0
         self._tau_nm = 0.0
         # Both joints are torque-driven: switch off pybullet's default velocity motors.
@@ -82,8 +83,16 @@ class SoftGripperModel:
         if command not in GRIP_COMMANDS:
             raise InputError("command", f"{command!r}; valid: {', '.join(GRIP_COMMANDS)}")
         self.command = command
-        self._tau_target_nm = (self.gripper.bend_stiffness_nm_rad
+        self._tau_target_nm = (self.pressure_scale * self.gripper.bend_stiffness_nm_rad
                                * grip_target_rad(self.gripper, command))
+
+    def set_pressure_scale(self, scale: float) -> None:
+        """Scale the supplied pressure (1 = nominal; 0 = vented to the atmosphere), for
+        fault injection: the pressure torque follows with the valve's fill time."""
+        if not 0.0 <= scale <= 1.0:
+            raise InputError("pressure_scale", f"{scale}; valid: 0 to 1")
+        self.pressure_scale = float(scale)
+        self.grip(self.command)
 
     def apply_springs(self) -> None:
         """Step hook: bend torques (N m) and slide spring forces (N) from the joint states."""

@@ -122,6 +122,10 @@ class SimRobot:
         """Gripper command "open", "close" or "relax" (takes effect over the next steps)."""
         self._gripper.grip(command)
 
+    def set_pressure_scale(self, scale: float) -> None:
+        """Scale the gripper's supply pressure (fault injection; 1 = nominal, 0 = vented)."""
+        self._gripper.set_pressure_scale(scale)
+
     @property
     def gripper_command(self) -> str:
         """The last gripper command."""

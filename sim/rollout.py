@@ -23,6 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
@@ -178,6 +179,27 @@ Observer = Callable[[SimWorld], Scene]
 """Turns the simulated world into the Scene the planner sees (must not change the world)."""
 
 
+class RolloutHooks(Protocol):
+    """What an experiment does to a rollout from outside (fault injection, a cross-check).
+
+    ``on_world`` runs once the world and the robot are built; ``before_action`` after
+    action ``index`` (1-based) is planned and before it is executed (it may step the
+    simulation, e.g. to push an object as a person would); ``at_end`` before the final
+    state is judged (read only). Hooks act through physics (forces, the gripper's supply
+    pressure, friction coefficients set before the first step), never by setting poses.
+    """
+
+    def on_world(self, world: SimWorld, robot: SimRobot) -> None:
+        """The world and the robot exist; nothing has been planned yet."""
+
+    def before_action(self, world: SimWorld, robot: SimRobot, *, index: int,
+                      action: ActionRefinement) -> None:
+        """Action ``index`` is planned and about to run."""
+
+    def at_end(self, world: SimWorld) -> None:
+        """The rollout is over; the final state is about to be judged."""
+
+
 def _noop(_: RolloutEvent) -> None:
     return None
 
@@ -197,6 +219,7 @@ def rollout(
     max_attempts: int = DEFAULT_MAX_ATTEMPTS,
     on_event: ProgressCallback = _noop,
     params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
+    hooks: RolloutHooks | None = None,
 ) -> RolloutResult:
     """Plan, refine and execute ``scene`` in pybullet; judge the final state.
 
@@ -213,7 +236,8 @@ def rollout(
     ``seed`` seeds the motion planner and the world's random parts (e.g. each book's
     spine gap); the same seed repeats the rollout. ``video_path`` (``.mp4`` or ``.gif``)
     records the rollout from an overview camera. ``params`` are the primitives'
-    parameters (the paper's by default).
+    parameters (the paper's by default). ``hooks`` (:class:`RolloutHooks`) let an
+    experiment disturb the rollout through physics and read the final world.
     """
     if isinstance(max_attempts, bool) or not isinstance(max_attempts, int) or max_attempts < 1:
         raise InputError("max_attempts", f"{max_attempts!r}; valid: an integer >= 1")
@@ -228,10 +252,14 @@ def rollout(
         robot = SimRobot.load(sim, q_rad=HOME_Q_RAD)
         install_precision_hook(sim, robot_body=robot.body_id, paper_bodies=[
             o.body_id for o in world.objects.values() if o.kind is Kind.PAPER])
+        if hooks is not None:
+            hooks.on_world(world, robot)
         run = _Run(scene=scene, world=world, robot=robot, seed=seed, planner=planner,
                    observe=observe or _read_back, clear_view=clear_view,
-                   max_attempts=max_attempts, on_event=on_event, params=params)
+                   max_attempts=max_attempts, on_event=on_event, params=params, hooks=hooks)
         reason = run.execute(open_loop=feedback is Feedback.OPEN_LOOP)
+        if hooks is not None:
+            hooks.at_end(world)
         state = run.state
         verdict = judge(scene, state.scene, off_table=state.off_table)
         if run.no_plan:
@@ -268,8 +296,10 @@ class _Run:
 
     def __init__(self, *, scene: Scene, world: SimWorld, robot: SimRobot, seed: int,
                  planner: str, observe: Observer, clear_view: bool, max_attempts: int,
-                 on_event: ProgressCallback, params: PrimitiveParams) -> None:
+                 on_event: ProgressCallback, params: PrimitiveParams,
+                 hooks: RolloutHooks | None = None) -> None:
         self.scene, self.world, self.robot = scene, world, robot
+        self.hooks = hooks
         self.params = params
         self.seed, self.planner, self.observe, self.on_event = seed, planner, observe, on_event
         self.clear_view, self.max_attempts = clear_view, max_attempts
@@ -376,6 +406,9 @@ class _Run:
     def _act(self, action: ActionRefinement, *, total: int) -> str:
         """Execute one refined action, read the state back, check the action's effects."""
         k = len(self.results) + 1
+        if self.hooks is not None:
+            self.hooks.before_action(self.world, self.robot, index=k, action=action)
+            self.state = read_state(self.world)
         self.on_event(RolloutEvent("action", k, total, 0.0, str(action.step)))
         t0 = time.perf_counter()
         report = self.executor.execute(

@@ -36,6 +36,7 @@ from desk_tamp.geometry import Pose2D
 from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
+from desk_tamp.sim.experiments.faults import FaultInjector, Faults
 from desk_tamp.sim.experiments.fingerprint import platform_fingerprint
 from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.report import rollout_record
@@ -99,6 +100,8 @@ class TrialSpec:
     grasp_offset_m: tuple[float, float] = (0.0, 0.0)
     perturbation: str = "{}"
     max_attempts: int = 1
+    faults: Faults | None = None
+    """Faults to inject (:mod:`.faults`); None: a plain trial, no hooks, no cross-check."""
 
     def record(self) -> dict[str, Any]:
         """The spec as JSON-ready data (what a stored record is compared against)."""
@@ -218,11 +221,20 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     if any(spec.grasp_offset_m):
         observation += (f", {spec.target} observed offset by ({spec.grasp_offset_m[0]:+.4f}, "
                         f"{spec.grasp_offset_m[1]:+.4f}) m in its own frame")
-    result = rollout(scene, seed=spec.seed, observe=tracker.observe,
+    injector: FaultInjector | None = None
+    observe = tracker.observe
+    if spec.faults is not None:
+        injector = FaultInjector(spec.faults, scene_name=scene.name, seed=spec.seed)
+        observe = injector.observer(tracker.observe)
+        if spec.faults.noise:
+            observation += ", poses observed with Gaussian noise (3 mm, 2°)"
+    result = rollout(scene, seed=spec.seed, observe=observe,
                      observation=observation, max_attempts=spec.max_attempts,
-                     on_event=tracker.on_event,
-                     params=spec.overrides.primitive_params())
+                     on_event=tracker.on_event, params=spec.overrides.primitive_params(),
+                     hooks=injector)
     record = rollout_record(result)
+    if injector is not None:
+        record["injected"] = injector.record()
     for action in record["actions"]:
         rise = tracker.max_rise_m.get(action["index"])
         action["target_max_rise_m"] = rise if rise is None or math.isfinite(rise) else None
