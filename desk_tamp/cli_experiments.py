@@ -39,6 +39,10 @@ def _add_sweep_arguments(parser: argparse.ArgumentParser, *, out: str) -> None:
     parser.add_argument("--out", type=Path, default=Path(out),
                         help=f"output folder: report, figures, trials/*.json (default: {out}); "
                              "finished trials there are not run again")
+    parser.add_argument("--ray", default=None, metavar="ADDRESS",
+                        help="run the trials on a Ray cluster (host:port from 'ray start "
+                             "--head'), or 'local' to start one here with --workers CPUs "
+                             "(needs the ray extra)")
     parser.add_argument("--compare", type=Path, default=None, metavar="DIR",
                         help="the --out folder of an earlier sweep: print how many trials "
                              "ended differently and whether the platforms match")
@@ -67,6 +71,17 @@ def _check_seed_range(first: int, count: int) -> None:
     if first + count - 1 > MAX_SEED:
         raise InputError("--seed", f"{first} + {count} trials passes {MAX_SEED}; valid: a "
                                    f"first seed of at most {MAX_SEED - count + 1}")
+
+
+def _check_ray(address: str) -> None:
+    """``--ray``: "local" or host:port, and Ray importable (else InputError, exit 2)."""
+    import importlib.util
+    import re
+
+    if address != "local" and not re.fullmatch(r"(ray://)?[\w.-]+:\d{1,5}", address):
+        raise InputError("--ray", f"{address!r}; valid: 'local' or a cluster's host:port")
+    if importlib.util.find_spec("ray") is None:
+        raise InputError("--ray", "needs Ray: pip install 'desk-tamp[ray]'")
 
 
 def _command_line() -> str:
@@ -200,7 +215,10 @@ def _sweep_and_report(specs: Sequence[Any], args: argparse.Namespace, *,
     from desk_tamp.sim.experiments.sweep import run_sweep
 
     earlier = load_earlier(args.compare) if args.compare is not None else None
-    records = run_sweep(specs, out_dir=args.out, workers=args.workers)
+    if args.ray is not None:
+        _check_ray(args.ray)
+    records = run_sweep(specs, out_dir=args.out, workers=args.workers, ray_address=args.ray,
+                        progress=sys.stderr)
     report = write_report(records, args.out, command=_command_line())
     for table in tables(records):
         print(markdown_table(table))

@@ -125,16 +125,30 @@ def platform_fingerprint() -> dict[str, Any]:
 RESULT_FIELDS = ("cpu", "cpu_flags", "machine", "libc", "python", "numpy_simd", "blas",
                  "environment", "packages")
 """The fingerprint fields that can change a trial's result (not the core count or kernel)."""
+KERNEL_VARIABLES = ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES")
+"""The environment variables that pick other numerical kernels. Thread counts are recorded
+but left out of the id: Ray runs its tasks with ``OMP_NUM_THREADS=1``, and a sweep on
+Ray gave the same records as the process pool with two BLAS threads
+(``tests/sim/test_ray.py``); this project's matrices are too small for BLAS to thread."""
+
+
+def _result_view(fingerprint: dict[str, Any]) -> dict[str, Any]:
+    data = {k: fingerprint.get(k) for k in RESULT_FIELDS}
+    data["blas"] = {k: v for k, v in dict(data.get("blas") or {}).items() if k != "threads"}
+    data["environment"] = {k: v for k, v in dict(data.get("environment") or {}).items()
+                           if k in KERNEL_VARIABLES}
+    return data
 
 
 def platform_id(fingerprint: dict[str, Any]) -> str:
-    """A short hash of the :data:`RESULT_FIELDS` of ``fingerprint``."""
-    blas = dict(fingerprint.get("blas", {}))
-    data = {k: fingerprint.get(k) for k in RESULT_FIELDS} | {"blas": blas}
-    text = json.dumps(data, sort_keys=True)
+    """A short hash of the :data:`RESULT_FIELDS` of ``fingerprint`` (thread counts out)."""
+    text = json.dumps(_result_view(fingerprint), sort_keys=True)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:12]
 
 
 def platform_differences(a: dict[str, Any], b: dict[str, Any]) -> list[str]:
-    """The :data:`RESULT_FIELDS` in which two fingerprints differ, as ``field: a -> b``."""
-    return [f"{k}: {a.get(k)!r} -> {b.get(k)!r}" for k in RESULT_FIELDS if a.get(k) != b.get(k)]
+    """The :data:`RESULT_FIELDS` in which two fingerprints differ, as ``field: a -> b``
+    (thread counts left out, as in :func:`platform_id`)."""
+    va, vb = _result_view(a), _result_view(b)
+    return [f"{k}: {va.get(k)!r} -> {vb.get(k)!r}" for k in RESULT_FIELDS
+            if va.get(k) != vb.get(k)]

@@ -10,7 +10,9 @@ recorded with status "error" and its message (and is retried by the next sweep).
 Workers are separate processes started with the ``spawn`` context, each with its own
 pybullet client; a trial's primitive parameters are values passed to its rollout
 (:meth:`.trial.Overrides.primitive_params`), so nothing is shared between trials.
-With ``workers=1`` the trials run in this process.
+With ``workers=1`` the trials run in this process. With ``ray_address`` the same trials
+run as Ray tasks (one CPU each) on a Ray cluster (``"local"`` starts one on this machine
+with ``workers`` CPUs), and come back as the same records, written here as they end.
 """
 
 from __future__ import annotations
@@ -127,13 +129,14 @@ class Progress:
 
 def run_sweep(
     specs: Sequence[TrialSpec], *, out_dir: str | Path, workers: int = 1,
-    progress: TextIO | None = sys.stderr,
+    progress: TextIO | None = sys.stderr, ray_address: str | None = None,
 ) -> list[dict[str, Any]]:
     """Run every trial of ``specs`` not already recorded in ``out_dir``; return all records.
 
     Records come back in ``specs`` order (those found on disk included). ``workers``
     processes run trials side by side (``spawn`` context); ``progress`` gets the bar
-    (None for silence).
+    (None for silence). ``ray_address`` ("local", or a cluster's ``host:port``) runs the
+    trials on Ray instead (:func:`run_on_ray`).
     """
     keys = [s.key for s in specs]
     if len(set(keys)) != len(keys):
@@ -144,7 +147,11 @@ def run_sweep(
     out = Path(out_dir)
     todo = [s for s in specs if not is_done(out, s)]
     bar = Progress(len(specs), skipped=len(specs) - len(todo), stream=progress)
-    if workers == 1 or len(todo) <= 1:
+    if ray_address is not None:
+        for record in run_on_ray(todo, address=ray_address, cpus=workers):
+            _write(out, record)
+            bar.update(record)
+    elif workers == 1 or len(todo) <= 1:
         for spec in todo:
             with quiet_stdout_fd():
                 record = run_trial_safely(spec)
@@ -163,6 +170,44 @@ def run_sweep(
                     _write(out, record)
                     bar.update(record)
     return load_records(out, keys)
+
+
+def _ray_trial(spec: TrialSpec) -> dict[str, Any]:
+    """A Ray task: one trial, stdout muted (records come back as data)."""
+    with QuietStdout():
+        return run_trial_safely(spec)
+
+
+def run_on_ray(specs: Sequence[TrialSpec], *, address: str, cpus: int) -> Iterator[dict[str, Any]]:
+    """Run ``specs`` as Ray tasks, one CPU each; yield each record as it ends.
+
+    ``address`` "local" starts a Ray instance on this machine with ``cpus`` CPUs (and
+    stops it after); otherwise it is the address of a running cluster (``ray start
+    --head`` prints it), whose nodes must have this version of desk-tamp installed.
+    """
+    try:
+        import ray
+    except ImportError:
+        raise InputError("--ray", "needs Ray: pip install 'desk-tamp[ray]'") from None
+    if not specs:
+        return
+    local = address == "local"
+    started = not ray.is_initialized()
+    if started:
+        with QuietStdout():
+            if local:
+                ray.init(num_cpus=cpus, include_dashboard=False, log_to_driver=False)
+            else:
+                ray.init(address=address, log_to_driver=False)
+    try:
+        task = ray.remote(num_cpus=1, max_retries=0)(_ray_trial)
+        pending = [task.remote(spec) for spec in specs]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(done[0])
+    finally:
+        if started:
+            ray.shutdown()
 
 
 def load_records(out_dir: str | Path, keys: Sequence[str] | None = None) -> list[dict[str, Any]]:

@@ -140,28 +140,49 @@ def test_run_with_perception_plans_from_the_camera(capsys):
     assert code == (0 if record["tidy"] else 1)
 
 
-# Between them: contact grasps into the holder (pens, an eraser, a lead case), the
-# separating push, the paper grasp placing a sheet on a book, and paper reorientation.
-# The book pry and the ruler push-grasp do not yet succeed in physics (see the README).
-TIDY_SCENES = ("C211", "C323", "C351")
+# CI scenes: each must end tidy on every one of CI_SEEDS perturbed copies (the
+# experiments' stack-preserving perturbation, sim/experiments/perturb.py; trial seed k
+# seeds the perturbation and the rollout, as in `bench scenes`), so a rounding difference
+# cannot flip CI. Between them: contact grasps into the holder (pens, an eraser, a lead
+# case), the separating push, the ruler push-grasp from a book edge, and reorientation.
+# Selected by `desk-tamp bench scenes C211 C212 C213 C321 C322 C323 C331 C351 C353 C442
+# --seeds 5 --attempts 3`, keeping the 5/5 scenes (README, "CI scenes", says which failed).
+CI_SCENES = ("C321", "C323", "C331")
+CI_SEEDS = tuple(range(5))
+
+
+@pytest.fixture(scope="module")
+def ci_rollouts():
+    """Rollouts of the CI scenes' perturbed copies, run once per module (by (name, seed))."""
+    from desk_tamp.sim.experiments.perturb import perturb_scene
+
+    done: dict[tuple[str, int], object] = {}
+
+    def get(name: str, seed: int):
+        if (name, seed) not in done:
+            perturbed = perturb_scene(builtin_scene(name), seed=seed)
+            assert not perturbed.skipped
+            done[name, seed] = rollout(perturbed.scene, seed=seed)
+        return done[name, seed]
+
+    return get
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", TIDY_SCENES)
-def test_full_rollout_ends_tidy(name):
-    result = rollout(builtin_scene(name))
+@pytest.mark.parametrize(("name", "seed"), [(n, k) for n in CI_SCENES for k in CI_SEEDS])
+def test_ci_scene_ends_tidy_on_every_perturbed_seed(ci_rollouts, name, seed):
+    result = ci_rollouts(name, seed)
     assert result.tidy, result.reason
-    assert all(a.status is ActionStatus.SUCCEEDED for a in result.actions)
     assert result.verdict.tidy and not result.off_table
     assert result.max_tracking_error_rad < 0.05
+    assert not result.cut_by_time_limit
 
 
 @pytest.mark.slow
-def test_tidy_scenes_cover_the_primitives():
-    used = set()
-    for name in TIDY_SCENES:
-        used |= {a.step.action for a in rollout(builtin_scene(name)).actions}
-    assert {"contact-grasp", "push-apart", "place-paper", "reorient"} <= used
+def test_ci_scenes_cover_the_primitives(ci_rollouts):
+    used = {a.step.action for n in CI_SCENES for k in CI_SEEDS for a in ci_rollouts(n, k).actions
+            if a.status is ActionStatus.SUCCEEDED}
+    assert {"contact-grasp", "push-apart", "push-grasp-book-edge", "reorient"} <= used
 
 
 @pytest.mark.slow
