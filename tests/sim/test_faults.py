@@ -177,3 +177,30 @@ def test_the_crosscheck_agrees_with_the_judge_on_built_worlds(world_and_robot):
     check, state = crosscheck(world), read_state(world)
     assert not check.tidy and check.failed == ("(in-holder eraser1)",)
     assert not judge(world.scene, state.scene).tidy
+
+
+@pytest.mark.slow
+def test_a_trial_under_every_fault_reports_what_happened_and_no_false_tidy(tmp_path):
+    from desk_tamp.sim.experiments.faults_bench import (
+        false_tidy,
+        fault_tables,
+        fault_trials,
+        write_fault_report,
+    )
+    from desk_tamp.sim.experiments.sweep import run_sweep
+
+    specs = fault_trials(names=("C321",), seeds=1, conditions=("all",), attempts=(3,))
+    (record,) = run_sweep(specs, out_dir=tmp_path, progress=None)
+    assert record["status"] != "error", record.get("reason")
+    injected = record["injected"]
+    assert injected["faults"] == ["noise", "friction", "pressure", "drop", "nudge"]
+    assert len(injected["friction_factors"]) == 3 + 3 + 1  # objects, fixtures, robot
+    assert injected["pressure_scale"] == LOW_PRESSURE_SCALE
+    assert injected["vent"] is not None and injected["vent_happened"] is True
+    assert "crosscheck" in injected and not false_tidy(record)
+    assert record["tidy"] == injected["crosscheck"]["tidy"]
+    assert "Gaussian noise" in record["observation"]
+    (row,) = fault_tables([record])[0].rows
+    assert row[0] == "all" and row[4] == 0  # no false tidy verdict
+    report = write_fault_report([record], tmp_path)
+    assert "false tidy" in report.read_text() and (tmp_path / "faults.png").is_file()
