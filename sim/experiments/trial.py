@@ -108,12 +108,17 @@ class TrialSpec:
         return json.loads(json.dumps(dataclasses.asdict(self)))
 
 
+TRIAL_MODULES = ("faults.py", "crosscheck.py", "perturb.py", "trial.py")
+"""Modules of ``desk_tamp.sim.experiments`` that change what a trial does or records."""
+
+
 def code_fingerprint() -> str:
     """A short hash of every ``.py`` file of ``desk_tamp`` and ``desk_tamp.sim``.
 
     Stored in each record, so a report can say when its records come from different
     versions of the code (a sweep resumed after the physics changed). This experiment
-    harness itself (``desk_tamp.sim.experiments``) is left out: reporting changes no trial.
+    harness itself (``desk_tamp.sim.experiments``) is left out, reporting changes no
+    trial, except the modules that act on a trial (:data:`TRIAL_MODULES`).
     """
     import desk_tamp
     import desk_tamp.sim
@@ -122,7 +127,8 @@ def code_fingerprint() -> str:
     roots = {Path(desk_tamp.__file__).parent, Path(desk_tamp.sim.__file__).parent}
     for root in sorted(roots):
         for path in sorted(root.rglob("*.py")):
-            if path.relative_to(root).parts[0] == "experiments":
+            parts = path.relative_to(root).parts
+            if parts[0] == "experiments" and parts[-1] not in TRIAL_MODULES:
                 continue
             digest.update(str(path.relative_to(root)).encode("utf-8"))
             digest.update(path.read_bytes())
