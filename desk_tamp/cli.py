@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any, NoReturn
 
+from desk_tamp.cli_args import seed
 from desk_tamp.errors import DeskTampError, InputError
 from desk_tamp.quiet_stdout import QuietStdout
 
@@ -80,12 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--speed", type=_fraction, default=1.0, metavar="FRACTION",
                       help="scale of the joint velocity limits, 0 < f <= 1 (acceleration by "
                            "f²; default: 1)")
-    plan.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
+    plan.add_argument("--seed", type=seed, default=0, help="seed of the motion planner")
 
     run = sub.add_parser("run", help="plan, refine and execute a desk in pybullet; judge it")
     run.add_argument("scene", nargs="?", default=None,
                      help="scene file or built-in name (default: the demo desk)")
-    run.add_argument("--seed", type=int, default=0,
+    run.add_argument("--seed", type=seed, default=0,
                      help="seed of the motion planner and the world's random parts")
     run.add_argument("--json", action="store_true", help="machine-readable record on stdout")
     run.add_argument("--gui", action="store_true", help="show the pybullet GUI (needs a display)")
@@ -128,18 +129,19 @@ def build_parser() -> argparse.ArgumentParser:
                                       help="scene -> timed trajectories; motion time")
     refinement.add_argument("scenes", nargs="*", help="built-in scenes (default: the 36 paper "
                                                       "scenes)")
-    refinement.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
+    refinement.add_argument("--seed", type=seed, default=0, help="seed of the motion planner")
     rollout = bench_sub.add_parser("rollout", help="pybullet rollouts: verdict, wall time, "
                                                    "real-time factor")
     rollout.add_argument("scenes", nargs="*", help="built-in scenes (default: C211 C221 C331 "
                                                    "C351 demo)")
-    rollout.add_argument("--seed", type=int, default=0, help="seed of the rollouts")
+    rollout.add_argument("--seed", type=seed, default=0, help="seed of the rollouts")
     rollout.add_argument("--json", action="store_true", help="print the records as JSON")
     rollout.add_argument("--perception", action="store_true",
                          help="plan from the rendered desk camera, as run --perception")
     rollout.add_argument("--attempts", type=_positive_int, default=3, metavar="N",
                          help="tries per ground action, as run --attempts (default: 3)")
     from desk_tamp.cli_experiments import (
+        add_bench_faults_arguments,
         add_bench_primitives_arguments,
         add_bench_scenes_arguments,
     )
@@ -148,6 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
         "scenes", help="the 36 paper scenes x seeds, perturbed, beside the paper's table"))
     add_bench_primitives_arguments(bench_sub.add_parser(
         "primitives", help="the paper's primitive studies in physics, beside its numbers"))
+    add_bench_faults_arguments(bench_sub.add_parser(
+        "faults", help="scenes under injected faults, with and without recovery, "
+                       "verdicts cross-checked"))
     bench_perception = bench_sub.add_parser("perception",
                                             help="perception time and per-class accuracy")
     add_bench_perception_arguments(bench_perception)
@@ -197,6 +202,7 @@ def _plan_record(scene: Any, scene_plan: Any) -> dict[str, Any]:
                   "objects": _display_args(s)} for s in result.plan],
         "valid": scene_plan.replay.goal_reached if scene_plan.replay else None,
         "notes": list(scene_plan.grounding.notes),
+        "cut_by_time_limit": result.cut_by_time_limit,
     }
 
 
@@ -275,6 +281,7 @@ def _refinement_record(tamp: Any) -> dict[str, Any]:
                      "alternatives_tried": a.sketches_tried} for a in tamp.actions],
         "failures": [f.summary() for f in tamp.failures],
         "replans": len(tamp.symbolic) - 1,
+        "cut_by_time_limit": tamp.cut_by_time_limit,
     }
 
 
@@ -332,10 +339,15 @@ def cmd_scenes(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """``desk-tamp bench ...``: run a benchmark and print its figures."""
-    if args.bench in ("scenes", "primitives"):
-        from desk_tamp.cli_experiments import cmd_bench_primitives, cmd_bench_scenes
+    if args.bench in ("scenes", "primitives", "faults"):
+        from desk_tamp.cli_experiments import (
+            cmd_bench_faults,
+            cmd_bench_primitives,
+            cmd_bench_scenes,
+        )
 
-        return cmd_bench_scenes(args) if args.bench == "scenes" else cmd_bench_primitives(args)
+        return {"scenes": cmd_bench_scenes, "primitives": cmd_bench_primitives,
+                "faults": cmd_bench_faults}[args.bench](args)
     if args.bench == "perception":
         from desk_tamp.cli_perceive import cmd_bench_perception
 

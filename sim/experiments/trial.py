@@ -36,6 +36,8 @@ from desk_tamp.geometry import Pose2D
 from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
+from desk_tamp.sim.experiments.faults import FaultInjector, Faults
+from desk_tamp.sim.experiments.fingerprint import platform_fingerprint
 from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.report import rollout_record
 from desk_tamp.sim.rollout import GROUND_TRUTH, RolloutEvent, rollout
@@ -83,7 +85,9 @@ class TrialSpec:
     ``scene_json`` is the (already perturbed) scene file text; ``seed`` seeds the
     rollout; ``target`` is the object the study is about (tracked, and offset by
     ``grasp_offset_m`` = (along its length, along its width) in m, in its own frame);
-    ``perturbation`` records how the scene was perturbed.
+    ``perturbation`` records how the scene was perturbed; ``max_attempts`` bounds the
+    tries per ground action (1, as the paper's tables count: a failed step fails the
+    trial; more lets the rollout recover).
     """
 
     study: str
@@ -95,10 +99,17 @@ class TrialSpec:
     target: str | None = None
     grasp_offset_m: tuple[float, float] = (0.0, 0.0)
     perturbation: str = "{}"
+    max_attempts: int = 1
+    faults: Faults | None = None
+    """Faults to inject (:mod:`.faults`); None: a plain trial, no hooks, no cross-check."""
 
     def record(self) -> dict[str, Any]:
         """The spec as JSON-ready data (what a stored record is compared against)."""
         return json.loads(json.dumps(dataclasses.asdict(self)))
+
+
+TRIAL_MODULES = ("faults.py", "crosscheck.py", "perturb.py", "trial.py")
+"""Modules of ``desk_tamp.sim.experiments`` that change what a trial does or records."""
 
 
 def code_fingerprint() -> str:
@@ -106,7 +117,8 @@ def code_fingerprint() -> str:
 
     Stored in each record, so a report can say when its records come from different
     versions of the code (a sweep resumed after the physics changed). This experiment
-    harness itself (``desk_tamp.sim.experiments``) is left out: reporting changes no trial.
+    harness itself (``desk_tamp.sim.experiments``) is left out, reporting changes no
+    trial, except the modules that act on a trial (:data:`TRIAL_MODULES`).
     """
     import desk_tamp
     import desk_tamp.sim
@@ -115,7 +127,8 @@ def code_fingerprint() -> str:
     roots = {Path(desk_tamp.__file__).parent, Path(desk_tamp.sim.__file__).parent}
     for root in sorted(roots):
         for path in sorted(root.rglob("*.py")):
-            if path.relative_to(root).parts[0] == "experiments":
+            parts = path.relative_to(root).parts
+            if parts[0] == "experiments" and parts[-1] not in TRIAL_MODULES:
                 continue
             digest.update(str(path.relative_to(root)).encode("utf-8"))
             digest.update(path.read_bytes())
@@ -214,11 +227,20 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     if any(spec.grasp_offset_m):
         observation += (f", {spec.target} observed offset by ({spec.grasp_offset_m[0]:+.4f}, "
                         f"{spec.grasp_offset_m[1]:+.4f}) m in its own frame")
-    # One attempt per action, as the paper's tables count: a failed step fails the trial.
-    result = rollout(scene, seed=spec.seed, observe=tracker.observe,
-                     observation=observation, max_attempts=1, on_event=tracker.on_event,
-                     params=spec.overrides.primitive_params())
+    injector: FaultInjector | None = None
+    observe = tracker.observe
+    if spec.faults is not None:
+        injector = FaultInjector(spec.faults, scene_name=scene.name, seed=spec.seed)
+        observe = injector.observer(tracker.observe)
+        if spec.faults.noise:
+            observation += ", poses observed with Gaussian noise (3 mm, 2°)"
+    result = rollout(scene, seed=spec.seed, observe=observe,
+                     observation=observation, max_attempts=spec.max_attempts,
+                     on_event=tracker.on_event, params=spec.overrides.primitive_params(),
+                     hooks=injector)
     record = rollout_record(result)
+    if injector is not None:
+        record["injected"] = injector.record()
     for action in record["actions"]:
         rise = tracker.max_rise_m.get(action["index"])
         action["target_max_rise_m"] = rise if rise is None or math.isfinite(rise) else None
@@ -227,5 +249,5 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
         study=spec.study, key=spec.key, labels=dict(spec.labels), spec=spec.record(),
         outcome=classify(record, target=spec.target),
         scene_score=sum(met) / len(met) if met else 1.0, placements=sum(met), code=code,
-        trial_wall_s=time.perf_counter() - start)
+        platform=platform_fingerprint(), trial_wall_s=time.perf_counter() - start)
     return record
