@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from desk_tamp.errors import InputError
 from desk_tamp.robot import gripper_link_bodies, gripper_link_frames, ur5e_link_bodies
 from desk_tamp.robot.gripper import gripper_fixed_joints
 from desk_tamp.robot.ur5e import (
@@ -147,6 +148,29 @@ class ChainKinematics:
             frames[i + 1] = link = T @ Rz[i]
             T = link @ self.F_fixed[i]
         frames[N_JOINTS + 1] = T
+        return frames
+
+    def frames_many(self, q_rad: ArrayLike) -> NDArray[np.float64]:
+        """:meth:`frames` for many joint vectors at once: ``(N, 6)`` rad → ``(N, 8, 4, 4)``.
+
+        A turn about a frame's own z mixes only its first two columns, so each joint
+        costs a few vector operations and one (4N, 4) x (4, 4) product.
+        """
+        q = np.asarray(q_rad, dtype=np.float64)
+        if q.ndim != 2 or q.shape[1] != N_JOINTS:
+            raise InputError("q_rad", f"expected shape (N, {N_JOINTS}), got {q.shape}")
+        n = len(q)
+        c, s = np.cos(q)[:, None, :], np.sin(q)[:, None, :]
+        frames = np.empty((n, N_JOINTS + 2, 4, 4))
+        frames[:, 0] = np.eye(4)
+        T = frames[:, 0].copy()
+        for i in range(N_JOINTS):
+            link = T.copy()
+            link[:, :, 0] = c[..., i] * T[:, :, 0] + s[..., i] * T[:, :, 1]
+            link[:, :, 1] = c[..., i] * T[:, :, 1] - s[..., i] * T[:, :, 0]
+            frames[:, i + 1] = link
+            T = (link.reshape(4 * n, 4) @ self.F_fixed[i]).reshape(n, 4, 4)
+        frames[:, N_JOINTS + 1] = T
         return frames
 
 

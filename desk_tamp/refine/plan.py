@@ -25,6 +25,7 @@ from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.primitives.registry import primitive_for
 from desk_tamp.refine.sketch import SketchTiming, refine_sketch
 from desk_tamp.robot import JointLimits
+from desk_tamp.safety.workspace import Workspace
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.grounding import ground
 from desk_tamp.symbolic.planner import PlanStep
@@ -111,10 +112,16 @@ def refine_plan(
     speed_fraction: float = 1.0,
     seed: int | None = 0,
     q_start_rad: NDArray[np.float64] = HOME_Q_RAD,
+    workspace: Workspace | None = None,
 ) -> PlanRefinement:
-    """Refine ``plan`` from ``scene`` with the arm at ``q_start_rad`` (rad)."""
+    """Refine ``plan`` from ``scene`` with the arm at ``q_start_rad`` (rad).
+
+    Free motions keep the hand inside ``workspace`` (default: the scene's default box,
+    :meth:`~desk_tamp.safety.workspace.Workspace.around`).
+    """
     start = time.perf_counter()
     limits = limits or JointLimits.ur5e_default()
+    workspace = workspace or Workspace.around(scene)
     current = scene
     world = CollisionWorld.from_scene(scene, robot_margin_m=ROBOT_MARGIN_M)
     q = np.asarray(q_start_rad, dtype=np.float64)
@@ -133,7 +140,8 @@ def refine_plan(
             sketches = primitive_for(step.action)(step, current, ground(current))
             for tried, sketch in enumerate(sketches, start=1):
                 outcome = refine_sketch(sketch, world=world, q_start_rad=q, limits=limits,
-                                        speed_fraction=speed_fraction, seed=seed)
+                                        speed_fraction=speed_fraction, seed=seed,
+                                        workspace=workspace)
                 if outcome.ok:
                     assert outcome.trajectory is not None and outcome.q_end_rad is not None
                     refined = ActionRefinement(index=index, step=step, variant=sketch.variant,

@@ -23,13 +23,13 @@ from desk_tamp.collision.world import CollisionWorld
 from desk_tamp.geometry import frozen_array
 from desk_tamp.motion.cartesian import plan_cartesian
 from desk_tamp.motion.clearance import CertifiedChecker
-from desk_tamp.motion.free_motion import plan_free_motion
 from desk_tamp.motion.timing import TimedSegment, time_parameterize
 from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.refine.plan import ROBOT_MARGIN_M
-from desk_tamp.refine.sketch import FREE_MOTION_TIME_LIMIT_S, path_checker
+from desk_tamp.refine.sketch import path_checker, plan_free_motion_in
 from desk_tamp.robot import JointLimits
 from desk_tamp.robot.ur5e import fk_tcp
+from desk_tamp.safety.workspace import Workspace
 from desk_tamp.scene.model import HOLDER, Scene
 
 OBSERVE_Q_RAD = frozen_array([0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0])
@@ -48,10 +48,14 @@ def retreat_trajectory(
     q_goal_rad: NDArray[np.float64] = OBSERVE_Q_RAD,
     limits: JointLimits | None = None,
     seed: int | None = 0,
+    speed_fraction: float = 1.0,
+    workspace: Workspace | None = None,
 ) -> Trajectory | None:
     """A collision-free timed free motion from ``q_start_rad`` to ``q_goal_rad`` (rad).
 
-    Checked against ``scene``'s collision world (robot inflated as in refinement).
+    Checked against ``scene``'s collision world (robot inflated as in refinement), timed
+    at ``speed_fraction`` of the joint limits, kept inside ``workspace`` if given (it
+    must reach behind the base: :meth:`Workspace.around` with ``behind_base``).
     Returns an empty trajectory when the arm is already there, None when no motion is
     found in the time budget.
     """
@@ -64,24 +68,24 @@ def retreat_trajectory(
     checker = path_checker(world, NO_CONTACTS)
     trajectory = Trajectory.empty()
     if not checker.is_valid(q0):
-        lift = _lift_out(world, checker, q0, limits=limits)
+        lift = _lift_out(world, checker, q0, limits=limits, speed_fraction=speed_fraction)
         if lift is None:
             return None
         trajectory = trajectory.then_segment(lift[1], kind="cartesian",
                                              label="lift out of the holder")
         q0 = lift[0]
-    motion = plan_free_motion(q0, q1, is_valid=checker.is_valid, limits=limits,
-                              time_limit_s=FREE_MOTION_TIME_LIMIT_S, seed=seed, checker=checker)
-    if not motion.solved:
+    moved = plan_free_motion_in(world, NO_CONTACTS, q0, q1, limits=limits,
+                                speed_fraction=speed_fraction, seed=seed, workspace=workspace,
+                                ompl_s=[], toppra_s=[])
+    if isinstance(moved, str) or moved[1].segment is None:
         return None
-    timed = time_parameterize(motion.path_rad, limits=limits, speed_fraction=1.0)
-    if not timed.ok or timed.segment is None:
-        return None
-    return trajectory.then_segment(timed.segment, kind="free", label="out of the camera's view")
+    return trajectory.then_segment(moved[1].segment, kind="free",
+                                   label="out of the camera's view")
 
 
 def _lift_out(world: CollisionWorld, checker: CertifiedChecker, q0: NDArray[np.float64], *,
-              limits: JointLimits) -> tuple[NDArray[np.float64], TimedSegment] | None:
+              limits: JointLimits, speed_fraction: float
+              ) -> tuple[NDArray[np.float64], TimedSegment] | None:
     """The end configuration and timed segment of the least straight lift that frees ``q0``."""
     near_holder = path_checker(world, _NEAR_HOLDER)
     if not near_holder.is_valid(q0):
@@ -93,7 +97,7 @@ def _lift_out(world: CollisionWorld, checker: CertifiedChecker, q0: NDArray[np.f
         line = plan_cartesian(T0, T1, q_start=q0, is_valid=near_holder.is_valid, limits=limits)
         if not line.solved or not checker.is_valid(line.path_rad[-1]):
             continue
-        timed = time_parameterize(line.path_rad, limits=limits, speed_fraction=1.0)
+        timed = time_parameterize(line.path_rad, limits=limits, speed_fraction=speed_fraction)
         if timed.ok and timed.segment is not None:
             return np.array(line.path_rad[-1]), timed.segment
     return None

@@ -16,17 +16,24 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.allowed import NO_CONTACTS, AllowedContacts
+from desk_tamp.collision.robot_geometry import ChainKinematics
 from desk_tamp.collision.world import DISTANCE_ERROR_ALLOWANCE_M, CollisionWorld
 from desk_tamp.motion.cartesian import plan_cartesian
 from desk_tamp.motion.clearance import CertifiedChecker
 from desk_tamp.motion.free_motion import plan_free_motion
-from desk_tamp.motion.timing import time_parameterize
+from desk_tamp.motion.timing import TimingResult, time_parameterize
 from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.primitives.base import Grip, MoveTo, Sketch
+from desk_tamp.refine.workspace_bound import PLANNING_MARGIN_M, bounded_checker, leaves_box
 from desk_tamp.robot import JointLimits, fk_tcp, ik_all_tcp
+from desk_tamp.safety.workspace import Workspace
 
 FREE_MOTION_TIME_LIMIT_S = 0.5
 """OMPL budget per free motion (s)."""
+BOUNDED_FREE_MOTION_TIME_LIMIT_S = 2.0
+"""OMPL budget (s) to plan a free motion again inside the workspace box: the box narrows
+the space OMPL samples (goals lie within 1-2 cm of its sides at the table edge), and a
+motion that leaves the box cannot run at all."""
 
 
 @dataclass(frozen=True)
@@ -124,13 +131,16 @@ def refine_sketch(
     limits: JointLimits,
     speed_fraction: float,
     seed: int | None,
+    workspace: Workspace | None = None,
 ) -> SketchOutcome:
     """Turn ``sketch`` into a timed trajectory starting at ``q_start_rad`` (rad).
 
     ``world`` is the collision world of the scene before the sketch; ``speed_fraction``
     scales the joint limits (0 < f ≤ 1); ``seed`` makes OMPL repeatable. Each free
     motion's goal is tried on every IK branch, nearest first, together with the straight
-    moves that follow it, until one branch carries the whole stretch.
+    moves that follow it, until one branch carries the whole stretch. With a
+    ``workspace``, a free motion that leaves it is planned again inside it
+    (:mod:`desk_tamp.refine.workspace_bound`).
     """
     start = time.perf_counter()
     state = _Progress(world=world, q=np.asarray(q_start_rad, dtype=np.float64),
@@ -152,7 +162,7 @@ def refine_sketch(
         for q_goal in goals:
             trial = dataclasses.replace(state)
             reason = _run_chunk(chunk, first, q_goal, trial, sketch=sketch, limits=limits,
-                                speed_fraction=speed_fraction, seed=seed)
+                                speed_fraction=speed_fraction, seed=seed, workspace=workspace)
             state.ompl_s, state.toppra_s = trial.ompl_s, trial.toppra_s
             if not reason:
                 state = trial
@@ -169,7 +179,7 @@ def refine_sketch(
 
 def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, state: _Progress,
                *, sketch: Sketch, limits: JointLimits, speed_fraction: float,
-               seed: int | None) -> str:
+               seed: int | None, workspace: Workspace | None) -> str:
     """Refine one stretch of steps into ``state``; returns "" or why it failed."""
     state.ompl_s = list(state.ompl_s)
     state.toppra_s = list(state.toppra_s)
@@ -183,26 +193,71 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
         allowed = step.allowed | state.previous_allowed
         if isinstance(step, MoveTo):
             assert q_goal is not None
-            checker = path_checker(state.world, allowed)
-            motion = plan_free_motion(state.q, q_goal, is_valid=checker.is_valid,
-                                      limits=limits, time_limit_s=FREE_MOTION_TIME_LIMIT_S,
-                                      seed=seed, checker=checker)
-            state.ompl_s.append(motion.planning_time_s)
-            if not motion.solved:
-                return f"{where}: free motion {motion.status.value}: {motion.detail}"
-            path, kind = motion.path_rad, "free"
+            moved = plan_free_motion_in(state.world, allowed, state.q, q_goal, limits=limits,
+                                        speed_fraction=speed_fraction, seed=seed,
+                                        workspace=workspace, ompl_s=state.ompl_s,
+                                        toppra_s=state.toppra_s)
+            if isinstance(moved, str):
+                return f"{where}: {moved}"
+            path, timed = moved
+            kind = "free"
         else:
             line = plan_cartesian(fk_tcp(state.q), step.T_base_tcp, q_start=state.q,
                                   is_valid=_validity(state.world, allowed), limits=limits)
             if not line.solved:
                 return f"{where}: Cartesian move {line.status.value}: {line.detail}"
             path, kind = line.path_rad, "cartesian"
-        timed = time_parameterize(path, limits=limits, speed_fraction=speed_fraction)
-        state.toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
-        if not timed.ok or timed.segment is None:
-            return f"{where}: timing {timed.status.value}: {timed.detail}"
+            timed = time_parameterize(path, limits=limits, speed_fraction=speed_fraction)
+            state.toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
+            if not timed.ok or timed.segment is None:
+                return f"{where}: timing {timed.status.value}: {timed.detail}"
         state.trajectory = state.trajectory.then_segment(timed.segment, kind=kind,
                                                          label=step.label)
         state.q = np.array(path[-1])
         state.previous_allowed = step.allowed
     return ""
+
+
+def plan_free_motion_in(world: CollisionWorld, allowed: AllowedContacts,
+                        q_start: NDArray[np.float64], q_goal: NDArray[np.float64], *,
+                        limits: JointLimits, speed_fraction: float, seed: int | None,
+                        workspace: Workspace | None, ompl_s: list[float],
+                        toppra_s: list[float]) -> tuple[NDArray[np.float64], TimingResult] | str:
+    """A timed free motion ``(path, timing)`` from ``q_start`` to ``q_goal`` (rad), or why not.
+
+    Planned against collisions; if ``workspace`` is given and the timed motion leaves
+    it (shrunk by the planning margin, unless an end lies in that margin), planned again
+    inside it. When no motion inside is found the first one is returned: refinement
+    finds motions, the pre-flight check decides whether one may run. Appends the OMPL
+    and TOPP-RA times (s) to ``ompl_s``/``toppra_s``.
+    """
+
+    def plan(checker: CertifiedChecker, budget_s: float
+             ) -> tuple[NDArray[np.float64], TimingResult] | str:
+        motion = plan_free_motion(q_start, q_goal, is_valid=checker.is_valid, limits=limits,
+                                  time_limit_s=budget_s, seed=seed, checker=checker)
+        ompl_s.append(motion.planning_time_s)
+        if not motion.solved:
+            return f"free motion {motion.status.value}: {motion.detail}"
+        timed = time_parameterize(motion.path_rad, limits=limits, speed_fraction=speed_fraction)
+        toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
+        if not timed.ok or timed.segment is None:
+            return f"timing {timed.status.value}: {timed.detail}"
+        return motion.path_rad, timed
+
+    checker = path_checker(world, allowed)
+    planned = plan(checker, FREE_MOTION_TIME_LIMIT_S)
+    if workspace is None or isinstance(planned, str):
+        return planned
+    chain = ChainKinematics.ur5e()
+    box = workspace.shrunk(PLANNING_MARGIN_M)
+    ends = np.stack([q_start, q_goal])
+    if leaves_box(ends, box, chain=chain):
+        box = workspace
+        if leaves_box(ends, box, chain=chain):
+            return planned  # an end outside the box: no motion inside exists
+    timed_q = planned[1].segment.q_rad if planned[1].segment is not None else ends
+    if not leaves_box(timed_q, box, chain=chain):
+        return planned
+    bounded = plan(bounded_checker(checker, box, chain=chain), BOUNDED_FREE_MOTION_TIME_LIMIT_S)
+    return planned if isinstance(bounded, str) else bounded

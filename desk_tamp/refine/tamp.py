@@ -24,6 +24,7 @@ from desk_tamp.refine.plan import (
     refine_plan,
 )
 from desk_tamp.robot import JointLimits
+from desk_tamp.safety.workspace import Workspace
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.planner import ActionKey, PlanResult
 from desk_tamp.symbolic.solve import plan_scene
@@ -70,13 +71,15 @@ def plan_and_refine(
     seed: int | None = 0,
     q_start_rad: NDArray[np.float64] = HOME_Q_RAD,
     horizon: int | None = None,
+    workspace: Workspace | None = None,
 ) -> TampResult:
     """Plan ``scene`` and refine the plan into timed trajectories, replanning on failure.
 
     The arm starts at ``q_start_rad`` (rad). With ``horizon`` = k only the first k
     actions of the symbolic plan are refined (a closed-loop executor replans after each
     action anyway); SOLVED then means those k refined, and ``symbolic[-1].plan`` holds
-    the whole plan.
+    the whole plan. Free motions keep the hand inside ``workspace`` (default: the
+    scene's default box).
     """
     start = time.perf_counter()
     current = scene
@@ -104,8 +107,9 @@ def plan_and_refine(
         todo = sp.result.plan
         if horizon is not None:
             todo = todo[:max(0, horizon - len(actions))]
-        refined = refine_plan(current, todo, limits=limits,
-                              speed_fraction=speed_fraction, seed=seed, q_start_rad=q)
+        refined = refine_plan(current, todo, limits=limits, speed_fraction=speed_fraction,
+                              seed=seed, q_start_rad=q,
+                              workspace=workspace or Workspace.around(scene))
         offset = len(actions)
         actions.extend(
             ActionRefinement(index=offset + a.index, step=a.step, variant=a.variant,

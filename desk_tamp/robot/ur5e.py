@@ -74,6 +74,8 @@ TCP_LINK_NAME = "tcp"
 _DEFAULT_POSITION_MAX_RAD = (2 * math.pi,) * 2 + (math.pi,) + (2 * math.pi,) * 3
 _DEFAULT_VELOCITY_MAX_RAD_S = math.pi
 _DEFAULT_ACCELERATION_MAX_RAD_S2 = 5.0
+CONTROLLER_PERIOD_S = 0.002
+"""The UR e-Series controller's real-time period (s): 500 Hz, the rate of RTDE and servoj."""
 # Rated joint torques (N m): size-3 joints (base, shoulder, elbow), size-1 wrists.
 JOINT_EFFORT_MAX_NM: tuple[float, ...] = (150.0, 150.0, 150.0, 28.0, 28.0, 28.0)
 
