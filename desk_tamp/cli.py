@@ -298,8 +298,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise InputError("--video", f"{str(args.video)!r} has no video extension; valid: "
                                     "FILE.mp4 or FILE.gif")
     with QuietStdout():
+        from desk_tamp.execution.loop import Feedback
         from desk_tamp.sim.report import ProgressDisplay, print_rollout, rollout_record
-        from desk_tamp.sim.rollout import Feedback, rollout
+        from desk_tamp.sim.rollout import rollout
 
     observe = None
     if args.perception:

@@ -6,7 +6,7 @@ import sys
 import time
 from typing import Any, TextIO
 
-from desk_tamp.sim.rollout import ActionResult, RolloutEvent, RolloutResult
+from desk_tamp.execution.loop import ActionResult, RolloutEvent, RolloutResult
 
 
 def _objects(step: Any) -> list[str]:

@@ -36,12 +36,13 @@ from typing import Any
 
 import numpy as np
 
+from desk_tamp.execution.loop import RolloutEvent
 from desk_tamp.geometry import Pose2D
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
 from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.report import rollout_record
-from desk_tamp.sim.rollout import GROUND_TRUTH, RolloutEvent, rollout
+from desk_tamp.sim.rollout import GROUND_TRUTH, rollout
 from desk_tamp.sim.world import SimWorld
 
 LIFT_DETECT_M = 0.05

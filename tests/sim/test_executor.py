@@ -5,17 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from desk_tamp.execution.executor import ExecutionStatus, Executor
+from desk_tamp.motion.sampling import sample_trajectory
 from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.refine.plan import HOME_Q_RAD
 from desk_tamp.refine.tamp import plan_and_refine
 from desk_tamp.scene.builtin import builtin_scene
-from desk_tamp.sim.executor import (
-    DEFAULT_SETTLE_S,
-    ExecutionStatus,
-    Executor,
-    PybulletExecutor,
-    sample_trajectory,
-)
+from desk_tamp.sim.executor import DEFAULT_SETTLE_S, PybulletExecutor
 from desk_tamp.sim.robot import SimRobot
 
 from .helpers_robot import add_table, chain, ik, joint_move, new_sim, top_down_T

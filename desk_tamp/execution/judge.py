@@ -1,8 +1,9 @@
-"""Judging a simulated desk: per-action expected effects and the final verdict.
+"""Judging an observed desk: per-action expected effects and the final verdict.
 
-Both judgements ground the scene read back from the simulator with the same code that
-grounds any scene (:func:`desk_tamp.symbolic.grounding.ground`) and compare atoms; they
-never look at what a plan intended beyond the domain's own effect lists.
+Both judgements read only Scenes — the simulated state read back, or what a camera
+saw — and ground them with the same code that grounds any scene
+(:func:`desk_tamp.symbolic.grounding.ground`), then compare atoms; they never look at
+what a plan intended beyond the domain's own effect lists.
 
 Only the *physical* predicates are checked: ``on``, ``in-holder``, ``interferes`` and
 ``neat``. The others (``load``, ``crowd``, ``stack-top``, ``moved-away`` …) are the
@@ -21,7 +22,7 @@ from desk_tamp.symbolic.pddl import Atom, atom_text, desk_domain
 from desk_tamp.symbolic.planner import PlanStep
 
 PHYSICAL_PREDICATES = frozenset({"on", "in-holder", "interferes", "neat"})
-"""Predicates the simulated state can confirm or refute."""
+"""Predicates an observed state can confirm or refute."""
 
 
 def observed_atoms(scene: Scene) -> frozenset[Atom]:
@@ -119,7 +120,7 @@ class Verdict:
     def summary(self) -> str:
         """One line: TIDY or NOT TIDY with the count of unmet goal atoms."""
         if self.tidy:
-            return "TIDY: every goal atom holds in the simulated state"
+            return "TIDY: every goal atom holds in the observed state"
         return (f"NOT TIDY: {len(self.missing_goal)} goal atom(s) do not hold "
                 f"({', '.join(self.missing_goal)})")
 
@@ -137,7 +138,7 @@ def _placement(scene: Scene, object_id: str, stacked: frozenset[str]) -> Placeme
 
 
 def judge(original: Scene, final: Scene, *, off_table: Iterable[str] = ()) -> Verdict:
-    """Judge the final simulated state ``final`` against ``original``'s goal.
+    """Judge the final observed state ``final`` against ``original``'s goal.
 
     The goal is the one grounding gives the original scene (its explicit goal, or the
     default: items in the holder, sheets stacked and square). It is evaluated on the

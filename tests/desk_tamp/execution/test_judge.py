@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import copy
 
+from desk_tamp.execution.judge import Placement, check_action, expected_effects, judge
 from desk_tamp.scene.builtin import builtin_scene, builtin_scene_dict
 from desk_tamp.scene.io import scene_from_dict
-from desk_tamp.sim.judge import Placement, check_action, expected_effects, judge
 from desk_tamp.symbolic.planner import PlanStep
 
 

@@ -1,0 +1,394 @@
+"""The closed loop: observe → plan → pre-flight → execute → check → recover.
+
+By default the desk is observed before every action and the next action is planned and
+refined from that observation (state feedback), as a robot with a camera does;
+``Feedback.OPEN_LOOP`` refines the whole plan once and executes it blind. Every
+trajectory passes the pre-flight check (:mod:`desk_tamp.safety.preflight`) against the
+arm's measured position before the executor gets it; a refusal ends the run and nothing
+of that trajectory moves. After every action the desk is read back
+(:class:`~desk_tamp.execution.observer.StateReader`) and the action's physical effects
+are checked (:func:`desk_tamp.execution.judge.check_action`). With state feedback a
+failed action is recovered from: the gripper opens, the desk settles, it is observed
+again and the next action is planned from what is there now (the failed one again, on a
+fresh motion seed, if it is still needed) — up to ``max_attempts`` tries per ground
+action, and never after an object fell off the table (the goal is out of reach then).
+An execution *fault* (protective stop, lost link, following error, gripper fault) ends
+the run at once and leaves the gripper as it is. Open loop stops at the first failure.
+Every failed attempt stays in the result. The verdict grounds the last state read;
+nothing here trusts the plan's intent, and nothing here knows whether the arm is real.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+from desk_tamp.errors import DeskTampError, InputError
+from desk_tamp.execution.executor import ExecutionReport, ExecutionStatus, Executor
+from desk_tamp.execution.judge import Verdict, check_action, judge
+from desk_tamp.execution.observer import DeskState, Observer, StateReader
+from desk_tamp.motion.trajectory import Trajectory
+from desk_tamp.refine.plan import ActionRefinement
+from desk_tamp.refine.retreat import retreat_trajectory
+from desk_tamp.refine.tamp import TampResult, TampStatus, plan_and_refine
+from desk_tamp.safety.preflight import Preflight
+from desk_tamp.scene.model import Scene
+from desk_tamp.symbolic.planner import PlanStep
+
+MAX_TRACKING_ERROR_RAD = 0.05
+"""An action whose joint tracking error exceeds this was blocked by something (rad)."""
+MAX_ACTION_FACTOR = 2
+"""With state feedback, give up after this many times the first plan's length (+ 2)."""
+DEFAULT_MAX_ATTEMPTS = 3
+"""Tries per ground action with state feedback: the first and two recoveries."""
+RECOVERY_SETTLE_S = 0.5
+"""After a failed action the gripper opens and the desk settles this long (s)."""
+RECOVERY_SEED_STRIDE = 1000
+"""Each recovery re-plans on seed + k * this stride, so its motions differ from the last."""
+
+
+class ActionStatus(StrEnum):
+    """How one executed action ended."""
+
+    SUCCEEDED = "succeeded"
+    FAILED = "failed"
+
+
+class RolloutStatus(StrEnum):
+    """How a run ended."""
+
+    TIDY = "tidy"
+    NOT_TIDY = "not tidy"
+    ACTION_FAILED = "action failed"
+    NO_PLAN = "no plan"
+    REFUSED = "refused by pre-flight"
+    STOPPED = "stopped"
+
+
+@dataclass(frozen=True)
+class ActionResult:
+    """One executed action: what it was, how it went, and why it failed if it did."""
+
+    index: int
+    step: PlanStep
+    variant: str
+    status: ActionStatus
+    problems: tuple[str, ...]
+    execution: ExecutionReport
+    wall_s: float
+
+
+class Feedback(StrEnum):
+    """What the planner sees between actions."""
+
+    STATE = "state"
+    """Replan and refine before every action from the observed desk."""
+    OPEN_LOOP = "open-loop"
+    """Refine the whole plan once from the first observation; execute it blind."""
+
+
+@dataclass(frozen=True)
+class RolloutResult:
+    """Everything a run measured.
+
+    ``plans`` holds every planning call (one per action with state feedback);
+    ``sim_time_s`` is time spent executing on the executor's clock (simulated, or the
+    robot's), ``execution_wall_s`` the wall time that took (so ``real_time_factor`` =
+    sim / wall), ``wall_s`` the whole run including planning and setting up;
+    ``preflight_s`` the pre-flight check's wall time for each trajectory (s).
+    """
+
+    scene_name: str
+    seed: int
+    status: RolloutStatus
+    feedback: Feedback
+    observation: str
+    plans: tuple[TampResult, ...]
+    actions: tuple[ActionResult, ...]
+    verdict: Verdict
+    final_scene: Scene
+    off_table: tuple[str, ...]
+    sim_time_s: float
+    execution_wall_s: float
+    wall_s: float
+    reason: str = ""
+    preflight_s: tuple[float, ...] = ()
+
+    @property
+    def tidy(self) -> bool:
+        """True when the final observed state meets the goal (after any recoveries)."""
+        return self.status is RolloutStatus.TIDY
+
+    @property
+    def failed_actions(self) -> int:
+        """How many executed actions failed (recovered from or not)."""
+        return sum(a.status is ActionStatus.FAILED for a in self.actions)
+
+    @property
+    def planning_s(self) -> float:
+        """Wall time spent planning and refining (s), all calls together."""
+        return sum(p.time_s for p in self.plans)
+
+    @property
+    def first_plan(self) -> tuple[PlanStep, ...]:
+        """The symbolic plan found from the first observation."""
+        if not self.plans or not self.plans[0].symbolic:
+            return ()
+        return self.plans[0].symbolic[-1].plan
+
+    @property
+    def real_time_factor(self) -> float:
+        """Executor-clock seconds per wall second while executing."""
+        return self.sim_time_s / self.execution_wall_s if self.execution_wall_s > 0 else 0.0
+
+    @property
+    def max_tracking_error_rad(self) -> float:
+        """The largest joint tracking error of any executed action (rad)."""
+        return max((a.execution.max_tracking_error_rad for a in self.actions), default=0.0)
+
+
+@dataclass(frozen=True)
+class RolloutEvent:
+    """Progress of a run, for displays: a stage name, an action, a fraction done."""
+
+    stage: str
+    index: int = 0
+    total: int = 0
+    fraction: float = 0.0
+    text: str = ""
+    result: ActionResult | None = field(default=None, compare=False)
+
+
+ProgressCallback = Callable[[RolloutEvent], None]
+
+
+def _noop(_: RolloutEvent) -> None:
+    return None
+
+
+@dataclass(frozen=True, eq=False)
+class LoopSetup:
+    """How the loop plans and checks: symbolic ``planner``, motion ``seed``, what the
+    planner sees between actions, the tries per ground action, and the pre-flight
+    check (its speed scaling and workspace are also what refinement plans with)."""
+
+    preflight: Preflight
+    seed: int = 0
+    planner: str = "pyperplan"
+    feedback: Feedback = Feedback.STATE
+    max_attempts: int = DEFAULT_MAX_ATTEMPTS
+
+    def __post_init__(self) -> None:
+        attempts = self.max_attempts
+        if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 1:
+            raise InputError("max_attempts", f"{attempts!r}; valid: an integer >= 1")
+
+
+def run_loop(scene: Scene, *, executor: Executor, observer: Observer, reader: StateReader,
+             setup: LoopSetup, on_event: ProgressCallback = _noop,
+             started_s: float | None = None) -> RolloutResult:
+    """Tidy ``scene``'s desk with ``executor``, seeing it through ``observer`` and judging
+    it through ``reader`` (module docstring). ``started_s`` (``time.perf_counter()``)
+    is when the caller began, for ``wall_s``."""
+    start = time.perf_counter() if started_s is None else started_s
+    loop = _Loop(scene=scene, executor=executor, observer=observer, reader=reader,
+                 setup=setup, on_event=on_event)
+    reason = loop.execute(open_loop=setup.feedback is Feedback.OPEN_LOOP)
+    state = loop.state
+    verdict = judge(scene, state.scene, off_table=state.off_table)
+    if loop.ended is not None:
+        status = loop.ended
+    elif reason:
+        status = RolloutStatus.ACTION_FAILED
+    else:
+        status = RolloutStatus.TIDY if verdict.tidy else RolloutStatus.NOT_TIDY
+        reason = "" if verdict.tidy else verdict.summary()
+    return RolloutResult(
+        scene_name=scene.name, seed=setup.seed, status=status, feedback=setup.feedback,
+        observation=observer.name, plans=tuple(loop.plans), actions=tuple(loop.results),
+        verdict=verdict, final_scene=state.scene, off_table=state.off_table,
+        sim_time_s=loop.sim_time_s, execution_wall_s=loop.execution_wall_s,
+        wall_s=time.perf_counter() - start, reason=reason, preflight_s=tuple(loop.preflight_s))
+
+
+class _Loop:
+    """The mutable bookkeeping of one run (kept out of the public result types)."""
+
+    def __init__(self, *, scene: Scene, executor: Executor, observer: Observer,
+                 reader: StateReader, setup: LoopSetup, on_event: ProgressCallback) -> None:
+        self.scene, self.executor, self.observer, self.reader = scene, executor, observer, reader
+        self.setup, self.on_event = setup, on_event
+        self.failures: Counter[str] = Counter()
+        self.reference = scene
+        self.state = DeskState(scene)  # the belief until the desk is first read
+        self.plans: list[TampResult] = []
+        self.results: list[ActionResult] = []
+        self.preflight_s: list[float] = []
+        self.sim_time_s = self.execution_wall_s = 0.0
+        self.ended: RolloutStatus | None = None
+        self.observe_failure = ""
+
+    def _plan(self, *, horizon: int | None) -> TampResult | None:
+        self.on_event(RolloutEvent("planning", len(self.results) + 1,
+                                   text=f"planning from the observed desk "
+                                        f"({len(self.results)} actions done)"))
+        if self.observer.needs_clear_view and not self._retreat():
+            if self.ended is None:
+                self.ended = RolloutStatus.NO_PLAN
+                self.observe_failure = "no free motion takes the arm out of the camera's view"
+            return None
+        try:
+            observed = self.observer.observe(reference=self.reference)
+        except DeskTampError as err:
+            self.ended = RolloutStatus.NO_PLAN
+            self.observe_failure = f"observing the desk failed: {err}"
+            return None
+        preflight = self.setup.preflight
+        seed = self.setup.seed + RECOVERY_SEED_STRIDE * sum(self.failures.values())
+        tamp = plan_and_refine(observed, planner=self.setup.planner, seed=seed,
+                               q_start_rad=self.executor.joint_positions_rad(),
+                               horizon=horizon, limits=preflight.limits,
+                               speed_fraction=preflight.speed_fraction,
+                               workspace=preflight.workspace)
+        self.plans.append(tamp)
+        if tamp.status is not TampStatus.SOLVED:
+            self.ended = RolloutStatus.NO_PLAN
+            return None
+        return tamp
+
+    def _retreat(self) -> bool:
+        """Move the arm out of the camera's view, then read the desk; False when no
+        motion was found or the run ended."""
+        preflight = self.setup.preflight
+        trajectory = retreat_trajectory(self.state.scene,
+                                        q_start_rad=self.executor.joint_positions_rad(),
+                                        seed=self.setup.seed, limits=preflight.limits,
+                                        speed_fraction=preflight.speed_fraction,
+                                        workspace=preflight.workspace)
+        if trajectory is None:
+            return False
+        if trajectory.duration_s > 0.0:
+            report = self._run(trajectory, on_progress=None)
+            if report is None or report.status.is_fault:
+                return False
+        self._read()
+        return self.ended is None
+
+    def _read(self) -> None:
+        """Read the desk into ``state``; a failed read ends the run (the state is kept)."""
+        try:
+            self.state = self.reader.read(reference=self.reference)
+        except DeskTampError as err:
+            self.ended = RolloutStatus.STOPPED
+            self.observe_failure = f"reading the desk failed: {err}"
+
+    def _look(self) -> bool:
+        """Read the desk, first clearing the camera's view if the reader needs it (if no
+        motion clears it, read what can be seen); False when the run ended."""
+        if not (self.reader.needs_clear_view and self._retreat()) and self.ended is None:
+            self._read()
+        return self.ended is None
+
+    def _run(self, trajectory: Trajectory, *, on_progress) -> ExecutionReport | None:
+        """Pre-flight check, then execute; None (and the run ended) when refused."""
+        check = self.setup.preflight.check(trajectory,
+                                           q_actual_rad=self.executor.joint_positions_rad())
+        self.preflight_s.append(check.time_s)
+        if not check.passed:
+            self.ended = RolloutStatus.REFUSED
+            self.observe_failure = check.message()
+            return None
+        t0 = time.perf_counter()
+        report = self.executor.execute(trajectory, on_progress=on_progress)
+        self.execution_wall_s += time.perf_counter() - t0
+        self.sim_time_s += report.duration_s
+        if report.status.is_fault:
+            self.ended = RolloutStatus.STOPPED
+            self.observe_failure = f"execution stopped: {report.detail}"
+        return report
+
+    def execute(self, *, open_loop: bool) -> str:
+        """Run actions until the desk is tidy or something fails; return why it stopped."""
+        if not self._look():
+            return self.observe_failure
+        if open_loop:
+            tamp = self._plan(horizon=None)
+            if tamp is None:
+                return self.observe_failure or self.plans[-1].reason
+            for action in tamp.actions:
+                problem = self._act(action, total=len(tamp.actions), intended=tamp.scene)
+                if problem:
+                    return problem
+            return ""
+        budget = None
+        while True:
+            if judge(self.scene, self.state.scene, off_table=self.state.off_table).tidy:
+                return ""
+            tamp = self._plan(horizon=1)
+            if tamp is None:
+                return self.observe_failure or self.plans[-1].reason
+            plan = tamp.symbolic[-1].plan
+            if not tamp.actions:
+                return "the plan from the observed desk is empty, yet the desk is not tidy"
+            budget = budget if budget is not None else MAX_ACTION_FACTOR * len(plan) + 2
+            if len(self.results) >= budget:
+                return f"gave up after {len(self.results)} actions"
+            problem = self._act(tamp.actions[0], total=len(self.results) + len(plan),
+                                intended=tamp.scene)
+            if problem:
+                if self.ended is not None:
+                    return problem
+                key = str(tamp.actions[0].step)
+                self.failures[key] += 1
+                if self.state.off_table:
+                    gone = ", ".join(self.state.off_table)
+                    return f"{problem} (not recoverable: the goal needs {gone}, now off the table)"
+                if self.failures[key] >= self.setup.max_attempts:
+                    tries = self.failures[key]
+                    return problem + (f" ({tries} attempts)" if tries > 1 else "")
+                self._settle_after_failure()
+
+    def _settle_after_failure(self) -> None:
+        """Open the gripper and let the desk come to rest before observing it again."""
+        self.on_event(RolloutEvent("recovering", len(self.results),
+                                   text="recovering: gripper open, desk settling"))
+        t0 = time.perf_counter()
+        self.sim_time_s += self.executor.release_and_settle(RECOVERY_SETTLE_S)
+        self.execution_wall_s += time.perf_counter() - t0
+        self._read()
+
+    def _act(self, action: ActionRefinement, *, total: int, intended: Scene) -> str:
+        """Execute one refined action, read the state back, check the action's effects."""
+        k = len(self.results) + 1
+        self.on_event(RolloutEvent("action", k, total, 0.0, str(action.step)))
+        t0 = time.perf_counter()
+        report = self._run(
+            action.trajectory,
+            on_progress=lambda f: self.on_event(RolloutEvent("action", k, total, f,
+                                                             str(action.step))))
+        if report is None:  # refused: nothing moved
+            return f"action {k} ({action.step}) {self.observe_failure}"
+        before = self.state.scene
+        if report.status.is_fault:
+            problems = [f"execution stopped: {report.detail}"]
+        else:
+            self.reference = intended
+            if not self._look():
+                return f"action {k} ({action.step}): {self.observe_failure}"
+            problems = list(check_action(action.step, before=before, after=self.state.scene,
+                                         off_table=self.state.off_table))
+            if report.status is not ExecutionStatus.COMPLETED:
+                problems.append(f"execution stopped: {report.detail}")
+            elif report.max_tracking_error_rad > MAX_TRACKING_ERROR_RAD:
+                problems.append(f"arm blocked: joint tracking error "
+                                f"{report.max_tracking_error_rad:.3f} rad > "
+                                f"{MAX_TRACKING_ERROR_RAD} rad")
+        status = ActionStatus.FAILED if problems else ActionStatus.SUCCEEDED
+        result = ActionResult(k, action.step, action.variant, status, tuple(problems), report,
+                              time.perf_counter() - t0)
+        self.results.append(result)
+        self.on_event(RolloutEvent("done", k, total, 1.0, str(action.step), result))
+        return f"action {k} ({action.step}) failed: {problems[0]}" if problems else ""
