@@ -43,8 +43,10 @@ class PybulletRobotLink:
     """:class:`~desk_tamp.execution.robot_link.RobotLink` on a :class:`SimRobot` (module)."""
 
     def __init__(self, sim: Simulation, robot: SimRobot, *,
-                 period_s: float = CONTROLLER_PERIOD_S, realtime: bool = False) -> None:
+                 period_s: float = CONTROLLER_PERIOD_S, realtime: bool = False,
+                 protective_stop_hold_s: float = PROTECTIVE_STOP_HOLD_S) -> None:
         self.sim, self.robot = sim, robot
+        self.protective_stop_hold_s = float(protective_stop_hold_s)
         self._period_s = float(period_s)
         self.realtime = realtime
         self._origin_s = sim.time_s
@@ -136,7 +138,7 @@ class PybulletRobotLink:
         torque = np.abs([s[3] for s in states])
         saturated = bool(np.any(torque >= self._limit_nm * (1.0 - 1e-6)))
         self._saturated_s = self._saturated_s + dt if saturated else 0.0
-        if self._saturated_s >= PROTECTIVE_STOP_HOLD_S - _EPS_S and not self._protective:
+        if self._saturated_s >= self.protective_stop_hold_s - _EPS_S and not self._protective:
             self._protective = True
             self._hold(self.robot.arm_q_rad())
 
