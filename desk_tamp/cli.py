@@ -82,7 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
                            "f²; default: 1)")
     plan.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
 
-    run = sub.add_parser("run", help="plan, refine and execute a desk in pybullet; judge it")
+    run = sub.add_parser("run", help="plan, refine and execute a desk in pybullet or on the "
+                                     "UR5e; judge it")
     run.add_argument("scene", nargs="?", default=None,
                      help="scene file or built-in name (default: the demo desk)")
     run.add_argument("--seed", type=int, default=0,
@@ -101,6 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="tries per ground action with state feedback: a failed action is "
                           "recovered from by observing again and replanning (default: 3; "
                           "1 stops at the first failure)")
+    from desk_tamp.cli_hardware import add_hardware_run_arguments
+
+    add_hardware_run_arguments(run)
 
     from desk_tamp.cli_perceive import add_bench_perception_arguments, add_perceive_arguments
 
@@ -148,6 +152,14 @@ def build_parser() -> argparse.ArgumentParser:
         "scenes", help="the 36 paper scenes x seeds, perturbed, beside the paper's table"))
     add_bench_primitives_arguments(bench_sub.add_parser(
         "primitives", help="the paper's primitive studies in physics, beside its numbers"))
+    hardware_loop = bench_sub.add_parser(
+        "hardware-loop", help="servo-loop jitter against the pybullet RobotLink; pre-flight "
+                              "time per trajectory")
+    hardware_loop.add_argument("scene", nargs="?", default="C511",
+                               help="built-in scene whose whole plan is streamed (default: "
+                                    "C511)")
+    hardware_loop.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
+    hardware_loop.add_argument("--json", action="store_true", help="print the record as JSON")
     bench_perception = bench_sub.add_parser("perception",
                                             help="perception time and per-class accuracy")
     add_bench_perception_arguments(bench_perception)
@@ -292,14 +304,21 @@ def _print_refinement(tamp: Any) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """``desk-tamp run``: plan, refine, execute in pybullet, print each action and the verdict."""
+    """``desk-tamp run``: plan, refine, execute (pybullet or the UR5e), print each action
+    and the verdict."""
+    from desk_tamp.cli_hardware import check_run_options, cmd_run_ur5e, preflight_for
+
     scene = resolve_scene(args.scene)
+    check_run_options(args)
+    if args.executor == "ur5e":
+        return cmd_run_ur5e(args, scene)
     if args.video is not None and args.video.suffix.lower() not in (".mp4", ".gif"):
         raise InputError("--video", f"{str(args.video)!r} has no video extension; valid: "
                                     "FILE.mp4 or FILE.gif")
+    preflight = preflight_for(args, scene, behind_base=args.perception)
     with QuietStdout():
-        from desk_tamp.execution.loop import Feedback
-        from desk_tamp.sim.report import ProgressDisplay, print_rollout, rollout_record
+        from desk_tamp.execution.loop import Feedback, RolloutStatus
+        from desk_tamp.execution.report import ProgressDisplay, print_rollout, rollout_record
         from desk_tamp.sim.rollout import rollout
 
     observe = None
@@ -312,12 +331,14 @@ def cmd_run(args: argparse.Namespace) -> int:
                          feedback=Feedback(args.feedback), observe=observe,
                          clear_view=args.perception,
                          observation=PERCEPTION_OBSERVATION if args.perception else "",
-                         max_attempts=args.attempts,
-                         on_event=ProgressDisplay(sys.stderr))
+                         max_attempts=args.attempts, speed_fraction=preflight.speed_fraction,
+                         workspace=preflight.workspace, on_event=ProgressDisplay(sys.stderr))
     if args.json:
         print(json.dumps(rollout_record(result), indent=2))
     else:
         print_rollout(result)
+    if result.status is RolloutStatus.REFUSED:
+        return EXIT_BAD_INPUT
     return EXIT_OK if result.tidy else EXIT_NO_PLAN
 
 
@@ -341,6 +362,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from desk_tamp.cli_perceive import cmd_bench_perception
 
         return cmd_bench_perception(args)
+    if args.bench == "hardware-loop":
+        from desk_tamp.bench.hardware_loop import run_hardware_loop_bench
+        from desk_tamp.scene.builtin import BUILTIN_NAMES
+
+        if args.scene not in BUILTIN_NAMES:
+            raise InputError("scene", f"{args.scene!r} is not a built-in scene; see "
+                                      "'desk-tamp scenes'")
+        return run_hardware_loop_bench(name=args.scene, seed=args.seed, as_json=args.json)
     if args.bench in ("refinement", "rollout"):
         from desk_tamp.scene.builtin import BUILTIN_NAMES
 

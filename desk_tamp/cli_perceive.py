@@ -1,4 +1,5 @@
-"""``desk-tamp perceive``: an RGB-D snapshot (or a rendered scene) → a perceived scene.
+"""``desk-tamp perceive``: an RGB-D snapshot (a folder, a rendered scene, or a RealSense
+capture) → a perceived scene.
 
 This module is the one place that wires the simulator and perception together: it
 renders a built-in or file scene through the pybullet world (``desk_tamp.sim``), adds
@@ -97,6 +98,11 @@ def add_perceive_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--from-sim", metavar="SCENE", default=None,
                         help="render SCENE (file or built-in name) in pybullet first; "
                              "needs --save")
+    parser.add_argument("--realsense", action="store_true",
+                        help="capture one aligned frame from a RealSense D415 first (the "
+                             "'hardware' extra); needs --camera-pose and --save")
+    parser.add_argument("--camera-pose", metavar="FILE", type=Path, default=None,
+                        help="with --realsense: the camera's pose in the robot base frame")
     parser.add_argument("--seed", type=int, default=0,
                         help="seed of the rendered world and the depth noise (default: 0)")
     parser.add_argument("--save", metavar="DIR", type=Path, default=None,
@@ -152,10 +158,25 @@ def cmd_perceive(args: argparse.Namespace) -> int:
     from desk_tamp.perception.snapshot import load_snapshot, save_snapshot
     from desk_tamp.scene.io import dumps
 
-    if (args.snapshot is None) == (args.from_sim is None):
-        raise InputError("snapshot", "give exactly one of SNAPSHOT_DIR or --from-sim SCENE")
+    sources = (args.snapshot is not None) + (args.from_sim is not None) + bool(args.realsense)
+    if sources != 1:
+        raise InputError("snapshot", "give exactly one of SNAPSHOT_DIR, --from-sim SCENE or "
+                                     "--realsense")
+    if args.camera_pose is not None and not args.realsense:
+        raise InputError("--camera-pose", "goes with --realsense only")
     detector = make_detector(args)  # before rendering: bad detector options fail fast
-    if args.from_sim is not None:
+    if args.realsense:
+        if args.camera_pose is None or args.save is None:
+            raise InputError("--camera-pose" if args.camera_pose is None else "--save",
+                             "--realsense needs --camera-pose FILE and --save DIR")
+        if args.camera_height is not None:
+            raise InputError("--camera-height", "goes with --from-sim only")
+        from desk_tamp.cli_hardware import realsense_snapshot
+        from desk_tamp.hardware.realsense import load_camera_pose
+
+        save_snapshot(realsense_snapshot(load_camera_pose(args.camera_pose)), args.save)
+        snapshot_dir = args.save
+    elif args.from_sim is not None:
         if args.save is None:
             raise InputError("--save", "--from-sim needs --save DIR for the rendered snapshot")
         from desk_tamp.cli import resolve_scene

@@ -14,9 +14,9 @@ import sys
 from typing import TextIO
 
 from desk_tamp.execution.loop import DEFAULT_MAX_ATTEMPTS, RolloutResult
+from desk_tamp.execution.report import rollout_record
 from desk_tamp.quiet_stdout import QuietStdout
 from desk_tamp.scene.builtin import builtin_scene
-from desk_tamp.sim.report import rollout_record
 from desk_tamp.sim.rollout import rollout
 
 DEFAULT_SCENES = ("C211", "C221", "C331", "C351", "demo")

@@ -1,4 +1,6 @@
-"""The arrows of the architecture: the core never imports pybullet, OpenCV or Open3D."""
+"""The arrows of the architecture: the core never imports pybullet, OpenCV, Open3D or a
+robot driver; the hardware package imports no simulator and no driver at import; a dry
+run on the UR5e loads none of them."""
 
 from __future__ import annotations
 
@@ -6,9 +8,13 @@ import subprocess
 import sys
 
 CORE_MODULES = (
-    "desk_tamp.cli", "desk_tamp.cli_perceive", "desk_tamp.refine.tamp", "desk_tamp.refine.retreat",
-    "desk_tamp.symbolic.solve", "desk_tamp.scene.io", "desk_tamp.bench.refinement",
+    "desk_tamp.cli", "desk_tamp.cli_perceive", "desk_tamp.cli_hardware", "desk_tamp.refine.tamp",
+    "desk_tamp.refine.retreat", "desk_tamp.symbolic.solve", "desk_tamp.scene.io",
+    "desk_tamp.bench.refinement", "desk_tamp.bench.hardware_loop", "desk_tamp.execution.loop",
+    "desk_tamp.execution.report", "desk_tamp.execution.robot_link", "desk_tamp.safety.preflight",
 )
+DRIVERS = ("rtde_control", "rtde_receive", "rtde_io", "pymodbus", "serial", "pyrealsense2")
+VISION_AND_SIM = ("pybullet", "pybullet_utils", "cv2", "open3d")
 
 
 # The subprocesses run with -P: the checkout's own desk_tamp/ folder must not shadow the
@@ -17,8 +23,8 @@ CORE_MODULES = (
 
 def test_core_imports_no_simulator_or_vision_library():
     code = (f"import sys\nfor m in {CORE_MODULES!r}: __import__(m)\n"
-            "bad = sorted(m for m in sys.modules if m.split('.')[0] in "
-            "('pybullet', 'pybullet_utils', 'cv2', 'open3d'))\nprint(bad)")
+            f"bad = sorted(m for m in sys.modules if m.split('.')[0] in "
+            f"{VISION_AND_SIM + DRIVERS!r})\nprint(bad)")
     out = subprocess.run([sys.executable, "-P", "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "[]"
@@ -32,3 +38,27 @@ def test_perception_never_imports_pybullet():
     out = subprocess.run([sys.executable, "-P", "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_hardware_imports_no_simulator_and_no_driver_at_import():
+    code = ("import sys, pkgutil, importlib, desk_tamp.hardware as h\n"
+            "for m in pkgutil.iter_modules(h.__path__): "
+            "importlib.import_module('desk_tamp.hardware.' + m.name)\n"
+            f"print(sorted(m for m in sys.modules if m.split('.')[0] in "
+            f"{VISION_AND_SIM + DRIVERS!r}))")
+    out = subprocess.run([sys.executable, "-P", "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_a_ur5e_dry_run_never_imports_pybullet_or_a_driver(tmp_path):
+    script = tmp_path / "c211.script"
+    code = ("import sys\nfrom desk_tamp.cli import main\n"
+            f"rc = main(['run', 'C211', '--executor', 'ur5e', '--dry-run', '--urscript', "
+            f"{str(script)!r}])\n"
+            f"bad = sorted(m for m in sys.modules if m.split('.')[0] in "
+            f"{VISION_AND_SIM + DRIVERS!r})\nprint('RESULT', rc, bad)")
+    out = subprocess.run([sys.executable, "-P", "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip().splitlines()[-1] == "RESULT 0 []"
+    assert script.read_text().count("servoj(") > 1000

@@ -168,6 +168,13 @@ class Preflight:
             raise PreflightRefusedError(report)
         return report
 
+    def speed_check(self) -> PreflightReport | None:
+        """The speed-scaling check alone (a refusal report), before anything is planned."""
+        violation = self._speed()
+        if violation is None:
+            return None
+        return PreflightReport(PreflightStatus.REFUSED, violation, 0, 0.0)
+
     def _speed(self) -> Violation | None:
         cleared = self.workspace.max_speed_fraction
         if self.speed_fraction > cleared * (1 + LIMIT_REL_TOL):

@@ -37,11 +37,11 @@ from typing import Any
 import numpy as np
 
 from desk_tamp.execution.loop import RolloutEvent
+from desk_tamp.execution.report import rollout_record
 from desk_tamp.geometry import Pose2D
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
 from desk_tamp.sim.readback import read_state
-from desk_tamp.sim.report import rollout_record
 from desk_tamp.sim.rollout import GROUND_TRUTH, rollout
 from desk_tamp.sim.world import SimWorld
 
@@ -223,7 +223,7 @@ def classify(record: dict[str, Any], *, target: str | None) -> str:
 def run_trial(spec: TrialSpec) -> dict[str, Any]:
     """Roll out ``spec`` (pybullet DIRECT) and return its JSON-ready record.
 
-    The record is :func:`desk_tamp.sim.report.rollout_record` plus ``spec``, ``study``,
+    The record is :func:`desk_tamp.execution.report.rollout_record` plus ``spec``, ``study``,
     ``key``, ``labels``, each action's ``target_max_rise_m`` (m), the ``outcome``
     (:func:`classify`), the OCRTOC-style ``scene_score`` (fraction of objects whose goal
     atoms hold), ``placements`` (objects whose goal atoms hold at the end) and ``code``

@@ -13,10 +13,10 @@ import pytest
 from desk_tamp.cli import main
 from desk_tamp.errors import InputError
 from desk_tamp.execution.loop import ActionStatus, Feedback, RolloutStatus
+from desk_tamp.execution.report import print_rollout
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.readback import read_state
-from desk_tamp.sim.report import print_rollout
 from desk_tamp.sim.rollout import rollout
 
 

@@ -1,4 +1,4 @@
-"""Reporting a rollout: the JSON record, the printed summary, a progress display."""
+"""Reporting a run: the JSON record, the printed summary, a progress display."""
 
 from __future__ import annotations
 
@@ -57,20 +57,24 @@ def rollout_record(result: RolloutResult) -> dict[str, Any]:
         "execution_wall_s": result.execution_wall_s,
         "real_time_factor": result.real_time_factor,
         "max_tracking_error_rad": result.max_tracking_error_rad,
+        "preflight_s": list(result.preflight_s),
         "wall_s": result.wall_s,
     }
 
 
-def print_rollout(result: RolloutResult, *, stream: TextIO | None = None) -> None:
-    """Print each action's result, every object's end state and the verdict (stdout)."""
+def print_rollout(result: RolloutResult, *, stream: TextIO | None = None,
+                  clock: str = "simulated") -> None:
+    """Print each action's result, every object's end state and the verdict (stdout);
+    ``clock`` names the executor's time ("simulated", or "executed" on the robot)."""
     stream = stream or sys.stdout
+    short = "sim" if clock == "simulated" else "run"
     print(f"scene {result.scene_name} (seed {result.seed}, feedback {result.feedback.value}): "
           f"first plan {len(result.first_plan)} actions; {len(result.plans)} planning "
           f"call(s), {result.planning_s:.2f} s planning and refining", file=stream)
     for a in result.actions:
         e = a.execution
         print(f"{a.index:3d}. {a.step.action:<22} {' '.join(_objects(a.step)):<18} "
-              f"{a.status.value:<9} {e.duration_s:6.2f} s sim  tracking max "
+              f"{a.status.value:<9} {e.duration_s:6.2f} s {short}  tracking max "
               f"{e.max_tracking_error_rad * 1000:5.1f} mrad", file=stream)
         for problem in a.problems:
             print(f"       {problem}", file=stream)
@@ -79,7 +83,7 @@ def print_rollout(result: RolloutResult, *, stream: TextIO | None = None) -> Non
                                                                               "table") else "")
         mark = "ok " if o.goal_met else "NOT"
         print(f"  {mark} {o.id:<12} {where}", file=stream)
-    print(f"simulated {result.sim_time_s:.1f} s in {result.execution_wall_s:.1f} s "
+    print(f"{clock} {result.sim_time_s:.1f} s in {result.execution_wall_s:.1f} s "
           f"({result.real_time_factor:.1f}x real time); whole run {result.wall_s:.1f} s",
           file=stream)
     if result.tidy and result.failed_actions:
