@@ -292,7 +292,8 @@ class _Loop:
             self._read()
         return self.ended is None
 
-    def _run(self, trajectory: Trajectory, *, on_progress) -> ExecutionReport | None:
+    def _run(self, trajectory: Trajectory, *,
+             on_progress: Callable[[float], None] | None) -> ExecutionReport | None:
         """Pre-flight check, then execute; None (and the run ended) when refused."""
         check = self.setup.preflight.check(trajectory,
                                            q_actual_rad=self.executor.joint_positions_rad())

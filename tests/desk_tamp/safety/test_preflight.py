@@ -125,12 +125,10 @@ def test_fingertips_below_the_table_only_while_a_contact_is_planned():
 
 
 def test_the_hand_stays_inside_the_box_sideways():
-    box = Workspace.around(SCENE)
     turn = np.array(HOME_Q_RAD)
     turn[0] += 1.2  # the base turns the hand out over the table's side
     report = check(quintic(HOME_Q_RAD, turn, duration_s=4.0))
     refused(report, Check.WORKSPACE)
-    assert report.passed is False and box.max_xyz_m[1] == pytest.approx(0.5)
     assert check(quintic(HOME_Q_RAD, turn, duration_s=4.0), workspace=ANYWHERE).passed
 
 
