@@ -29,6 +29,7 @@ from desk_tamp.execution.loop import (
     run_loop,
 )
 from desk_tamp.execution.observer import DeskState
+from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.refine.plan import HOME_Q_RAD
 from desk_tamp.robot import JointLimits
 from desk_tamp.safety.preflight import Preflight
@@ -74,6 +75,7 @@ def rollout(
     speed_fraction: float = 1.0,
     workspace: Workspace | None = None,
     make_executor: ExecutorFactory | None = None,
+    params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
 ) -> RolloutResult:
     """Plan, refine and execute ``scene`` in pybullet; judge the final state.
 
@@ -92,12 +94,14 @@ def rollout(
     records the rollout from an overview camera. ``speed_fraction`` scales the joint
     limits the plans are timed with; every trajectory passes the pre-flight check with
     that speed and ``workspace`` (default: the scene's box, reaching behind the base when
-    ``clear_view``). ``make_executor`` replaces the pybullet executor.
+    ``clear_view``). ``make_executor`` replaces the pybullet executor. ``params`` are
+    the primitives' parameters (the paper's by default).
     """
     start = time.perf_counter()
     workspace = workspace or Workspace.around(scene, behind_base=clear_view)
     setup = LoopSetup(preflight=Preflight(JointLimits.ur5e_default(), speed_fraction, workspace),
-                      seed=seed, planner=planner, feedback=feedback, max_attempts=max_attempts)
+                      seed=seed, planner=planner, feedback=feedback, max_attempts=max_attempts,
+                      params=params)
     sim = Simulation(connect(gui=gui), config or SimConfig())
     recorder = None
     try:

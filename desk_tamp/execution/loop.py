@@ -31,6 +31,7 @@ from desk_tamp.execution.executor import ExecutionReport, ExecutionStatus, Execu
 from desk_tamp.execution.judge import Verdict, check_action, judge
 from desk_tamp.execution.observer import DeskState, Observer, StateReader
 from desk_tamp.motion.trajectory import Trajectory
+from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.refine.plan import ActionRefinement
 from desk_tamp.refine.retreat import retreat_trajectory
 from desk_tamp.refine.tamp import TampResult, TampStatus, plan_and_refine
@@ -172,14 +173,16 @@ def _noop(_: RolloutEvent) -> None:
 @dataclass(frozen=True, eq=False)
 class LoopSetup:
     """How the loop plans and checks: symbolic ``planner``, motion ``seed``, what the
-    planner sees between actions, the tries per ground action, and the pre-flight
-    check (its speed scaling and workspace are also what refinement plans with)."""
+    planner sees between actions, the tries per ground action, the primitives'
+    ``params`` (the paper's by default), and the pre-flight check (its speed scaling and
+    workspace are also what refinement plans with)."""
 
     preflight: Preflight
     seed: int = 0
     planner: str = "pyperplan"
     feedback: Feedback = Feedback.STATE
     max_attempts: int = DEFAULT_MAX_ATTEMPTS
+    params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS
 
     def __post_init__(self) -> None:
         attempts = self.max_attempts
@@ -252,7 +255,7 @@ class _Loop:
                                q_start_rad=self.executor.joint_positions_rad(),
                                horizon=horizon, limits=preflight.limits,
                                speed_fraction=preflight.speed_fraction,
-                               workspace=preflight.workspace)
+                               workspace=preflight.workspace, params=self.setup.params)
         self.plans.append(tamp)
         if tamp.status is not TampStatus.SOLVED:
             self.ended = RolloutStatus.NO_PLAN

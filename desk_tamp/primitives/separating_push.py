@@ -4,7 +4,7 @@ The pusher is the soft gripper pointing down with its fingers *relaxed* (straigh
 fingertips' flat ends at half the pushed object's height above the surface it slides on.
 The TCP's x axis is along the push, so the leading face is one finger of each pair (the
 pairs sit along the TCP's y): it lies ``PUSHER_HALF_DEPTH_M`` ahead of the TCP and spans
-±``PUSHER_HALF_WIDTH_M`` across, with a ``FINGER_SPACING_M`` - 2·``FINGER_RADIUS_M`` =
+±``PUSHER_HALF_WIDTH_M`` across, with a finger spacing - 2 finger radii =
 14 mm gap between the two leading fingertips. The push line runs through the object's
 footprint centroid, so a sliding object translates rather than turns; the sketch intends
 exactly that translation. An object narrower across the push than
@@ -74,20 +74,11 @@ from desk_tamp.primitives.contact_grasp import FINGERS, natural_closing_yaw_rad
 from desk_tamp.primitives.tilted_push import APPROACH_HEIGHT_M as TILTED_APPROACH_HEIGHT_M
 from desk_tamp.primitives.tilted_push import RETREAT_HEIGHT_M as TILTED_RETREAT_HEIGHT_M
 from desk_tamp.primitives.tilted_push import TiltedPusher, plan_tilted_pushes
-from desk_tamp.robot.gripper import (
-    FINGER_LENGTH_M,
-    FINGER_PAIR_PITCH_M,
-    FINGER_RADIUS_M,
-    FINGER_SPACING_M,
-)
+from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import NEIGHBOUR_DISTANCE_M, Grounding, ground, pddl_name
 from desk_tamp.symbolic.planner import PlanStep
 
-PUSH_APART_GAP_M = 0.06
-"""Footprint gap a push-apart leaves (≥ 0.05 m; the interference threshold is 0.04 m)."""
-SLIDE_OFF_GAP_M = 0.01
-"""How far the ruler's footprint ends up clear of the paper's."""
 PUSH_HEIGHT_FRACTION = 0.5
 """Fingertip height above the sliding surface, in heights of the pushed object."""
 PUSH_HEIGHT_MAX_FRACTION = 0.85
@@ -108,9 +99,9 @@ envelope Bullet puts round the fingers' convex hulls (measured: contacts with a 
 1.1 mm below the commanded TCP plane) plus ~0.6 mm clear of the surface."""
 TOP_CLEARANCE_M = 0.0003
 """The fingertips stay at least this far below the pushed object's top."""
-PUSHER_HALF_DEPTH_M = FINGER_PAIR_PITCH_M / 2 + FINGER_RADIUS_M
+PUSHER_HALF_DEPTH_M = SOFT_GRIPPER.finger_pair_pitch_m / 2 + SOFT_GRIPPER.finger_radius_m
 """TCP to the pusher's leading face, along the push (straight-finger model)."""
-PUSHER_HALF_WIDTH_M = FINGER_SPACING_M / 2 + FINGER_RADIUS_M
+PUSHER_HALF_WIDTH_M = SOFT_GRIPPER.finger_spacing_m / 2 + SOFT_GRIPPER.finger_radius_m
 """Half the pusher's width across the push (straight-finger model)."""
 PUSHER_CLEARANCE_M = 0.007
 """Clearance kept around the pusher's footprint to anything it must not touch (the refiner
@@ -136,7 +127,7 @@ MAX_PUSH_DIRECTIONS = 4
 """At most this many directions are offered (two wrists each)."""
 MAX_TILTED_WRISTS = 2
 """At most this many tilted pushers (wrist, roll side) per tilted push."""
-TWO_FINGER_MIN_WIDTH_M = FINGER_SPACING_M + 2 * FINGER_RADIUS_M
+TWO_FINGER_MIN_WIDTH_M = SOFT_GRIPPER.finger_spacing_m + 2 * SOFT_GRIPPER.finger_radius_m
 """The upright pusher only pushes an object at least this wide across the push (46 mm:
 it spans both leading fingertips); a narrower one would slip into the gap between them."""
 
@@ -167,6 +158,28 @@ class PlannedPush:
     def vector_m(self) -> NDArray[np.float64]:
         """The object's planar displacement (m)."""
         return self.distance_m * _unit(self.direction_rad)
+
+
+@dataclass(frozen=True)
+class SeparatingPushParams:
+    """Parameters of the separating pushes (m).
+
+    ``push_apart_gap_m``: the footprint gap a push-apart leaves (0.06 m: the original
+    moves the target 0.05 m away, and the interference threshold is 0.04 m);
+    ``slide_off_gap_m``: how far the ruler's footprint ends up clear of the paper's.
+    """
+
+    push_apart_gap_m: float = 0.06
+    slide_off_gap_m: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("push_apart_gap_m", "slide_off_gap_m"):
+            if not getattr(self, name) > 0.0:
+                raise InputError(f"SeparatingPushParams.{name}",
+                                 f"{getattr(self, name)}; valid: > 0")
+
+
+DEFAULT_SEPARATING_PUSH_PARAMS = SeparatingPushParams()
 
 
 def _unit(angle_rad: float) -> NDArray[np.float64]:
@@ -308,7 +321,8 @@ def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_
     if raised <= obj.z_m + PUSH_HEIGHT_MAX_FRACTION * obj.size.height_m:
         fingertip_z = max(fingertip_z, raised)
     # (1 µm of slack: the raised height was computed from the same top; float round-off.)
-    reach = (fingertip_z - PUSHER_VERTICAL_CLEARANCE_M + 1e-6, fingertip_z + FINGER_LENGTH_M)
+    reach = (fingertip_z - PUSHER_VERTICAL_CLEARANCE_M + 1e-6,
+             fingertip_z + SOFT_GRIPPER.finger_length_m)
     if any(_z_overlap(o, *reach) for o in under_pusher):
         return None
     return PlannedPush(direction_rad=wrap_angle(direction_rad), distance_m=distance_m,
@@ -420,16 +434,19 @@ def first_clearing_distance_m(clears: Callable[[float], bool], max_m: float) -> 
     return None
 
 
-def _separating_distance(k_x: Polygon, k_y: Polygon, u: NDArray[np.float64]) -> float | None:
-    """The shortest push of ``k_y`` along ``u`` leaving ``PUSH_APART_GAP_M`` to ``k_x``."""
+def _separating_distance(k_x: Polygon, k_y: Polygon, u: NDArray[np.float64], *,
+                         gap_m: float) -> float | None:
+    """The shortest push of ``k_y`` along ``u`` leaving ``gap_m`` to ``k_x``."""
     return first_clearing_distance_m(
-        lambda d: polygon_distance(k_x, k_y + d * u) >= PUSH_APART_GAP_M, MAX_PUSH_M)
+        lambda d: polygon_distance(k_x, k_y + d * u) >= gap_m, MAX_PUSH_M)
 
 
-def push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
+               params: SeparatingPushParams = DEFAULT_SEPARATING_PUSH_PARAMS,
+               ) -> Iterator[Sketch]:
     """Sketches for ``push-apart ?x ?y ...``: push ``?y`` until it is clear of ``?x``.
 
-    Clear: the footprints are ``PUSH_APART_GAP_M`` apart, and, where one of them is a
+    Clear: the footprints are ``params.push_apart_gap_m`` apart, and, where one of them is a
     ruler whose push to a table edge the other blocks, the other is that far from the
     push's swept region. Directions: straight away from ``?x`` (the direction of the
     footprints' least distance) and turned by ±30° … 180°; each gets the shortest push
@@ -451,15 +468,18 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[S
     if y.support == HOLDER:
         raise InputError("step.args", f"{y.id} is in the holder; it cannot be pushed")
     pair = ("interferes", pddl_name(x.id), pddl_name(y.id))
-    yield from _upright_pushes_apart(step, scene, grounding, pushed=y, other=x, pair=pair)
+    yield from _upright_pushes_apart(step, scene, grounding, pushed=y, other=x, pair=pair,
+                                     params=params)
     if x.support != HOLDER:
-        yield from _upright_pushes_apart(step, scene, grounding, pushed=x, other=y, pair=pair)
-    yield from tilted_push_apart(step, scene, grounding)
+        yield from _upright_pushes_apart(step, scene, grounding, pushed=x, other=y, pair=pair,
+                                         params=params)
+    yield from tilted_push_apart(step, scene, grounding, params=params)
 
 
 def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                           pushed: SceneObject, other: SceneObject,
-                          pair: tuple[str, ...]) -> Iterator[Sketch]:
+                          pair: tuple[str, ...], params: SeparatingPushParams,
+                          ) -> Iterator[Sketch]:
     """Upright pushes of ``pushed`` away from ``other`` (see :func:`push_apart`), best first."""
     k_other, k_pushed = _keep_out(grounding, other, pushed), _keep_out(grounding, pushed, other)
     away = _closest_direction(k_other, k_pushed)
@@ -469,7 +489,8 @@ def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
     ranked: list[tuple[float, PlannedPush]] = []
     for offset in DIRECTION_OFFSETS_RAD:
         direction = away_rad + offset
-        distance = _separating_distance(k_other, k_pushed, _unit(direction))
+        distance = _separating_distance(k_other, k_pushed, _unit(direction),
+                                            gap_m=params.push_apart_gap_m)
         if distance is None:
             continue
         push = plan_push(scene, pushed, direction_rad=direction, distance_m=distance,
@@ -491,12 +512,14 @@ def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                              f"push {pushed.id} away from {other.id}")
 
 
-def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                      params: SeparatingPushParams = DEFAULT_SEPARATING_PUSH_PARAMS,
+                      ) -> Iterator[Sketch]:
     """Push-apart alternatives with a tilted single fingertip (:mod:`.tilted_push`).
 
     For two objects too close for the upright pusher: either object of the pair (``?y``
     first) is pushed lengthwise, along its long axis either way, until the footprints
-    (or the keep-out regions of :func:`push_apart`) are ``PUSH_APART_GAP_M`` apart.
+    (or the keep-out regions of :func:`push_apart`) are ``params.push_apart_gap_m`` apart.
     Each push must pass :func:`object_push_outcome` and have a tilted pusher that
     passes :func:`desk_tamp.primitives.tilted_push.check_tilted_push`; its result
     scene, re-grounded, must no longer have the pair interfering. Ranked by push
@@ -512,7 +535,8 @@ def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding) -> Ite
             continue
         k_other, k_pushed = _keep_out(grounding, other, pushed), _keep_out(grounding, pushed, other)
         for direction in (pushed.pose.yaw_rad, pushed.pose.yaw_rad + math.pi):
-            distance = _separating_distance(k_other, k_pushed, _unit(direction))
+            distance = _separating_distance(k_other, k_pushed, _unit(direction),
+                                            gap_m=params.push_apart_gap_m)
             if distance is None:
                 continue
             crowding = object_push_outcome(scene, pushed, direction_rad=direction,
@@ -574,20 +598,23 @@ def tilted_push_steps(scene: Scene, obj: SceneObject, pusher: TiltedPusher, *,
     )
 
 
-def _slide_distance(paper: SceneObject, ruler: SceneObject, u: NDArray[np.float64]) -> float | None:
-    """The shortest slide of ``ruler`` along ``u`` leaving it ``SLIDE_OFF_GAP_M`` off ``paper``."""
+def _slide_distance(paper: SceneObject, ruler: SceneObject, u: NDArray[np.float64], *,
+                    gap_m: float) -> float | None:
+    """The shortest slide of ``ruler`` along ``u`` leaving it ``gap_m`` off ``paper``."""
     footprint = np.asarray(ruler.footprint)
     return first_clearing_distance_m(
-        lambda d: polygon_distance(paper.footprint, footprint + d * u) >= SLIDE_OFF_GAP_M,
+        lambda d: polygon_distance(paper.footprint, footprint + d * u) >= gap_m,
         MAX_SLIDE_M)
 
 
-def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                    params: SeparatingPushParams = DEFAULT_SEPARATING_PUSH_PARAMS,
+                    ) -> Iterator[Sketch]:
     """Sketches for ``slide-off-paper ?r ?p``: push ruler ``?r`` sideways off paper ``?p``.
 
     The ruler is pushed across its long side, toward the side where its later push to
     a table edge goes (``grounding.push_paths[?r].foot_xy_m``), until its footprint is
-    ``SLIDE_OFF_GAP_M`` clear of the paper's; the pusher meets the middle of the long
+    ``params.slide_off_gap_m`` clear of the paper's; the pusher meets the middle of the long
     side away from that destination (Algorithm 1's push point), fingertips half the
     ruler's height above the paper. The other side is the alternative when the first
     slide would leave the table, hit an object or break the later push. It ends on
@@ -607,10 +634,11 @@ def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding) -> Itera
         directions = [toward * side, -toward * side]
     else:
         directions = sorted((side, -side),
-                            key=lambda u: _slide_distance(paper, ruler, u) or math.inf)
+                            key=lambda u: _slide_distance(
+                                paper, ruler, u, gap_m=params.slide_off_gap_m) or math.inf)
     ranked: list[tuple[float, int, PlannedPush]] = []
     for index, u in enumerate(directions):
-        distance = _slide_distance(paper, ruler, u)
+        distance = _slide_distance(paper, ruler, u, gap_m=params.slide_off_gap_m)
         if distance is None:
             continue
         push = plan_push(scene, ruler, direction_rad=math.atan2(u[1], u[0]),

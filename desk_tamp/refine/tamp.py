@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.motion.trajectory import Trajectory
+from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.refine.plan import (
     HOME_Q_RAD,
     ActionRefinement,
@@ -71,6 +72,7 @@ def plan_and_refine(
     seed: int | None = 0,
     q_start_rad: NDArray[np.float64] = HOME_Q_RAD,
     horizon: int | None = None,
+    params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
     workspace: Workspace | None = None,
 ) -> TampResult:
     """Plan ``scene`` and refine the plan into timed trajectories, replanning on failure.
@@ -78,8 +80,8 @@ def plan_and_refine(
     The arm starts at ``q_start_rad`` (rad). With ``horizon`` = k only the first k
     actions of the symbolic plan are refined (a closed-loop executor replans after each
     action anyway); SOLVED then means those k refined, and ``symbolic[-1].plan`` holds
-    the whole plan. Free motions keep the hand inside ``workspace`` (default: the
-    scene's default box).
+    the whole plan. ``params`` are the primitives' parameters (the paper's by default).
+    Free motions keep the hand inside ``workspace`` (default: the scene's default box).
     """
     start = time.perf_counter()
     current = scene
@@ -108,7 +110,7 @@ def plan_and_refine(
         if horizon is not None:
             todo = todo[:max(0, horizon - len(actions))]
         refined = refine_plan(current, todo, limits=limits, speed_fraction=speed_fraction,
-                              seed=seed, q_start_rad=q,
+                              seed=seed, q_start_rad=q, params=params,
                               workspace=workspace or Workspace.around(scene))
         offset = len(actions)
         actions.extend(

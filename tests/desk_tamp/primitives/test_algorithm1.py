@@ -23,11 +23,8 @@ from desk_tamp.primitives.algorithm1 import (
     FINGERTIP_LATERAL_M,
     FINGERTIP_RISE_M,
     GRASP_EDGE_OFFSET_M,
-    GRASP_ROLL_RAD,
-    LIFT_M,
-    PUSH_EXTENSION_FRACTION,
-    PUSH_ROLL_RAD,
     PUSH_TIP_CLEARANCE_M,
+    PushGraspParams,
     book_edge_indices,
     is_parallel_enough,
     lowest_fingertip_z_m,
@@ -38,7 +35,7 @@ from desk_tamp.primitives.algorithm1 import (
     splayed_fingertip_tcp_m,
 )
 from desk_tamp.primitives.base import rotate_about_tcp_axis, top_down
-from desk_tamp.robot.gripper import FINGER_RADIUS_M
+from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.symbolic.push_paths import PUSH_OVERHANG_M
 
 RULERS = {  # (length, width, triangle?)
@@ -202,7 +199,7 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
     # (straight rulers); a triangle is pushed on the line through its centroid by the
     # straight rear fingertip pair laid along the triangle edge that line meets.
     rect = min_area_rect(ruler_m, prefer_yaw_rad=yaw)
-    extension = PUSH_EXTENSION_FRACTION * rect.width_m
+    extension = PushGraspParams().push_extension_fraction * rect.width_m
     T = p.push_start
     r = p.rotation_sign
     if len(ruler_m) == 3:
@@ -218,7 +215,7 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
         # Both rims of the pair the same gap (10 % of the width) from the met edge.
         pair = T[:3, :3] @ np.array([0.0, -r * 0.015, 0.0]) + T[:3, 3]
         assert abs(float((pair[:2] - q) @ across)) == pytest.approx(
-            extension + FINGER_RADIUS_M, abs=1e-9)
+            extension + SOFT_GRIPPER.finger_radius_m, abs=1e-9)
         assert abs(float((pair[:2] - pos) @ edge)) < 1e-9
         tip, axis = pair, T[:3, 2]
     else:
@@ -231,17 +228,17 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
         along = rect.long_axis
         # The splayed rear fingertip's front rim on p_p.
         tip = T[:3, :3] @ splayed_fingertip_tcp_m(r) + T[:3, 3]
-        assert np.allclose(tip[:2], p.p_p_xy_m - FINGER_RADIUS_M * normal, atol=1e-9)
+        assert np.allclose(tip[:2], p.p_p_xy_m - SOFT_GRIPPER.finger_radius_m * normal, atol=1e-9)
         axis = T[:3, :3] @ (splayed_fingertip_tcp_m(r) - np.array([0.0, -r * 0.015, -0.083]))
     # Push start: rolled 7.5° about the TCP's x (along the ruler or the met edge), the
     # rear side lowered, the pushing fingertip's lowest rim just above S.
-    assert roll_rad(T) == pytest.approx(PUSH_ROLL_RAD, abs=1e-9)
+    assert roll_rad(T) == pytest.approx(PushGraspParams().push_roll_rad, abs=1e-9)
     assert abs(float(T[2, 0])) < 1e-9
     assert abs(float(T[:2, 0] @ along)) == pytest.approx(1.0, abs=1e-9)
     assert lowered_side(T, normal) == -1
     assert r * float(T[:2, 1] @ normal) > 0
     axis = axis / np.linalg.norm(axis)
-    rim_z = tip[2] - FINGER_RADIUS_M * math.sqrt(1.0 - axis[2] ** 2)
+    rim_z = tip[2] - SOFT_GRIPPER.finger_radius_m * math.sqrt(1.0 - axis[2] ** 2)
     assert rim_z == pytest.approx(obj_z + PUSH_TIP_CLEARANCE_M, abs=1e-9)
     # Push end: same orientation, moved along the outward normal by the push travel.
     assert np.allclose(p.push_end[:3, :3], T[:3, :3])
@@ -261,7 +258,7 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
     # Grasp: at p_g, x along the edge, rolled 10° the other way (outer side lowered).
     G = p.grasp
     assert np.allclose(G[:2, 3], p.p_g_xy_m + GRASP_EDGE_OFFSET_M * normal)
-    assert roll_rad(G) == pytest.approx(GRASP_ROLL_RAD, abs=1e-9)
+    assert roll_rad(G) == pytest.approx(PushGraspParams().grasp_roll_rad, abs=1e-9)
     assert abs(float(G[:2, 0] @ edge)) == pytest.approx(1.0, abs=1e-9)
     assert float(G[:2, 0] @ np.array([math.cos(yaw), math.sin(yaw)])) >= math.cos(
         math.radians(45.0)) - 1e-9
@@ -269,7 +266,7 @@ def check_poses(p, *, ruler_m, yaw, obj_z, surface_m, floor_z):
     assert G[2, 3] <= obj_z  # the outer fingers start below the surface top
     assert lowest_fingertip_z_m(G) >= floor_z + 0.001 - 1e-9
     # Lift 0.25 m straight up.
-    assert np.allclose(p.lift[:3, 3] - G[:3, 3], [0.0, 0.0, LIFT_M])
+    assert np.allclose(p.lift[:3, 3] - G[:3, 3], [0.0, 0.0, PushGraspParams().lift_m])
     assert np.allclose(p.lift[:3, :3], G[:3, :3])
 
 
