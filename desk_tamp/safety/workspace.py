@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from desk_tamp.errors import InputError
-from desk_tamp.robot.gripper import FINGER_ROOTS_XY_TOOL0_M
+from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.robot.ur5e import TCP_OFFSET_M
 from desk_tamp.scene.model import Scene
 
@@ -58,9 +58,12 @@ FIRST_RUN_MAX_SPEED_FRACTION = 0.25
 
 TOOL_POINTS: tuple[tuple[str, tuple[float, float, float]], ...] = (
     ("tcp", (0.0, 0.0, TCP_OFFSET_M)),
-    *((f"{name} tip", (x, y, TCP_OFFSET_M)) for name, x, y in FINGER_ROOTS_XY_TOOL0_M),
+    *((f"{name} tip", (x, y, TCP_OFFSET_M))
+      for name, x, y in SOFT_GRIPPER.finger_roots_xy_tool0_m),
 )
-"""Points kept in the workspace, in tool0's frame (m): the TCP and each straight fingertip."""
+"""Points kept in the workspace, in tool0's frame (m): the TCP and each straight fingertip
+of the gripper (:data:`desk_tamp.robot.gripper.SOFT_GRIPPER`; its tips are at the TCP's
+height along tool0's z)."""
 
 
 def tool_points_m(frames: NDArray[np.float64]) -> NDArray[np.float64]:
