@@ -162,7 +162,7 @@ def _dry_run(args: argparse.Namespace, scene: Any) -> int:
     motion_s = sum(a.trajectory.duration_s for a in tamp.actions)
     print(f"scene {scene.name}: {len(motions)} actions, {motion_s:.1f} s of motion at speed "
           f"{preflight.speed_fraction:g}; pre-flight passed every trajectory "
-          f"({1000 * max(checked_s):.0f} ms the slowest)")
+          f"({1000 * max(checked_s, default=0.0):.0f} ms the slowest)")
     for k, action in enumerate(tamp.actions, start=1):
         print(f"{k:3d}. {action.step.action:<22} {action.trajectory.duration_s:6.2f} s")
     print(f"URScript written to {args.urscript}")
