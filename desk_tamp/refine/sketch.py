@@ -31,10 +31,11 @@ from desk_tamp.safety.workspace import Workspace
 
 FREE_MOTION_TIME_LIMIT_S = 0.5
 """OMPL budget per free motion (s)."""
-BOUNDED_FREE_MOTION_TIME_LIMIT_S = 2.0
+BOUNDED_FREE_MOTION_TIME_LIMIT_S = 3.0
 """OMPL budget (s) to plan a free motion again inside the workspace box: the box narrows
-the space OMPL samples (goals lie within 1-2 cm of its sides at the table edge), and a
-motion that leaves the box cannot run at all."""
+the space OMPL samples (goals lie within 1-4 cm of its sides at the table edge), and a
+motion that leaves the box cannot run at all (at 0.5 s, then 2 s, such replans timed out
+on the loaded 2-core machine)."""
 CARRY_SPEED_FRACTION = 0.5
 """Speed scaling of every motion while an object is held (from a "close" of a sketch that
 carries one to the next "open"): the paper's MoveIt velocity scaling of 0.5 (accelerations
@@ -239,10 +240,10 @@ def plan_free_motion_in(world: CollisionWorld, allowed: AllowedContacts,
     """A timed free motion ``(path, timing)`` from ``q_start`` to ``q_goal`` (rad), or why not.
 
     Planned against collisions; if ``workspace`` is given and the timed motion leaves
-    it (shrunk by the planning margin, unless an end lies in that margin), planned again
-    inside it. When no motion inside is found the first one is returned: refinement
-    finds motions, the pre-flight check decides whether one may run. Appends the OMPL
-    and TOPP-RA times (s) to ``ompl_s``/``toppra_s``.
+    it, planned again inside the box shrunk by the planning margin, then inside the box
+    itself, until a timed motion stays in the box. When none does the first one is
+    returned: refinement finds motions, the pre-flight check decides whether one may
+    run. Appends the OMPL and TOPP-RA times (s) to ``ompl_s``/``toppra_s``.
     """
 
     def plan(checker: CertifiedChecker, budget_s: float
@@ -263,14 +264,22 @@ def plan_free_motion_in(world: CollisionWorld, allowed: AllowedContacts,
     if workspace is None or isinstance(planned, str):
         return planned
     chain = ChainKinematics.ur5e()
-    box = workspace.shrunk(PLANNING_MARGIN_M)
     ends = np.stack([q_start, q_goal])
-    if leaves_box(ends, box, chain=chain):
-        box = workspace
-        if leaves_box(ends, box, chain=chain):
-            return planned  # an end outside the box: no motion inside exists
-    timed_q = planned[1].segment.q_rad if planned[1].segment is not None else ends
-    if not leaves_box(timed_q, box, chain=chain):
+    if leaves_box(ends, workspace, chain=chain):
+        return planned  # an end outside the box: no motion inside exists
+    assert planned[1].segment is not None
+    if not leaves_box(planned[1].segment.q_rad, workspace, chain=chain):
         return planned
-    bounded = plan(bounded_checker(checker, box, chain=chain), BOUNDED_FREE_MOTION_TIME_LIMIT_S)
-    return planned if isinstance(bounded, str) else bounded
+    # Inside the shrunk box first (room for the spline's deviation), then the box itself
+    # (a narrow passage by the table edge), each kept only if its timed motion stays in.
+    for margin_m in (PLANNING_MARGIN_M, 0.0):
+        box = workspace.shrunk(margin_m)
+        if leaves_box(ends, box, chain=chain):
+            continue
+        bounded = plan(bounded_checker(checker, box, chain=chain),
+                       BOUNDED_FREE_MOTION_TIME_LIMIT_S)
+        if isinstance(bounded, str) or bounded[1].segment is None:
+            continue
+        if not leaves_box(bounded[1].segment.q_rad, workspace, chain=chain):
+            return bounded
+    return planned

@@ -2,10 +2,10 @@
 
 OMPL's free motions are checked against collisions only, and a few wander: on the
 built-in desks some swung a fingertip up to 0.7 m outside the table's box. A free motion
-whose timed samples leave the workspace box (shrunk by :data:`PLANNING_MARGIN_M`) is
-therefore planned again with the box as part of validity: a configuration is valid when
-it is collision-free *and* the TCP and every fingertip
-(:data:`desk_tamp.safety.workspace.TOOL_POINTS`) are inside the shrunk box. The
+whose timed samples leave the workspace box is therefore planned again with the box as
+part of validity (shrunk by :data:`PLANNING_MARGIN_M` first, then the box itself): a
+configuration is valid when it is collision-free *and* the TCP and every fingertip
+(:data:`desk_tamp.safety.workspace.TOOL_POINTS`) are inside. The
 conservative-advancement certificate gets one more row, the points' clearance to the
 box, with their reach from every joint axis, so certified stretches stay inside too.
 Motions that never leave the box are kept as planned.
@@ -40,10 +40,10 @@ def bounded_checker(checker: CertifiedChecker, workspace: Workspace, *,
     reach_max = _reach_max_m(chain)
 
     def box_row(q: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
-        frames = chain.frames_many(q[None])
-        points = tool_points_m(frames)[0]
+        frames = chain.frames(q)
+        points = tool_points_m(frames[None])[0]
         clearance = float(workspace.clearance_m(points).min())
-        axes_origin, axes_z = frames[0, 1:7, :3, 3], frames[0, 1:7, :3, 2]
+        axes_origin, axes_z = frames[1:7, :3, 3], frames[1:7, :3, 2]
         v = points[:, None, :] - axes_origin[None]
         along = np.sum(v * axes_z[None], axis=-1, keepdims=True)
         reach = np.linalg.norm(v - along * axes_z[None], axis=-1).max(axis=0)

@@ -10,8 +10,9 @@ grown by ``DEFAULT_MARGIN_M`` on every side, from the table top (table top − 1
 a contact is planned) up to ``DEFAULT_CEILING_M`` above it. A run that observes the
 desk through a camera first moves the arm out of its view, behind the base
 (:data:`desk_tamp.refine.retreat.OBSERVE_Q_RAD`, the home pose turned half a turn about
-the base axis); with ``behind_base=True`` the box also covers the table box's mirror
-image through the base axis and everything between, so that motion fits in it.
+the base axis), and the hand swings round the base on the way; with
+``behind_base=True`` the box is the table box turned about the base axis through every
+angle (the square around the circle of its farthest corner), so that motion fits in it.
 
 File format ``desk-tamp-workspace`` version 1 (JSON; ``--workspace FILE``)::
 
@@ -119,8 +120,9 @@ class Workspace:
         outline = np.asarray(scene.table.outline_m)
         lo = outline.min(axis=0) - DEFAULT_MARGIN_M
         hi = outline.max(axis=0) + DEFAULT_MARGIN_M
-        if behind_base:  # add the mirror image through the base axis, and what lies between
-            lo, hi = np.minimum(lo, -hi), np.maximum(hi, -lo)
+        if behind_base:  # the table box swept about the base axis (z through the origin)
+            reach = float(np.max(np.hypot(*np.meshgrid([lo[0], hi[0]], [lo[1], hi[1]]))))
+            lo, hi = np.array([-reach, -reach]), np.array([reach, reach])
         top = scene.table.top_z_m
         return cls((float(lo[0]), float(lo[1]), top), (float(hi[0]), float(hi[1]),
                                                        top + DEFAULT_CEILING_M),

@@ -159,9 +159,10 @@ def test_default_box_and_behind_the_base():
     assert box.min_xyz_m[:2] == pytest.approx((0.15, -0.5))
     assert box.max_xyz_m == pytest.approx((0.85, 0.5, SCENE.table.top_z_m + 0.6))
     assert box.contact_floor_z_m == pytest.approx(SCENE.table.top_z_m - 0.01)
-    behind = Workspace.around(SCENE, behind_base=True)
-    assert behind.min_xyz_m[:2] == pytest.approx((-0.85, -0.5))
-    assert behind.max_xyz_m[:2] == pytest.approx((0.85, 0.5))
+    behind = Workspace.around(SCENE, behind_base=True)  # the corner (0.85, 0.5) swept round
+    assert behind.min_xyz_m[:2] == pytest.approx((-np.hypot(0.85, 0.5),) * 2)
+    assert behind.max_xyz_m[:2] == pytest.approx((np.hypot(0.85, 0.5),) * 2)
+    assert behind.max_xyz_m[2] == box.max_xyz_m[2]
 
 
 def test_workspace_file_round_trip_and_errors(tmp_path):
@@ -187,9 +188,9 @@ def test_workspace_file_round_trip_and_errors(tmp_path):
         assert err.value.field == field and str(path) in str(err.value)
 
 
-ARM_FLIP = {"C411", "C512"}
-"""Their table-edge push-grasp refines only on an IK branch that flips the arm over the
-base, taking the hand 0.7 m outside the table's box and 1.3 m up: refused, rightly."""
+ARM_FLIP = {"C512"}
+"""Its table-edge push-grasp refines only on an IK branch that flips the arm over the
+base, taking the hand 0.71 m outside the table's box: refused, rightly (docs/hardware.md)."""
 
 
 @pytest.mark.slow
