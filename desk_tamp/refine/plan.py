@@ -29,6 +29,7 @@ from desk_tamp.primitives.registry import (
 )
 from desk_tamp.refine.sketch import SketchTiming, refine_sketch
 from desk_tamp.robot import JointLimits
+from desk_tamp.safety.workspace import Workspace
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.grounding import ground
 from desk_tamp.symbolic.planner import PlanStep
@@ -118,11 +119,17 @@ def refine_plan(
     seed: int | None = 0,
     q_start_rad: NDArray[np.float64] = HOME_Q_RAD,
     params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
+    workspace: Workspace | None = None,
 ) -> PlanRefinement:
     """Refine ``plan`` from ``scene`` with the arm at ``q_start_rad`` (rad); every
-    primitive gets its parameters from ``params``."""
+    primitive gets its parameters from ``params``.
+
+    Free motions keep the hand inside ``workspace`` (default: the scene's default box,
+    :meth:`~desk_tamp.safety.workspace.Workspace.around`).
+    """
     start = time.perf_counter()
     limits = limits or JointLimits.ur5e_default()
+    workspace = workspace or Workspace.around(scene)
     current = scene
     world = CollisionWorld.from_scene(scene, robot_margin_m=ROBOT_MARGIN_M)
     q = np.asarray(q_start_rad, dtype=np.float64)
@@ -142,7 +149,8 @@ def refine_plan(
             sketches = sketches_for(step, current, ground(current), params=params)
             for tried, sketch in enumerate(sketches, start=1):
                 outcome = refine_sketch(sketch, world=world, q_start_rad=q, limits=limits,
-                                        speed_fraction=speed_fraction, seed=seed)
+                                        speed_fraction=speed_fraction, seed=seed,
+                                        workspace=workspace)
                 cut = cut or outcome.timing.cut_by_time_limit
                 if outcome.ok:
                     assert outcome.trajectory is not None and outcome.q_end_rad is not None

@@ -17,18 +17,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.allowed import NO_CONTACTS, AllowedContacts
+from desk_tamp.collision.robot_geometry import ChainKinematics
 from desk_tamp.collision.world import DISTANCE_ERROR_ALLOWANCE_M, CollisionWorld
 from desk_tamp.motion.cartesian import plan_cartesian
 from desk_tamp.motion.clearance import CertifiedChecker
 from desk_tamp.motion.free_motion import DEFAULT_TIME_LIMIT_S, plan_free_motion
-from desk_tamp.motion.timing import time_parameterize
+from desk_tamp.motion.timing import TimingResult, time_parameterize
 from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.primitives.base import Grip, MoveTo, Sketch
+from desk_tamp.refine.workspace_bound import PLANNING_MARGIN_M, bounded_checker, leaves_box
 from desk_tamp.robot import JointLimits, fk_tcp, ik_all_tcp
+from desk_tamp.safety.workspace import Workspace
 
 FREE_MOTION_TIME_LIMIT_S = DEFAULT_TIME_LIMIT_S
 """Wall-clock safety net per free motion (s); OMPL's check budgets decide the result
-(:mod:`desk_tamp.motion.free_motion`)."""
+(:mod:`desk_tamp.motion.free_motion`), also for the replans inside the workspace box."""
 
 
 @dataclass(frozen=True)
@@ -131,13 +134,16 @@ def refine_sketch(
     limits: JointLimits,
     speed_fraction: float,
     seed: int | None,
+    workspace: Workspace | None = None,
 ) -> SketchOutcome:
     """Turn ``sketch`` into a timed trajectory starting at ``q_start_rad`` (rad).
 
     ``world`` is the collision world of the scene before the sketch; ``speed_fraction``
     scales the joint limits (0 < f ≤ 1); ``seed`` makes OMPL repeatable. Each free
     motion's goal is tried on every IK branch, nearest first, together with the straight
-    moves that follow it, until one branch carries the whole stretch.
+    moves that follow it, until one branch carries the whole stretch. With a
+    ``workspace``, a free motion that leaves it is planned again inside it
+    (:mod:`desk_tamp.refine.workspace_bound`).
     """
     start = time.perf_counter()
     state = _Progress(world=world, q=np.asarray(q_start_rad, dtype=np.float64),
@@ -159,7 +165,7 @@ def refine_sketch(
         for q_goal in goals:
             trial = dataclasses.replace(state)
             reason = _run_chunk(chunk, first, q_goal, trial, sketch=sketch, limits=limits,
-                                speed_fraction=speed_fraction, seed=seed)
+                                speed_fraction=speed_fraction, seed=seed, workspace=workspace)
             state.ompl_s, state.toppra_s = trial.ompl_s, trial.toppra_s
             state.cut = trial.cut
             if not reason:
@@ -177,7 +183,7 @@ def refine_sketch(
 
 def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, state: _Progress,
                *, sketch: Sketch, limits: JointLimits, speed_fraction: float,
-               seed: int | None) -> str:
+               seed: int | None, workspace: Workspace | None) -> str:
     """Refine one stretch of steps into ``state``; returns "" or why it failed."""
     state.ompl_s = list(state.ompl_s)
     state.toppra_s = list(state.toppra_s)
@@ -193,30 +199,89 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
                 state.world = _without(state.world, sketch.carried)
             continue
         allowed = step.allowed | state.previous_allowed
+        carry = sketch.carry_speed_fraction if state.carrying else 1.0
         if isinstance(step, MoveTo):
             assert q_goal is not None
-            checker = path_checker(state.world, allowed)
-            motion = plan_free_motion(state.q, q_goal, is_valid=checker.is_valid,
-                                      limits=limits, time_limit_s=FREE_MOTION_TIME_LIMIT_S,
-                                      seed=seed, checker=checker)
-            state.ompl_s.append(motion.planning_time_s)
-            state.cut = state.cut or motion.cut_by_time_limit
-            if not motion.solved:
-                return f"{where}: free motion {motion.status.value}: {motion.detail}"
-            path, kind = motion.path_rad, "free"
+            cuts: list[bool] = []
+            moved = plan_free_motion_in(state.world, allowed, state.q, q_goal, limits=limits,
+                                        speed_fraction=speed_fraction * carry, seed=seed,
+                                        workspace=workspace, ompl_s=state.ompl_s,
+                                        toppra_s=state.toppra_s, cuts=cuts)
+            state.cut = state.cut or any(cuts)
+            if isinstance(moved, str):
+                return f"{where}: {moved}"
+            path, timed = moved
+            kind = "free"
         else:
             line = plan_cartesian(fk_tcp(state.q), step.T_base_tcp, q_start=state.q,
                                   is_valid=_validity(state.world, allowed), limits=limits)
             if not line.solved:
                 return f"{where}: Cartesian move {line.status.value}: {line.detail}"
             path, kind = line.path_rad, "cartesian"
-        carry = sketch.carry_speed_fraction if state.carrying else 1.0
-        timed = time_parameterize(path, limits=limits, speed_fraction=speed_fraction * carry)
-        state.toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
-        if not timed.ok or timed.segment is None:
-            return f"{where}: timing {timed.status.value}: {timed.detail}"
+            timed = time_parameterize(path, limits=limits,
+                                      speed_fraction=speed_fraction * carry)
+            state.toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
+            if not timed.ok or timed.segment is None:
+                return f"{where}: timing {timed.status.value}: {timed.detail}"
         state.trajectory = state.trajectory.then_segment(timed.segment, kind=kind,
                                                          label=step.label)
         state.q = np.array(path[-1])
         state.previous_allowed = step.allowed
     return ""
+
+
+def plan_free_motion_in(world: CollisionWorld, allowed: AllowedContacts,
+                        q_start: NDArray[np.float64], q_goal: NDArray[np.float64], *,
+                        limits: JointLimits, speed_fraction: float, seed: int | None,
+                        workspace: Workspace | None, ompl_s: list[float],
+                        toppra_s: list[float], cuts: list[bool] | None = None,
+                        ) -> tuple[NDArray[np.float64], TimingResult] | str:
+    """A timed free motion ``(path, timing)`` from ``q_start`` to ``q_goal`` (rad), or why not.
+
+    Planned against collisions; if ``workspace`` is given and the timed motion leaves
+    it, planned again inside the box shrunk by the planning margin, then inside the box
+    itself, until a timed motion stays in the box. When none does the first one is
+    returned: refinement finds motions, the pre-flight check decides whether one may
+    run. Appends the OMPL and TOPP-RA times (s) to ``ompl_s``/``toppra_s`` and, per OMPL
+    call, whether its wall-clock safety net cut it to ``cuts``.
+    """
+
+    def plan(checker: CertifiedChecker, budget_s: float
+             ) -> tuple[NDArray[np.float64], TimingResult] | str:
+        motion = plan_free_motion(q_start, q_goal, is_valid=checker.is_valid, limits=limits,
+                                  time_limit_s=budget_s, seed=seed, checker=checker)
+        ompl_s.append(motion.planning_time_s)
+        if cuts is not None:
+            cuts.append(motion.cut_by_time_limit)
+        if not motion.solved:
+            return f"free motion {motion.status.value}: {motion.detail}"
+        timed = time_parameterize(motion.path_rad, limits=limits, speed_fraction=speed_fraction)
+        toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
+        if not timed.ok or timed.segment is None:
+            return f"timing {timed.status.value}: {timed.detail}"
+        return motion.path_rad, timed
+
+    checker = path_checker(world, allowed)
+    planned = plan(checker, FREE_MOTION_TIME_LIMIT_S)
+    if workspace is None or isinstance(planned, str):
+        return planned
+    chain = ChainKinematics.ur5e()
+    ends = np.stack([q_start, q_goal])
+    if leaves_box(ends, workspace, chain=chain):
+        return planned  # an end outside the box: no motion inside exists
+    assert planned[1].segment is not None
+    if not leaves_box(planned[1].segment.q_rad, workspace, chain=chain):
+        return planned
+    # Inside the shrunk box first (room for the spline's deviation), then the box itself
+    # (a narrow passage by the table edge), each kept only if its timed motion stays in.
+    for margin_m in (PLANNING_MARGIN_M, 0.0):
+        box = workspace.shrunk(margin_m)
+        if leaves_box(ends, box, chain=chain):
+            continue
+        bounded = plan(bounded_checker(checker, box, chain=chain),
+                       FREE_MOTION_TIME_LIMIT_S)
+        if isinstance(bounded, str) or bounded[1].segment is None:
+            continue
+        if not leaves_box(bounded[1].segment.q_rad, workspace, chain=chain):
+            return bounded
+    return planned

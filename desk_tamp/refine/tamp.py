@@ -25,6 +25,7 @@ from desk_tamp.refine.plan import (
     refine_plan,
 )
 from desk_tamp.robot import JointLimits
+from desk_tamp.safety.workspace import Workspace
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.planner import ActionKey, PlanResult
 from desk_tamp.symbolic.solve import plan_scene
@@ -75,6 +76,7 @@ def plan_and_refine(
     q_start_rad: NDArray[np.float64] = HOME_Q_RAD,
     horizon: int | None = None,
     params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
+    workspace: Workspace | None = None,
 ) -> TampResult:
     """Plan ``scene`` and refine the plan into timed trajectories, replanning on failure.
 
@@ -82,6 +84,7 @@ def plan_and_refine(
     actions of the symbolic plan are refined (a closed-loop executor replans after each
     action anyway); SOLVED then means those k refined, and ``symbolic[-1].plan`` holds
     the whole plan. ``params`` are the primitives' parameters (the paper's by default).
+    Free motions keep the hand inside ``workspace`` (default: the scene's default box).
     """
     start = time.perf_counter()
     current = scene
@@ -111,9 +114,9 @@ def plan_and_refine(
         todo = sp.result.plan
         if horizon is not None:
             todo = todo[:max(0, horizon - len(actions))]
-        refined = refine_plan(current, todo, limits=limits,
-                              speed_fraction=speed_fraction, seed=seed, q_start_rad=q,
-                              params=params)
+        refined = refine_plan(current, todo, limits=limits, speed_fraction=speed_fraction,
+                              seed=seed, q_start_rad=q, params=params,
+                              workspace=workspace or Workspace.around(scene))
         cut = cut or refined.cut_by_time_limit
         offset = len(actions)
         actions.extend(

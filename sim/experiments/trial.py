@@ -32,6 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from desk_tamp.execution.loop import RolloutEvent
+from desk_tamp.execution.report import rollout_record
 from desk_tamp.geometry import Pose2D
 from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.scene.io import scene_from_dict
@@ -39,8 +41,7 @@ from desk_tamp.scene.model import Scene
 from desk_tamp.sim.experiments.faults import FaultInjector, Faults
 from desk_tamp.sim.experiments.fingerprint import platform_fingerprint
 from desk_tamp.sim.readback import read_state
-from desk_tamp.sim.report import rollout_record
-from desk_tamp.sim.rollout import GROUND_TRUTH, RolloutEvent, rollout
+from desk_tamp.sim.rollout import GROUND_TRUTH, rollout
 from desk_tamp.sim.world import SimWorld
 
 LIFT_DETECT_M = 0.05
@@ -213,7 +214,7 @@ def classify(record: dict[str, Any], *, target: str | None) -> str:
 def run_trial(spec: TrialSpec) -> dict[str, Any]:
     """Roll out ``spec`` (pybullet DIRECT) and return its JSON-ready record.
 
-    The record is :func:`desk_tamp.sim.report.rollout_record` plus ``spec``, ``study``,
+    The record is :func:`desk_tamp.execution.report.rollout_record` plus ``spec``, ``study``,
     ``key``, ``labels``, each action's ``target_max_rise_m`` (m), the ``outcome``
     (:func:`classify`), the OCRTOC-style ``scene_score`` (fraction of objects whose goal
     atoms hold), ``placements`` (objects whose goal atoms hold at the end) and ``code``
