@@ -12,9 +12,9 @@ from collections.abc import Iterator
 
 import pytest
 
+from desk_tamp.execution.report import rollout_record
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.sim.experiments.compare import outcome
-from desk_tamp.sim.report import rollout_record
 from desk_tamp.sim.rollout import RolloutResult, rollout
 
 
