@@ -1,6 +1,6 @@
 """An independent read of the simulator: does the desk meet its goal, by plain geometry?
 
-The verdict of a rollout (:func:`desk_tamp.sim.judge.judge`) grounds the state read back
+The verdict of a rollout (:func:`desk_tamp.execution.judge.judge`) grounds the state read back
 by :mod:`desk_tamp.sim.readback`. This module checks the same goal atoms another way,
 straight from pybullet's body states and the template sizes, sharing no code with the
 read-back, so a bug in either shows up as a disagreement:

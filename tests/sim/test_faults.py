@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from desk_tamp.cli_experiments import FAULT_CONDITIONS
+from desk_tamp.execution.judge import judge
 from desk_tamp.motion.trajectory import GripperEvent, Trajectory
 from desk_tamp.refine.plan import HOME_Q_RAD, ActionRefinement
 from desk_tamp.refine.sketch import SketchTiming
@@ -27,7 +28,6 @@ from desk_tamp.sim.experiments.faults import (
     push_object,
     scale_friction,
 )
-from desk_tamp.sim.judge import judge
 from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.robot import SimRobot
 from desk_tamp.sim.simulation import Simulation, connect
