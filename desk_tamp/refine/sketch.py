@@ -32,6 +32,13 @@ from desk_tamp.safety.workspace import Workspace
 FREE_MOTION_TIME_LIMIT_S = DEFAULT_TIME_LIMIT_S
 """Wall-clock safety net per free motion (s); OMPL's check budgets decide the result
 (:mod:`desk_tamp.motion.free_motion`), also for the replans inside the workspace box."""
+BOUNDED_REPLAN_SEEDS = 3
+"""Seeds (the motion's seed + 0, 1, 2) on which a free motion is planned again inside the
+workspace box, each with the usual check budget: the box narrows the space RRTConnect
+samples (goals lie within 1-4 cm of its sides at the table edge), and its runs vary more
+from seed to seed than with the budget. Measured on C311's ruler carry: the first seed
+exhausted 4000 checks inside the shrunk box and inside the box (the motion left the box
+by 0.1 mm and pre-flight refused it), and 16,000 checks on that seed did not connect."""
 
 
 @dataclass(frozen=True)
@@ -240,16 +247,17 @@ def plan_free_motion_in(world: CollisionWorld, allowed: AllowedContacts,
 
     Planned against collisions; if ``workspace`` is given and the timed motion leaves
     it, planned again inside the box shrunk by the planning margin, then inside the box
-    itself, until a timed motion stays in the box. When none does the first one is
-    returned: refinement finds motions, the pre-flight check decides whether one may
-    run. Appends the OMPL and TOPP-RA times (s) to ``ompl_s``/``toppra_s`` and, per OMPL
+    itself, until a timed motion stays in the box. When none does it says so (the
+    pre-flight check would refuse the motion; the caller tries the goal's next IK
+    branch). Appends the OMPL and TOPP-RA times (s) to ``ompl_s``/``toppra_s`` and, per OMPL
     call, whether its wall-clock safety net cut it to ``cuts``.
     """
 
-    def plan(checker: CertifiedChecker, budget_s: float
+    def plan(checker: CertifiedChecker, seed_offset: int = 0
              ) -> tuple[NDArray[np.float64], TimingResult] | str:
         motion = plan_free_motion(q_start, q_goal, is_valid=checker.is_valid, limits=limits,
-                                  time_limit_s=budget_s, seed=seed, checker=checker)
+                                  time_limit_s=FREE_MOTION_TIME_LIMIT_S, checker=checker,
+                                  seed=None if seed is None else seed + seed_offset)
         ompl_s.append(motion.planning_time_s)
         if cuts is not None:
             cuts.append(motion.cut_by_time_limit)
@@ -262,7 +270,7 @@ def plan_free_motion_in(world: CollisionWorld, allowed: AllowedContacts,
         return motion.path_rad, timed
 
     checker = path_checker(world, allowed)
-    planned = plan(checker, FREE_MOTION_TIME_LIMIT_S)
+    planned = plan(checker)
     if workspace is None or isinstance(planned, str):
         return planned
     chain = ChainKinematics.ur5e()
@@ -273,15 +281,21 @@ def plan_free_motion_in(world: CollisionWorld, allowed: AllowedContacts,
     if not leaves_box(planned[1].segment.q_rad, workspace, chain=chain):
         return planned
     # Inside the shrunk box first (room for the spline's deviation), then the box itself
-    # (a narrow passage by the table edge), each kept only if its timed motion stays in.
+    # (a narrow passage by the table edge), each on a few seeds, kept only if its timed
+    # motion stays in.
     for margin_m in (PLANNING_MARGIN_M, 0.0):
         box = workspace.shrunk(margin_m)
         if leaves_box(ends, box, chain=chain):
             continue
-        bounded = plan(bounded_checker(checker, box, chain=chain),
-                       FREE_MOTION_TIME_LIMIT_S)
-        if isinstance(bounded, str) or bounded[1].segment is None:
-            continue
-        if not leaves_box(bounded[1].segment.q_rad, workspace, chain=chain):
-            return bounded
-    return planned
+        inside = bounded_checker(checker, box, chain=chain)
+        for offset in range(BOUNDED_REPLAN_SEEDS):
+            bounded = plan(inside, offset)
+            if isinstance(bounded, str) or bounded[1].segment is None:
+                continue
+            if not leaves_box(bounded[1].segment.q_rad, workspace, chain=chain):
+                return bounded
+    # Pre-flight would refuse it: the caller tries the goal's next IK branch.
+    return ("free motion leaves the workspace box and none planned inside it stays in "
+            f"({BOUNDED_REPLAN_SEEDS} seeds, the box shrunk {PLANNING_MARGIN_M * 100:.0f} cm "
+            "and not)")
+

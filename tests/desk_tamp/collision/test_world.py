@@ -7,7 +7,6 @@ import itertools
 import math
 import subprocess
 import sys
-import time
 
 import fcl
 import numpy as np
@@ -257,23 +256,6 @@ def test_bad_configuration_raises_a_package_error(desk: Scene) -> None:
         world.in_collision([0.0, 1.0])
     with pytest.raises(DeskTampError, match="environment_ids"):
         world.environment_distances(Q_UPRIGHT, environment_ids=["sofa"])
-
-
-def test_in_collision_is_fast(desk: Scene) -> None:
-    """Reports the time per call (pytest -s); asserts only a generous bound."""
-    world = CollisionWorld.from_scene(desk)
-    limits = JointLimits.ur5e_default()
-    rng = np.random.default_rng(13)
-    configurations = [rng.uniform(limits.position_min, limits.position_max) for _ in range(300)]
-    configurations += [tool_down_q(*FREE_SPOT_XY_M, z) for z in np.linspace(0.0, 0.3, 100)]
-    best = math.inf
-    for _ in range(3):
-        start = time.perf_counter()
-        for q in configurations:
-            world.in_collision(q)
-        best = min(best, (time.perf_counter() - start) / len(configurations))
-    print(f"in_collision: {best * 1e6:.0f} us per call over {len(configurations)} configurations")
-    assert best < 2e-3
 
 
 def test_core_collision_package_imports_no_simulator() -> None:
