@@ -240,6 +240,32 @@ def select_renderer(bc: BulletClient, *, prefer_egl: bool = True) -> Renderer:
     return Renderer.EGL if prefer_egl and enable_egl(bc) else Renderer.TINY
 
 
+def programmatic_mesh_bodies(bc: BulletClient) -> tuple[int, ...]:
+    """Bodies of this client with a visual mesh given by vertices (no mesh file): the
+    table slab of a non-rectangular outline and the triangle rulers. TinyRenderer draws
+    them; pybullet's EGL plugin cannot ("issue extracting mesh") and crashes on render."""
+    found = []
+    for k in range(bc.getNumBodies()):
+        body = bc.getBodyUniqueId(k)
+        if any(shape[2] == pybullet.GEOM_MESH and not shape[4]
+               for shape in bc.getVisualShapeData(body)):
+            found.append(body)
+    return tuple(found)
+
+
+def check_drawable(bc: BulletClient, renderer: Renderer) -> None:
+    """Raise :class:`InputError` if ``renderer`` cannot draw every body of the client.
+
+    TinyRenderer draws every shape the world builds (boxes, cylinders, the plane and
+    meshes with their triangles listed); EGL cannot draw vertex meshes."""
+    if renderer is Renderer.EGL:
+        bodies = programmatic_mesh_bodies(bc)
+        if bodies:
+            raise InputError("renderer", f"egl cannot draw the vertex meshes of bodies "
+                             f"{list(bodies)} (a non-rectangular table, triangle rulers); "
+                             "valid: tiny")
+
+
 def render(
     bc: BulletClient,
     *,
@@ -251,8 +277,10 @@ def render(
 
     ``renderer`` must be what :func:`select_renderer` returned for this client (see
     the module notes: the EGL plugin, once loaded, renders every image of its client).
+    Raises :class:`InputError` when the renderer cannot draw a body (:func:`check_drawable`).
     """
     pose = _as_pose(T_world_camera)
+    check_drawable(bc, renderer)
     if renderer is Renderer.EGL:
         flag, projection = pybullet.ER_BULLET_HARDWARE_OPENGL, intrinsics.gl_projection()
     else:

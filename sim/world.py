@@ -24,6 +24,7 @@ from types import MappingProxyType
 
 import numpy as np
 import pybullet
+from pybullet_utils.bullet_client import BulletClient
 
 from desk_tamp.geometry import is_convex, signed_area
 from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene, SceneObject
@@ -44,6 +45,8 @@ FLOOR_DROP_M = 0.75
 """Floor plane height below the table top (m)."""
 HOLDER_LEAN_RAD = math.radians(10.0)
 """Initial tilt of an object stood in the holder (rad)."""
+TABLE_RGBA = (0.75, 0.6, 0.45, 1.0)
+"""Display colour of the table top (a light wood)."""
 
 
 @dataclass(frozen=True)
@@ -95,6 +98,36 @@ def _is_rectangle(outline: np.ndarray) -> bool:
     return bool(np.all(dots <= 1e-9 * np.sum(d * d, axis=1)))
 
 
+def _slab_visual(bc: BulletClient, outline: np.ndarray, *, thickness_m: float) -> int:
+    """The visual of a convex slab whose top face is ``outline`` (CCW, body frame, m) at
+    z = 0: a triangle mesh with one set of vertices and normals per face.
+
+    pybullet's renderers skip a mesh given as bare vertices (a convex hull, what the
+    collision shape is); a mesh with its triangles listed is drawn, and per-face normals
+    light it like the box slab of a rectangular table.
+    """
+    n = len(outline)
+    vertices: list[list[float]] = []
+    normals: list[list[float]] = []
+    indices: list[int] = []
+    for z, up in ((0.0, 1.0), (-thickness_m, -1.0)):
+        base = len(vertices)
+        vertices += [[float(x), float(y), z] for x, y in outline]
+        normals += [[0.0, 0.0, up]] * n
+        for i in range(1, n - 1):
+            indices += [base, base + i, base + i + 1] if up > 0 else [base, base + i + 1, base + i]
+    for i in range(n):
+        (ax, ay), (bx, by) = map(float, outline[i]), map(float, outline[(i + 1) % n])
+        length = math.hypot(bx - ax, by - ay)
+        base = len(vertices)
+        vertices += [[ax, ay, -thickness_m], [bx, by, -thickness_m], [bx, by, 0.0],
+                     [ax, ay, 0.0]]
+        normals += [[(by - ay) / length, (ax - bx) / length, 0.0]] * 4
+        indices += [base, base + 1, base + 2, base, base + 2, base + 3]
+    return bc.createVisualShape(pybullet.GEOM_MESH, vertices=vertices, indices=indices,
+                                normals=normals, rgbaColor=TABLE_RGBA)
+
+
 def build_table(sim: Simulation, scene: Scene) -> int:
     """A static slab whose top face is the table outline at ``table.top_z_m``."""
     bc = sim.bc
@@ -107,7 +140,7 @@ def build_table(sim: Simulation, scene: Scene) -> int:
         half = [float(np.hypot(*d)) / 2.0, float(np.hypot(*e)) / 2.0, TABLE_THICKNESS_M / 2.0]
         col = bc.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
         vis = bc.createVisualShape(pybullet.GEOM_BOX, halfExtents=half,
-                                   rgbaColor=(0.75, 0.6, 0.45, 1.0))
+                                   rgbaColor=TABLE_RGBA)
         body = bc.createMultiBody(0.0, col, vis,
                                   basePosition=[float(centre[0]), float(centre[1]),
                                                 top - TABLE_THICKNESS_M / 2.0],
@@ -118,7 +151,8 @@ def build_table(sim: Simulation, scene: Scene) -> int:
         vertices = [[float(x), float(y), z] for z in (-TABLE_THICKNESS_M, 0.0)
                     for x, y in outline]
         col = bc.createCollisionShape(pybullet.GEOM_MESH, vertices=vertices)
-        body = bc.createMultiBody(0.0, col, -1, basePosition=[0.0, 0.0, top])
+        vis = _slab_visual(bc, outline, thickness_m=TABLE_THICKNESS_M)
+        body = bc.createMultiBody(0.0, col, vis, basePosition=[0.0, 0.0, top])
         bc.changeDynamics(body, -1, collisionMargin=0.0)
     apply_friction(bc, body, -1, TABLE_MATERIAL, scale=1.0)
     return body
