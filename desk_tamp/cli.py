@@ -81,6 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="scale of the joint velocity limits, 0 < f <= 1 (acceleration by "
                            "f²; default: 1)")
     plan.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
+    plan.add_argument("--show", metavar="FILE.png", type=Path,
+                      help="draw the desk and the plan's numbered actions (top-down) to FILE.png")
 
     run = sub.add_parser("run", help="plan, refine and execute a desk in pybullet; judge it")
     run.add_argument("scene", nargs="?", default=None,
@@ -221,6 +223,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
         raise InputError("--out", "needs refinement; drop --symbolic-only")
     if args.out is not None and args.out.is_dir():
         raise InputError("--out", f"{str(args.out)!r} is a directory; give a file name")
+    if args.show is not None:
+        from desk_tamp.viz.plan_picture import check_show_path
+
+        check_show_path(args.show)
     scene_plan = plan_scene(scene, planner=args.planner, time_limit_s=args.time_limit)
     if args.emit_pddl is not None:
         _write_pddl(args.emit_pddl, scene_plan.grounding.problem_pddl())
@@ -236,6 +242,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         record["refinement"] = _refinement_record(tamp)
         if args.out is not None and tamp.status.value == "solved":
             tamp.trajectory().save(args.out)
+    if args.show is not None:
+        record["picture"] = _show_plan(args.show, scene, scene_plan, tamp)
     if args.json:
         print(json.dumps(record, indent=2))
     else:
@@ -245,6 +253,28 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if not symbolic_ok:
         return EXIT_NO_PLAN
     return EXIT_OK if tamp is None or tamp.status.value == "solved" else EXIT_NO_PLAN
+
+
+def _show_plan(path: Path, scene: Any, scene_plan: Any, tamp: Any) -> str:
+    """Draw the plan (refined actions with their sketches when refined) to ``path``."""
+    from desk_tamp.viz.plan_picture import PlannedAction, draw_plan
+
+    if tamp is not None:
+        actions = [PlannedAction(a.step, a.sketch) for a in tamp.actions]
+        title = f"scene {scene.name}: refinement {tamp.status.value}, {len(actions)} actions"
+        if tamp.status.value != "solved":
+            title += f"\n{tamp.reason[:90]}"
+    else:
+        actions = [PlannedAction(step) for step in scene_plan.result.plan]
+        title = f"scene {scene.name}: {scene_plan.result.status.value}, {len(actions)} " \
+                "actions (symbolic)"
+    stack = scene_plan.grounding.stack
+    order = [o for o in (stack.base, *stack.stacked) if o is not None]
+    order += [a for action in actions for a in action.step.args if a in stack.movers]
+    goal = scene_plan.grounding.goal
+    draw_plan(scene, actions, path=path, goal=goal, stack_order=list(dict.fromkeys(order)),
+              title=title)
+    return str(path)
 
 
 def _print_plan(scene: Any, scene_plan: Any) -> None:

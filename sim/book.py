@@ -24,7 +24,7 @@ from pybullet_utils.bullet_client import BulletClient
 
 from desk_tamp.scene.model import Kind, SceneObject
 from desk_tamp.sim.materials import apply_friction, material_of
-from desk_tamp.sim.objects import COLOUR_OF_KIND
+from desk_tamp.viz.colours import COLOUR_OF_KIND
 
 GAP_RANGE_M = (0.003, 0.007)
 """Spine-side gap under a book's long edges (the paper: 5 ± 2 mm), drawn uniformly."""

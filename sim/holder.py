@@ -17,13 +17,13 @@ from pybullet_utils.bullet_client import BulletClient
 from desk_tamp.scene.model import PenHolder
 from desk_tamp.sim.compound import PrimitiveShape, create_compound_body
 from desk_tamp.sim.materials import HOLDER_MATERIAL, apply_friction
+from desk_tamp.viz.colours import HOLDER_RGBA
 
 WALL_THICKNESS_M = 0.003
 """Cup wall (m): a moulded plastic or thin metal cup."""
 BASE_THICKNESS_M = 0.003
 """Cup floor (m)."""
 WALL_SEGMENTS = 24
-HOLDER_COLOUR = (0.3, 0.3, 0.35, 1.0)
 
 
 def holder_inner_radius_m(holder: PenHolder) -> float:
@@ -66,7 +66,7 @@ def build_holder(bc: BulletClient, holder: PenHolder, *, table_top_z_m: float) -
     """
     body = create_compound_body(bc, holder_shapes(holder),
                                 base_position_m=(holder.x_m, holder.y_m, table_top_z_m),
-                                rgba=HOLDER_COLOUR)
+                                rgba=HOLDER_RGBA)
     for link in range(-1, bc.getNumJoints(body)):
         apply_friction(bc, body, link, HOLDER_MATERIAL, scale=1.0)
     return body

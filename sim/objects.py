@@ -32,6 +32,7 @@ from pybullet_utils.bullet_client import BulletClient
 from desk_tamp.geometry import as_ccw, right_triangle
 from desk_tamp.scene.model import Kind, SceneObject
 from desk_tamp.sim.materials import apply_friction, material_of, rigid_volume_m3
+from desk_tamp.viz.colours import COLOUR_OF_KIND
 
 TRIANGLE_STRIP_WIDTH_M = 0.004
 """Width of the box strips inside a triangle ruler's edges (m); see the module note."""
@@ -39,17 +40,6 @@ TRIANGLE_STRIP_WIDTH_M = 0.004
 RIGID_KINDS = frozenset({Kind.PEN, Kind.ERASER, Kind.LEAD_CASE, Kind.RULER,
                          Kind.TRIANGLE_RULER})
 """Kinds built as one rigid body by this module."""
-
-COLOUR_OF_KIND = {
-    Kind.PEN: (0.1, 0.2, 0.8, 1.0),
-    Kind.ERASER: (0.95, 0.95, 0.9, 1.0),
-    Kind.LEAD_CASE: (0.2, 0.2, 0.2, 1.0),
-    Kind.RULER: (0.7, 0.85, 0.95, 0.8),
-    Kind.TRIANGLE_RULER: (0.7, 0.95, 0.8, 0.8),
-    Kind.BOOK: (0.6, 0.15, 0.1, 1.0),
-    Kind.PAPER: (0.98, 0.98, 0.98, 1.0),
-}
-"""Display colours (RGBA) by kind."""
 
 _Y_TO_X = pybullet.getQuaternionFromEuler((0.0, math.pi / 2.0, 0.0))
 """Turns a cylinder's z axis onto the body's x axis."""

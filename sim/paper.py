@@ -58,8 +58,8 @@ import pybullet
 
 from desk_tamp.scene.model import Kind, SceneObject, paper_thickness_m
 from desk_tamp.sim.materials import apply_friction, material_of, paper_mass_kg
-from desk_tamp.sim.objects import COLOUR_OF_KIND
 from desk_tamp.sim.simulation import Simulation
+from desk_tamp.viz.colours import COLOUR_OF_KIND
 
 PAPER_YOUNGS_MODULUS_PA = 4.0e9
 """Office paper's Young's modulus, 3-5 GPa in the machine direction (4 GPa taken)."""

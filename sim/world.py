@@ -34,6 +34,7 @@ from desk_tamp.sim.materials import FLOOR_MATERIAL, TABLE_MATERIAL, apply_fricti
 from desk_tamp.sim.objects import build_rigid, yaw_quaternion
 from desk_tamp.sim.paper import COLLISION_THICKNESS_M, build_paper
 from desk_tamp.sim.simulation import Simulation
+from desk_tamp.viz.colours import TABLE_RGBA
 
 BUILD_LIFT_M = 0.0005
 """Gap left under every object at build time (m); it drops onto its support."""
@@ -45,8 +46,6 @@ FLOOR_DROP_M = 0.75
 """Floor plane height below the table top (m)."""
 HOLDER_LEAN_RAD = math.radians(10.0)
 """Initial tilt of an object stood in the holder (rad)."""
-TABLE_RGBA = (0.75, 0.6, 0.45, 1.0)
-"""Display colour of the table top (a light wood)."""
 
 
 @dataclass(frozen=True)

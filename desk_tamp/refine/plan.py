@@ -22,6 +22,7 @@ from desk_tamp.collision.world import CollisionWorld
 from desk_tamp.errors import DeskTampError
 from desk_tamp.geometry import frozen_array
 from desk_tamp.motion.trajectory import Trajectory
+from desk_tamp.primitives.base import Sketch
 from desk_tamp.primitives.registry import (
     DEFAULT_PRIMITIVE_PARAMS,
     PrimitiveParams,
@@ -50,7 +51,8 @@ class RefineStatus(StrEnum):
 
 @dataclass(frozen=True)
 class ActionRefinement:
-    """One refined ground action: the alternative used and its timed trajectory."""
+    """One refined ground action: the alternative used, its timed trajectory and the
+    sketch it came from (TCP poses, gripper commands, the intended scene after it)."""
 
     index: int
     step: PlanStep
@@ -58,6 +60,7 @@ class ActionRefinement:
     trajectory: Trajectory
     sketches_tried: int
     timing: SketchTiming
+    sketch: Sketch | None = None
 
     @property
     def segments(self) -> int:
@@ -144,7 +147,8 @@ def refine_plan(
                     assert outcome.trajectory is not None and outcome.q_end_rad is not None
                     refined = ActionRefinement(index=index, step=step, variant=sketch.variant,
                                                trajectory=outcome.trajectory,
-                                               sketches_tried=tried, timing=outcome.timing)
+                                               sketches_tried=tried, timing=outcome.timing,
+                                               sketch=sketch)
                     current = sketch.result_scene
                     world = world.with_scene(current)
                     q = outcome.q_end_rad

@@ -113,7 +113,7 @@ def plan_and_refine(
         actions.extend(
             ActionRefinement(index=offset + a.index, step=a.step, variant=a.variant,
                              trajectory=a.trajectory, sketches_tried=a.sketches_tried,
-                             timing=a.timing)
+                             timing=a.timing, sketch=a.sketch)
             for a in refined.actions)
         current, q = refined.scene, np.array(refined.q_end_rad)
         if refined.status is RefineStatus.REFINED:

@@ -1,0 +1,1 @@
+"""Pictures of desks, plans and rollouts (matplotlib, imported only when drawing)."""
