@@ -32,15 +32,14 @@ from desk_tamp.refine.plan import HOME_Q_RAD, ActionRefinement
 from desk_tamp.refine.retreat import retreat_trajectory
 from desk_tamp.refine.tamp import TampResult, TampStatus, plan_and_refine
 from desk_tamp.scene.model import Kind, Scene
-from desk_tamp.sim.camera import select_renderer
 from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.executor import ExecutionReport, ExecutionStatus, PybulletExecutor
 from desk_tamp.sim.judge import Verdict, check_action, judge
 from desk_tamp.sim.precision import install_precision_hook
 from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.robot import SimRobot
+from desk_tamp.sim.rollout_film import start_film
 from desk_tamp.sim.simulation import Simulation, connect
-from desk_tamp.sim.video import VideoRecorder
 from desk_tamp.sim.world import SimWorld, build_world
 from desk_tamp.symbolic.planner import PlanStep
 
@@ -164,6 +163,7 @@ class RolloutEvent:
     fraction: float = 0.0
     text: str = ""
     result: ActionResult | None = field(default=None, compare=False)
+    attempt: int = 1
 
 
 ProgressCallback = Callable[[RolloutEvent], None]
@@ -205,20 +205,25 @@ def rollout(
     as the paper's experiments count).
     ``seed`` seeds the motion planner and the world's random parts (e.g. each book's
     spine gap); the same seed repeats the rollout. ``video_path`` (``.mp4`` or ``.gif``)
-    records the rollout from an overview camera. ``params`` are the primitives'
-    parameters (the paper's by default).
+    records the rollout, framed on the desk, with captions (:mod:`desk_tamp.sim.rollout_film`).
+    ``params`` are the primitives' parameters (the paper's by default).
     """
     if isinstance(max_attempts, bool) or not isinstance(max_attempts, int) or max_attempts < 1:
         raise InputError("max_attempts", f"{max_attempts!r}; valid: an integer >= 1")
     start = time.perf_counter()
     sim = Simulation(connect(gui=gui), config or SimConfig())
-    recorder = None
+    recorder = film = None
     try:
         if video_path is not None:
-            recorder = _recorder(sim, video_path)  # checks the path before anything runs
+            # checks the path before anything runs
+            film = start_film(sim, video_path, scene)
+            recorder = film.recorder
+            on_event = _both(film.on_event, on_event)
         on_event(RolloutEvent("building", text="building the pybullet world"))
         world = build_world(scene, sim=sim, seed=seed)
         robot = SimRobot.load(sim, q_rad=HOME_Q_RAD)
+        if film is not None:
+            film.overlay.follow(lambda: robot.link_pose(robot.tcp_link_index)[:3, 3])
         install_precision_hook(sim, robot_body=robot.body_id, paper_bodies=[
             o.body_id for o in world.objects.values() if o.kind is Kind.PAPER])
         run = _Run(scene=scene, world=world, robot=robot, seed=seed, planner=planner,
@@ -234,13 +239,16 @@ def rollout(
         else:
             status = RolloutStatus.TIDY if verdict.tidy else RolloutStatus.NOT_TIDY
             reason = "" if verdict.tidy else verdict.summary()
-        return RolloutResult(
+        if film is not None:
+            film.show_verdict(scene.name, status.value, verdict)
+        result = RolloutResult(
             scene_name=scene.name, seed=seed, status=status, feedback=feedback,
             observation=observation or (GROUND_TRUTH if observe is None else "custom"),
             plans=tuple(run.plans), actions=tuple(run.results), verdict=verdict,
             final_scene=state.scene, off_table=state.off_table, sim_time_s=run.sim_time_s,
             execution_wall_s=run.execution_wall_s, wall_s=time.perf_counter() - start,
             reason=reason)
+        return result
     except BaseException:
         if recorder is not None:
             recorder.abort()
@@ -250,6 +258,14 @@ def rollout(
         if recorder is not None:
             recorder.close()
         sim.close()
+
+
+def _both(first: ProgressCallback, then: ProgressCallback) -> ProgressCallback:
+    def handle(event: RolloutEvent) -> None:
+        first(event)
+        then(event)
+
+    return handle
 
 
 def _read_back(world: SimWorld) -> Scene:
@@ -367,12 +383,14 @@ class _Run:
     def _act(self, action: ActionRefinement, *, total: int) -> str:
         """Execute one refined action, read the state back, check the action's effects."""
         k = len(self.results) + 1
-        self.on_event(RolloutEvent("action", k, total, 0.0, str(action.step)))
+        attempt = self.failures[str(action.step)] + 1
+        self.on_event(RolloutEvent("action", k, total, 0.0, str(action.step), attempt=attempt))
         t0 = time.perf_counter()
         report = self.executor.execute(
             action.trajectory,
             on_progress=lambda f: self.on_event(RolloutEvent("action", k, total, f,
-                                                             str(action.step))))
+                                                             str(action.step),
+                                                             attempt=attempt)))
         self.execution_wall_s += time.perf_counter() - t0
         self.sim_time_s += report.duration_s
         before = self.state.scene
@@ -389,13 +407,6 @@ class _Run:
         result = ActionResult(k, action.step, action.variant, status, tuple(problems), report,
                               time.perf_counter() - t0)
         self.results.append(result)
-        self.on_event(RolloutEvent("done", k, total, 1.0, str(action.step), result))
+        self.on_event(RolloutEvent("done", k, total, 1.0, str(action.step), result,
+                                   attempt=attempt))
         return f"action {k} ({action.step}) failed: {problems[0]}" if problems else ""
-
-
-def _recorder(sim: Simulation, path: str | Path) -> VideoRecorder:
-    """A recorder from the overview camera, capturing before every physics step."""
-    # TinyRenderer: the EGL plugin here skips mesh shapes (the triangle rulers).
-    recorder = VideoRecorder(sim.bc, path=path, renderer=select_renderer(sim.bc, prefer_egl=False))
-    sim.add_hook(lambda: recorder.maybe_capture(sim.time_s))
-    return recorder

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
 
@@ -57,6 +58,17 @@ def _check_path(path: Path) -> None:
         raise InputError(VIDEO_FIELD, f"{str(path)!r} is a folder; valid: a file path")
 
 
+def video_intrinsics(path: str | os.PathLike[str]) -> CameraIntrinsics:
+    """The default frame of a video at ``path``: the overview camera's 60 deg horizontal
+    field of view at the format's default size (see the module notes)."""
+    w, h = GIF_DEFAULT_SIZE_PX if Path(path).suffix.lower() == ".gif" else MP4_DEFAULT_SIZE_PX
+    return overview_intrinsics(width_px=w, height_px=h)
+
+
+Decorator = Callable[[NDArray[np.uint8]], NDArray[np.uint8]]
+"""Turns a rendered frame into the frame written (same shape), e.g. adds a caption."""
+
+
 class VideoRecorder:
     """Grabs a frame from one camera every ``1 / fps`` seconds of simulated time.
 
@@ -64,6 +76,8 @@ class VideoRecorder:
     loop or a step hook); :meth:`close` writes the file. ``fps`` and ``intrinsics``
     default per format (see the module notes); the pose defaults to the overview camera.
     Use as a context manager to have the file written on success and discarded on error.
+    ``decorate``, if given, turns each rendered frame into the one written (a caption,
+    an inset); :attr:`last_rgb` is the last rendered frame before decoration.
     """
 
     def __init__(
@@ -75,6 +89,7 @@ class VideoRecorder:
         fps: float | None = None,
         intrinsics: CameraIntrinsics | None = None,
         T_world_camera: CameraPose | None = None,
+        decorate: Decorator | None = None,
     ) -> None:
         self.path = Path(path)
         _check_path(self.path)
@@ -84,9 +99,10 @@ class VideoRecorder:
         if not (math.isfinite(self.fps) and 0.0 < self.fps <= 120.0):
             raise InputError("fps", f"{self.fps}; valid: 0 < fps <= 120")
         if intrinsics is None:
-            w, h = GIF_DEFAULT_SIZE_PX if self.is_gif else MP4_DEFAULT_SIZE_PX
-            intrinsics = overview_intrinsics(width_px=w, height_px=h)
+            intrinsics = video_intrinsics(self.path)
         self.intrinsics = intrinsics
+        self.decorate = decorate
+        self.last_rgb: NDArray[np.uint8] | None = None
         self.pose = T_world_camera if T_world_camera is not None else overview_pose()
         self._bc = bc
         self._renderer = renderer
@@ -130,13 +146,33 @@ class VideoRecorder:
         due = math.floor((sim_time_s - self._t0_s) * self.fps + 1e-9) + 1
         if due <= self.frames_written:
             return False
-        self._append(self.capture_rgb(), due - self.frames_written)
+        self._append(self._frame(), due - self.frames_written)
         return True
 
     def capture_rgb(self) -> NDArray[np.uint8]:
         """Render the recorder's camera now: an (H, W, 3) uint8 RGB image."""
         return render(self._bc, intrinsics=self.intrinsics, T_world_camera=self.pose,
                       renderer=self._renderer).rgb
+
+    def _frame(self) -> NDArray[np.uint8]:
+        rgb = self.capture_rgb()
+        self.last_rgb = rgb
+        return rgb if self.decorate is None else self.decorate(rgb)
+
+    def hold(self, rgb: NDArray[np.uint8], *, duration_s: float) -> int:
+        """Append the still ``rgb`` (the recorder's frame size) for ``duration_s`` of video
+        (at least one frame), e.g. a final verdict; returns the frames added. The video
+        is then that much longer than the simulated time it shows."""
+        if self._tmp_path is None:
+            raise RuntimeError("VideoRecorder.hold after close/abort")
+        want = (self.intrinsics.height_px, self.intrinsics.width_px, 3)
+        if rgb.shape != want:
+            raise ValueError(f"a still of shape {rgb.shape}; the video's frames are {want}")
+        count = max(1, round(duration_s * self.fps))
+        self._append(np.ascontiguousarray(rgb, dtype=np.uint8), count)
+        if self._t0_s is not None:  # the clock's frames resume after the still
+            self._t0_s -= count / self.fps
+        return count
 
     def _append(self, rgb: NDArray[np.uint8], count: int) -> None:
         if self._writer is not None:
@@ -158,7 +194,7 @@ class VideoRecorder:
             return self.path
         try:
             if self.frames_written == 0:
-                self._append(self.capture_rgb(), 1)
+                self._append(self._frame(), 1)
             if self._writer is not None:
                 self._writer.release()
                 self._writer = None

@@ -8,6 +8,7 @@ import itertools
 import json
 import math
 
+import numpy as np
 import pytest
 
 from desk_tamp.cli import main
@@ -17,6 +18,7 @@ from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.report import print_rollout
 from desk_tamp.sim.rollout import ActionStatus, Feedback, RolloutStatus, rollout
+from desk_tamp.sim.rollout_video import CAPTION_SHARE
 
 
 @pytest.mark.slow
@@ -173,6 +175,15 @@ def test_run_writes_a_gif(tmp_path, capsys):
 
     with Image.open(video) as gif:
         assert gif.n_frames > 20
+        first = np.asarray(gif.convert("RGB"), dtype=float)
+        gif.seek(gif.n_frames // 2)
+        middle = np.asarray(gif.convert("RGB"), dtype=float)
+        gif.seek(gif.n_frames - 1)
+        last = np.asarray(gif.convert("RGB"), dtype=float)
+    band = middle[-round(CAPTION_SHARE * middle.shape[0]):]
+    assert band.mean() < 0.5 * middle[:-len(band)].mean()  # the caption's dark band
+    assert np.any(np.all(band > 230, axis=2))  # and its text
+    assert last.mean() < 0.6 * first.mean()  # the dimmed verdict frame
     assert [p.name for p in tmp_path.iterdir()] == ["run.gif"]
 
 
