@@ -93,6 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--gui", action="store_true", help="show the pybullet GUI (needs a display)")
     run.add_argument("--video", metavar="FILE", type=Path,
                      help="record the rollout to FILE.mp4 or FILE.gif")
+    run.add_argument("--report", metavar="DIR", type=Path,
+                     help="write a Markdown report with images (plan, before/after each "
+                          "action, timeline) into DIR")
     run.add_argument("--perception", action="store_true",
                      help="plan from the desk camera's RGB-D image (rendered, with D415 noise) "
                           "instead of the simulated state")
@@ -341,7 +344,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                          feedback=Feedback(args.feedback), observe=observe,
                          clear_view=args.perception,
                          observation=PERCEPTION_OBSERVATION if args.perception else "",
-                         max_attempts=args.attempts,
+                         max_attempts=args.attempts, report_dir=args.report,
                          on_event=ProgressDisplay(sys.stderr))
     if args.json:
         print(json.dumps(rollout_record(result), indent=2))

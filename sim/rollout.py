@@ -32,6 +32,7 @@ from desk_tamp.refine.plan import HOME_Q_RAD, ActionRefinement
 from desk_tamp.refine.retreat import retreat_trajectory
 from desk_tamp.refine.tamp import TampResult, TampStatus, plan_and_refine
 from desk_tamp.scene.model import Kind, Scene
+from desk_tamp.sim.camera import select_renderer
 from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.executor import ExecutionReport, ExecutionStatus, PybulletExecutor
 from desk_tamp.sim.judge import Verdict, check_action, judge
@@ -39,6 +40,7 @@ from desk_tamp.sim.precision import install_precision_hook
 from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.robot import SimRobot
 from desk_tamp.sim.rollout_film import start_film
+from desk_tamp.sim.rollout_report import ReportLog, check_report_dir, write_report
 from desk_tamp.sim.simulation import Simulation, connect
 from desk_tamp.sim.world import SimWorld, build_world
 from desk_tamp.symbolic.planner import PlanStep
@@ -190,6 +192,7 @@ def rollout(
     max_attempts: int = DEFAULT_MAX_ATTEMPTS,
     on_event: ProgressCallback = _noop,
     params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
+    report_dir: str | Path | None = None,
 ) -> RolloutResult:
     """Plan, refine and execute ``scene`` in pybullet; judge the final state.
 
@@ -206,10 +209,13 @@ def rollout(
     ``seed`` seeds the motion planner and the world's random parts (e.g. each book's
     spine gap); the same seed repeats the rollout. ``video_path`` (``.mp4`` or ``.gif``)
     records the rollout, framed on the desk, with captions (:mod:`desk_tamp.sim.rollout_film`).
+    ``report_dir`` gets a Markdown report with images (:mod:`desk_tamp.sim.rollout_report`).
     ``params`` are the primitives' parameters (the paper's by default).
     """
     if isinstance(max_attempts, bool) or not isinstance(max_attempts, int) or max_attempts < 1:
         raise InputError("max_attempts", f"{max_attempts!r}; valid: an integer >= 1")
+    if report_dir is not None:
+        check_report_dir(Path(report_dir))
     start = time.perf_counter()
     sim = Simulation(connect(gui=gui), config or SimConfig())
     recorder = film = None
@@ -224,6 +230,11 @@ def rollout(
         robot = SimRobot.load(sim, q_rad=HOME_Q_RAD)
         if film is not None:
             film.overlay.follow(lambda: robot.link_pose(robot.tcp_link_index)[:3, 3])
+        log = None
+        if report_dir is not None:
+            log = ReportLog(world, robot, renderer=select_renderer(sim.bc, prefer_egl=False),
+                            folder=Path(report_dir))
+            on_event = _both(log.on_event, on_event)
         install_precision_hook(sim, robot_body=robot.body_id, paper_bodies=[
             o.body_id for o in world.objects.values() if o.kind is Kind.PAPER])
         run = _Run(scene=scene, world=world, robot=robot, seed=seed, planner=planner,
@@ -248,6 +259,8 @@ def rollout(
             final_scene=state.scene, off_table=state.off_table, sim_time_s=run.sim_time_s,
             execution_wall_s=run.execution_wall_s, wall_s=time.perf_counter() - start,
             reason=reason)
+        if log is not None:
+            write_report(result, log)
         return result
     except BaseException:
         if recorder is not None:
