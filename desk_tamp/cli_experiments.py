@@ -35,6 +35,9 @@ def _add_sweep_arguments(parser: argparse.ArgumentParser, *, out: str) -> None:
     parser.add_argument("--out", type=Path, default=Path(out),
                         help=f"output folder: report, figures, trials/*.json (default: {out}); "
                              "finished trials there are not run again")
+    parser.add_argument("--reports", action="store_true",
+                        help="also write each trial's rollout report (Markdown with images) "
+                             "to OUT/reports/KEY/ (trials run now, not those resumed)")
 
 
 def add_bench_scenes_arguments(parser: argparse.ArgumentParser) -> None:
@@ -128,7 +131,8 @@ def _sweep_and_report(specs: Sequence[Any], args: argparse.Namespace, *,
     from desk_tamp.sim.experiments.report import markdown_table
     from desk_tamp.sim.experiments.sweep import run_sweep
 
-    records = run_sweep(specs, out_dir=args.out, workers=args.workers)
+    records = run_sweep(specs, out_dir=args.out, workers=args.workers,
+                        reports_dir=args.out / "reports" if args.reports else None)
     report = write_report(records, args.out, command=_command_line())
     for table in tables(records):
         print(markdown_table(table))

@@ -87,11 +87,13 @@ def _quiet_worker() -> None:
     os.close(devnull)
 
 
-def run_trial_safely(spec: TrialSpec) -> dict[str, Any]:
-    """:func:`run_trial`, with any exception turned into an "error" record."""
+def run_trial_safely(spec: TrialSpec, reports_dir: Path | None = None) -> dict[str, Any]:
+    """:func:`run_trial`, with any exception turned into an "error" record; with
+    ``reports_dir`` the trial's rollout report goes to ``reports_dir / spec.key``."""
     start = time.perf_counter()
     try:
-        return run_trial(spec)
+        return run_trial(spec, report_dir=None if reports_dir is None
+                         else reports_dir / spec.key)
     except Exception as err:  # one broken trial must not end a sweep
         return {"key": spec.key, "study": spec.study, "labels": dict(spec.labels),
                 "spec": spec.record(), "status": ERROR, "tidy": False,
@@ -134,13 +136,14 @@ class Progress:
 
 def run_sweep(
     specs: Sequence[TrialSpec], *, out_dir: str | Path, workers: int = 1,
-    progress: TextIO | None = sys.stderr,
+    progress: TextIO | None = sys.stderr, reports_dir: str | Path | None = None,
 ) -> list[dict[str, Any]]:
     """Run every trial of ``specs`` not already recorded in ``out_dir``; return all records.
 
     Records come back in ``specs`` order (those found on disk included). ``workers``
     processes run trials side by side (``spawn`` context); ``progress`` gets the bar
-    (None for silence).
+    (None for silence). With ``reports_dir`` every trial run now (not those found on
+    disk) also writes its rollout report to ``reports_dir/<key>/report.md``.
     """
     keys = [s.key for s in specs]
     if len(set(keys)) != len(keys):
@@ -149,19 +152,22 @@ def run_sweep(
     if workers < 1:
         raise InputError("workers", f"{workers}; valid: an integer >= 1")
     out = Path(out_dir)
+    reports = None if reports_dir is None else Path(reports_dir)
+    if reports is not None:
+        reports.mkdir(parents=True, exist_ok=True)
     todo = [s for s in specs if not is_done(out, s)]
     bar = Progress(len(specs), skipped=len(specs) - len(todo), stream=progress)
     if workers == 1 or len(todo) <= 1:
         for spec in todo:
             with quiet_stdout_fd():
-                record = run_trial_safely(spec)
+                record = run_trial_safely(spec, reports)
             _write(out, record)
             bar.update(record)
     else:
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(workers, len(todo)),
                                  mp_context=context, initializer=_quiet_worker) as pool:
-            pending: set[Future[dict[str, Any]]] = {pool.submit(run_trial_safely, s)
+            pending: set[Future[dict[str, Any]]] = {pool.submit(run_trial_safely, s, reports)
                                                     for s in todo}
             while pending:
                 finished, pending = wait(pending, return_when=FIRST_COMPLETED)

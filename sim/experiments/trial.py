@@ -197,8 +197,9 @@ def classify(record: dict[str, Any], *, target: str | None) -> str:
     return "other"
 
 
-def run_trial(spec: TrialSpec) -> dict[str, Any]:
-    """Roll out ``spec`` (pybullet DIRECT) and return its JSON-ready record.
+def run_trial(spec: TrialSpec, *, report_dir: Path | None = None) -> dict[str, Any]:
+    """Roll out ``spec`` (pybullet DIRECT) and return its JSON-ready record; with
+    ``report_dir`` also write the rollout report there (:mod:`desk_tamp.sim.rollout_report`).
 
     The record is :func:`desk_tamp.sim.report.rollout_record` plus ``spec``, ``study``,
     ``key``, ``labels``, each action's ``target_max_rise_m`` (m), the ``outcome``
@@ -217,7 +218,7 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     # One attempt per action, as the paper's tables count: a failed step fails the trial.
     result = rollout(scene, seed=spec.seed, observe=tracker.observe,
                      observation=observation, max_attempts=1, on_event=tracker.on_event,
-                     params=spec.overrides.primitive_params())
+                     params=spec.overrides.primitive_params(), report_dir=report_dir)
     record = rollout_record(result)
     for action in record["actions"]:
         rise = tracker.max_rise_m.get(action["index"])

@@ -190,10 +190,12 @@ def test_the_cli_writes_the_report_and_prints_its_tables(tmp_path, capsys):
     parser = argparse.ArgumentParser()
     add_bench_primitives_arguments(parser)
     args = parser.parse_args(["--studies", "contact", "--heights-mm", "12", "--trials", "1",
-                              "--out", str(tmp_path)])
+                              "--out", str(tmp_path), "--reports"])
     assert cmd_bench_primitives(args) == 0
     out = capsys.readouterr().out
     assert "### Contact vs non-contact grasp" in out and "| 12 |" in out
     assert (tmp_path / "primitives.md").is_file()
     assert (tmp_path / "primitives_contact.png").is_file()
     assert len(list((tmp_path / TRIALS_DIR).glob("*.json"))) == 6
+    reports = sorted(p.parent.name for p in (tmp_path / "reports").glob("*/report.md"))
+    assert reports == sorted(p.stem for p in (tmp_path / TRIALS_DIR).glob("*.json"))
