@@ -41,6 +41,7 @@ from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.robot import SimRobot
 from desk_tamp.sim.rollout_film import start_film
 from desk_tamp.sim.rollout_report import ReportLog, check_report_dir, write_report
+from desk_tamp.sim.rollout_video import robot_touches
 from desk_tamp.sim.simulation import Simulation, connect
 from desk_tamp.sim.world import SimWorld, build_world
 from desk_tamp.symbolic.planner import PlanStep
@@ -229,7 +230,8 @@ def rollout(
         world = build_world(scene, sim=sim, seed=seed)
         robot = SimRobot.load(sim, q_rad=HOME_Q_RAD)
         if film is not None:
-            film.overlay.follow(lambda: robot.link_pose(robot.tcp_link_index)[:3, 3])
+            film.overlay.follow(lambda: robot.link_pose(robot.tcp_link_index)[:3, 3],
+                                touching=lambda: robot_touches(sim.bc, robot.body_id))
         log = None
         if report_dir is not None:
             log = ReportLog(world, robot, renderer=select_renderer(sim.bc, prefer_egl=False),

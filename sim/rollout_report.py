@@ -25,6 +25,7 @@ from desk_tamp.errors import InputError
 from desk_tamp.robot import JointLimits
 from desk_tamp.sim.camera import Renderer, d415_intrinsics, render, top_down_pose
 from desk_tamp.sim.robot import SimRobot
+from desk_tamp.sim.rollout_video import robot_touches
 from desk_tamp.sim.world import SimWorld
 from desk_tamp.viz.plan_picture import PlannedAction, draw_plan
 
@@ -81,8 +82,7 @@ class ReportLog:
         if sim.time_s + 1e-9 < self._next_sample_s:
             return
         self._next_sample_s = sim.time_s + SAMPLE_PERIOD_S
-        bc, body = sim.bc, self.robot.body_id
-        contact = any(c[2] != body for c in bc.getContactPoints(bodyA=body))
+        contact = robot_touches(sim.bc, self.robot.body_id)
         self.samples.append(Sample(sim.time_s, tuple(map(float, self.robot.arm_qd_rad_s())),
                                    self.robot.gripper_command, contact))
 

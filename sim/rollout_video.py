@@ -5,9 +5,10 @@ a caption, a verdict frame.
   holder fill the frame (within :data:`FIT_MARGIN`), looking down on the desk's centre
   from :data:`VIEW_ELEVATION_DEG` above the horizon, from the far side of the desk
   (:data:`VIEW_AZIMUTH_DEG`), so the arm reaches towards the camera.
-* :class:`RolloutOverlay` decorates every frame: while the tool centre point is within
-  ``PAPER_APPROACH_HEIGHT_M`` of the table (the height every primitive descends from, so
-  the contact phases), an inset in the top corner away from the holder renders the hand from
+* :class:`RolloutOverlay` decorates every frame: while the robot touches something (a
+  carried object, the holder) or the tool centre point is within
+  ``PAPER_APPROACH_HEIGHT_M`` of the table (the height every primitive descends from),
+  in short the contact phases, an inset in the top corner away from the holder renders the hand from
   :data:`INSET_DISTANCE_M` away; a caption band at the bottom says which action is
   running, its attempt and, once it ends, its result.
 * :meth:`RolloutOverlay.verdict_frame` draws the verdict and every object's end state.
@@ -49,6 +50,13 @@ CAPTION_SHARE = 0.075
 
 TcpSource = Callable[[], NDArray[np.float64]]
 """Returns the tool centre point's world position (3,), m."""
+TouchSource = Callable[[], bool]
+"""Returns whether the robot touches anything but itself now."""
+
+
+def robot_touches(bc: BulletClient, robot_body: int) -> bool:
+    """Whether pybullet holds a contact between ``robot_body`` and any other body."""
+    return any(c[2] != robot_body for c in bc.getContactPoints(bodyA=robot_body))
 
 
 def desk_points_m(scene: Scene) -> NDArray[np.float64]:
@@ -136,17 +144,23 @@ class RolloutOverlay:
         #: The inset sits in the top corner away from the holder, so the cup stays in view.
         self.inset_left = bool(uv[0, 0] > intrinsics.cx_px)
         self._tcp: TcpSource | None = None
+        self._touching: TouchSource | None = None
         self.caption = f"scene {scene.name}"
         self.inset_frames = 0
 
-    def follow(self, tcp_position: TcpSource) -> None:
-        """Follow the hand at ``tcp_position()`` (world, m) in the inset."""
+    def follow(self, tcp_position: TcpSource, *, touching: TouchSource | None = None) -> None:
+        """Follow the hand at ``tcp_position()`` (world, m) in the inset; ``touching()``
+        says whether the robot is in contact with something."""
         self._tcp = tcp_position
+        self._touching = touching
 
     def in_contact_phase(self) -> bool:
-        """Whether the tool centre point is within the approach height of the table."""
+        """Whether the robot touches something (a carried pen, the holder), or the tool
+        centre point is within the approach height of the table."""
         if self._tcp is None:
             return False
+        if self._touching is not None and self._touching():
+            return True
         return float(self._tcp()[2]) - self._table_top_z_m < PAPER_APPROACH_HEIGHT_M
 
     def _inset(self, width_px: int) -> NDArray[np.uint8]:

@@ -86,9 +86,14 @@ def test_inset_shows_the_hand_only_near_the_table(demo):
     high = overlay(rgb)
     assert overlay.inset_frames == 0
     assert np.array_equal(high[:-band], rgb[:-band])
+    touching = [True]
+    overlay.follow(lambda: tcp[0], touching=lambda: touching[0])
+    overlay(rgb)
+    assert overlay.inset_frames == 1  # high, but holding something
+    touching[0] = False
     tcp[0] = np.array([0.55, -0.1, 0.03])  # fingers at a book's height
     low = overlay(rgb)
-    assert overlay.inset_frames == 1
+    assert overlay.inset_frames == 2
     third = intrinsics.width_px // 3
     columns = slice(0, third) if overlay.inset_left else slice(2 * third, None)
     corner = (slice(0, intrinsics.height_px // 3), columns)
