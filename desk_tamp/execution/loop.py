@@ -168,6 +168,7 @@ class RolloutEvent:
     fraction: float = 0.0
     text: str = ""
     result: ActionResult | None = field(default=None, compare=False)
+    attempt: int = 1
 
 
 ProgressCallback = Callable[[RolloutEvent], None]
@@ -388,12 +389,14 @@ class _Loop:
             self._read()
             if self.ended is not None:
                 return f"action {k} ({action.step}): {self.observe_failure}"
-        self.on_event(RolloutEvent("action", k, total, 0.0, str(action.step)))
+        attempt = self.failures[str(action.step)] + 1
+        self.on_event(RolloutEvent("action", k, total, 0.0, str(action.step), attempt=attempt))
         t0 = time.perf_counter()
         report = self._run(
             action.trajectory,
             on_progress=lambda f: self.on_event(RolloutEvent("action", k, total, f,
-                                                             str(action.step))))
+                                                             str(action.step),
+                                                             attempt=attempt)))
         if report is None:  # refused: nothing moved
             return f"action {k} ({action.step}) {self.observe_failure}"
         before = self.state.scene
@@ -415,5 +418,6 @@ class _Loop:
         result = ActionResult(k, action.step, action.variant, status, tuple(problems), report,
                               time.perf_counter() - t0)
         self.results.append(result)
-        self.on_event(RolloutEvent("done", k, total, 1.0, str(action.step), result))
+        self.on_event(RolloutEvent("done", k, total, 1.0, str(action.step), result,
+                                   attempt=attempt))
         return f"action {k} ({action.step}) failed: {problems[0]}" if problems else ""

@@ -211,8 +211,9 @@ def classify(record: dict[str, Any], *, target: str | None) -> str:
     return "other"
 
 
-def run_trial(spec: TrialSpec) -> dict[str, Any]:
-    """Roll out ``spec`` (pybullet DIRECT) and return its JSON-ready record.
+def run_trial(spec: TrialSpec, *, report_dir: Path | None = None) -> dict[str, Any]:
+    """Roll out ``spec`` (pybullet DIRECT) and return its JSON-ready record; with
+    ``report_dir`` also write the rollout report there (:mod:`desk_tamp.sim.rollout_report`).
 
     The record is :func:`desk_tamp.execution.report.rollout_record` plus ``spec``, ``study``,
     ``key``, ``labels``, each action's ``target_max_rise_m`` (m), the ``outcome``
@@ -238,7 +239,7 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     result = rollout(scene, seed=spec.seed, observe=observe,
                      observation=observation, max_attempts=spec.max_attempts,
                      on_event=tracker.on_event, params=spec.overrides.primitive_params(),
-                     hooks=injector)
+                     hooks=injector, report_dir=report_dir)
     record = rollout_record(result)
     if injector is not None:
         record["injected"] = injector.record()
