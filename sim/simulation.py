@@ -14,6 +14,7 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from desk_tamp.sim.config import SimConfig
+from desk_tamp.sim.warm_start import enable_articulated_warm_starting
 
 StepHook = Callable[[], None]
 
@@ -40,6 +41,9 @@ class Simulation:
             numSubSteps=0,
             deterministicOverlappingPairs=1,
         )
+        if config.articulated_warm_starting > 0.0:
+            enable_articulated_warm_starting(bc._client,
+                                             factor=config.articulated_warm_starting)
 
     @property
     def dt_s(self) -> float:

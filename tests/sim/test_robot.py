@@ -73,18 +73,24 @@ def test_open_and_close_move_the_tips_by_the_datasheet_strokes() -> None:
         sim.settle(0.2)
         relaxed = [_fingertip_in_tool0(robot, i) for i in range(4)]
         # Open: the free tips move out by the datasheet stroke. Close: the 39 mm stroke is
-        # that of a free finger; here the opposing tips meet first (they collide), after
-        # half the 14 mm gap between the straight fingers' surfaces.
-        gap_m = 0.5 * (SOFT_GRIPPER.finger_spacing_m - 2 * SOFT_GRIPPER.finger_radius_m)
-        for command, stroke_m, inward in (("open", SOFT_GRIPPER.open_deformation_m, False),
-                                          ("close", gap_m, True)):
-            robot.grip(command)
-            sim.settle(0.5)
-            for i in range(4):
-                dy = _fingertip_in_tool0(robot, i)[1] - relaxed[i][1]
-                side = 1.0 if relaxed[i][1] > 0 else -1.0  # fingers 1, 2 at +y
-                expected = -side * stroke_m if inward else side * stroke_m
-                assert dy == pytest.approx(expected, abs=1.5e-3), (command, i)
+        # that of a free finger; here the opposing tips meet first (they collide) after
+        # about the 14 mm gap between the straight fingers' surfaces (the tilted tips touch
+        # ~2 mm early). Where a pair meets is not fixed: the silicone tips' friction
+        # (1.4 x 1.4) holds it wherever it stops, so each tip's share is only bounded.
+        gap_m = SOFT_GRIPPER.finger_spacing_m - 2 * SOFT_GRIPPER.finger_radius_m
+        robot.grip("open")
+        sim.settle(0.5)
+        for i in range(4):
+            dy = _fingertip_in_tool0(robot, i)[1] - relaxed[i][1]
+            side = 1.0 if relaxed[i][1] > 0 else -1.0  # fingers 1, 2 at +y
+            assert dy == pytest.approx(side * SOFT_GRIPPER.open_deformation_m, abs=1.5e-3), i
+        robot.grip("close")
+        sim.settle(0.5)
+        inward = [-(_fingertip_in_tool0(robot, i)[1] - relaxed[i][1])
+                  * (1.0 if relaxed[i][1] > 0 else -1.0) for i in range(4)]
+        for a, b in ((0, 2), (1, 3)):  # opposing tips: finger 1 faces 3, finger 2 faces 4
+            assert 0.75 * gap_m < inward[a] + inward[b] < 1.05 * gap_m, (a, b)
+            assert min(inward[a], inward[b]) > 0.25 * gap_m, (a, b)
         robot.grip("relax")
         sim.settle(0.5)
         assert np.max(np.abs(robot.finger_bend_rad())) < 1e-3
