@@ -65,7 +65,7 @@ PAPER_YOUNGS_MODULUS_PA = 4.0e9
 """Office paper's Young's modulus, 3-5 GPa in the machine direction (4 GPa taken)."""
 COLLISION_THICKNESS_M = 0.0005
 """Thickness of the collision strips (m); see the module note (the real sheet is ~0.1 mm)."""
-STRIP_WIDTH_M = 0.015
+STRIP_WIDTH_M = 0.021
 """Target strip width (m): about a fingertip's width, so the grasp's buckle is resolved."""
 MIN_STRIPS = 3
 HINGE_RETURN_GAIN = 0.1

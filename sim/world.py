@@ -44,6 +44,12 @@ FLOOR_DROP_M = 0.75
 """Floor plane height below the table top (m)."""
 HOLDER_LEAN_RAD = math.radians(10.0)
 """Initial tilt of an object stood in the holder (rad)."""
+REST_MOTION_THRESHOLD = 1e-6
+"""Bullet's sleep threshold for a desk object: the sum of the squares of its base's
+linear (m/s) and angular (rad/s) velocity components and its joint rates. Below it for
+Bullet's 2 s timeout, a body (with everything it touches) is at rest and is deactivated
+until an active body touches it: about 1 mm/s or 1 mrad/s, where Bullet's default (0.05,
+~0.2 m/s) would freeze a sliding object."""
 
 
 @dataclass(frozen=True)
@@ -85,6 +91,17 @@ def sim_height_m(obj: SceneObject) -> float:
     if obj.kind is Kind.PEN:
         return min(obj.size.width_m, obj.size.height_m)
     return obj.size.height_m
+
+
+def enable_sleeping(bc, body_id: int) -> None:
+    """Let ``body_id`` be deactivated while it rests (:data:`REST_MOTION_THRESHOLD`).
+
+    A resting body costs the solver nothing while asleep; a sheet's ten strips on the
+    table are most of a desk's contact points. Bullet wakes a sleeping body as soon as
+    an active body touches it (the robot, a falling or pushed object).
+    """
+    bc.changeDynamics(body_id, -1, activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING,
+                      sleepThreshold=REST_MOTION_THRESHOLD)
 
 
 def _is_rectangle(outline: np.ndarray) -> bool:
@@ -207,6 +224,8 @@ def build_world(scene: Scene, *, sim: Simulation, seed: int) -> SimWorld:
             body, origin = build_rigid(bc, obj, position_m=position, orientation=orientation,
                                        friction_scale=scale)
             objects[obj.id] = SimObject(obj.id, obj.kind, body, (-1,), origin)
+    for so in objects.values():
+        enable_sleeping(bc, so.body_id)
     sim.settle(SETTLE_S)
     ordered = {o.id: objects[o.id] for o in scene.objects}
     return SimWorld(sim=sim, table_body=table, holder_body=holder, floor_body=floor,

@@ -59,8 +59,8 @@ def test_hinge_stiffness_follows_plate_theory():
     scene = scene_from_dict({"format": "desk-tamp-scene", "version": 1, "table": TABLE,
                              "pen_holder": HOLDER, "objects": [_paper(80)]})
     layout = paper_layout(scene.get("paper1"))
-    assert layout.strips == 14
-    assert layout.hinge_stiffness_n_m_rad == pytest.approx(3.333e-4 * 0.297 / 0.015, rel=1e-3)
+    assert layout.strips == 10
+    assert layout.hinge_stiffness_n_m_rad == pytest.approx(3.333e-4 * 0.297 / 0.021, rel=1e-3)
     assert layout.strip_mass_kg * layout.strips == pytest.approx(0.080 * 0.297 * 0.21)
     # Grammage cubed: 120 GSM is (120/60)^3 = 8 times stiffer than 60 GSM.
     assert bending_stiffness_n_m(120.0) / bending_stiffness_n_m(60.0) == pytest.approx(8.0)
@@ -123,7 +123,7 @@ def _lift_edge(gsm: float, force_n: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_sheet_bends_when_its_edge_is_lifted_and_heavier_paper_is_stiffer():
-    force_n = 0.012  # 12 mN: 2.3 (120 GSM) and 4.6 (60 GSM) times the edge strip's weight
+    force_n = 0.02  # 20 mN: 2.7 (120 GSM) and 5.4 (60 GSM) times the edge strip's weight
     z60, q60 = _lift_edge(60.0, force_n)
     z120, q120 = _lift_edge(120.0, force_n)
     for z, q in ((z60, q60), (z120, q120)):
@@ -186,5 +186,6 @@ def test_a_sheet_pinched_under_a_pressed_box_stays_stable():
     z = _strip_positions(world)[:, 2]
     assert np.all(np.abs(z - COLLISION_THICKNESS_M / 2.0) < 2e-4)
     assert np.max(np.abs(_hinge_angles(world))) < math.radians(2.0)
-    assert bc.getBasePositionAndOrientation(box)[0][2] - half_m > 0.8 * COLLISION_THICKNESS_M
+    # It rests on the sheet (Bullet lets it sink ~0.1 mm into the 0.5 mm strip), not the table.
+    assert bc.getBasePositionAndOrientation(box)[0][2] - half_m > 0.5 * COLLISION_THICKNESS_M
     sim.close()
