@@ -57,6 +57,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from desk_tamp.errors import InputError
 from desk_tamp.geometry import (
     Polygon,
     as_ccw,
@@ -69,10 +70,6 @@ from desk_tamp.primitives.base import rotate_about_tcp_axis, top_down, translate
 from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.symbolic.push_paths import PUSH_OVERHANG_M
 
-PUSH_ROLL_RAD = math.radians(7.5)
-"""θp: roll of the push pose (the paper's 7.5°)."""
-GRASP_ROLL_RAD = math.radians(10.0)
-"""θg: roll of the grasp pose, the other way (the paper's 10°)."""
 FINGERTIP_LATERAL_M = 0.0473
 """The paper's push fingertip offset along the TCP's y axis (0.0473 m)."""
 FINGERTIP_RISE_M = 0.0085
@@ -80,10 +77,6 @@ FINGERTIP_RISE_M = 0.0085
 PUSH_TIP_CLEARANCE_M = 0.001
 """Ours: the pushing fingertip's lowest rim is this far above S, so it meets the 2 mm
 ruler's side instead of landing on it, and does not drag S (a book) along."""
-PUSH_EXTENSION_FRACTION = 0.10
-"""The push position lies this fraction of the ruler's width outside its far long edge."""
-LIFT_M = 0.25
-"""Lift after the grasp (the paper's 0.25 m)."""
 GRASP_EDGE_OFFSET_M = -0.002
 """Ours: the grasp TCP sits this far outward of the foot point p_g along the edge normal
 (negative: inward, over S). Measured on C331/C421 (rollouts, seed 0): -4..0 mm lift the
@@ -94,10 +87,41 @@ CENTROID_BACKSET_M = 0.003
 """Ours: the pushed ruler's centroid stays this far inside the edge so it cannot tip off.
 Was 5 mm: a 25 mm ruler then overhung 7.5 mm, too little for the closing outer fingers
 to pinch it (measured: not lifted); at 3 mm it overhangs 9.5 mm and is lifted."""
+OUTER_FINGER_GAP_M = 0.002
+"""Ours: a triangle's leading side stops this far short of the outer fingers' inner faces
+under their span, so they come down beyond it (its slanted side otherwise reaches under
+them and they land on it)."""
 FLOOR_CLEARANCE_M = 0.001
 """Gap kept between the lowest fingertip and the floor below a book edge at the grasp."""
 PUSH_DIRECTION_LIMIT_DEG = 45.0
 """PushDirection: edges within this angle of the ruler's long side are pushed against."""
+
+
+@dataclass(frozen=True)
+class PushGraspParams:
+    """Algorithm 1's parameters (rad, m, fraction), defaults the paper's code's.
+
+    ``push_roll_rad`` θp, roll of the push pose (7.5°); ``grasp_roll_rad`` θg, roll of the
+    grasp pose the other way (10°); ``push_extension_fraction``: the push position lies
+    this fraction of the ruler's width outside its far long edge (10 %); ``lift_m``: lift
+    after the grasp (0.25 m).
+    """
+
+    push_roll_rad: float = math.radians(7.5)
+    grasp_roll_rad: float = math.radians(10.0)
+    push_extension_fraction: float = 0.10
+    lift_m: float = 0.25
+
+    def __post_init__(self) -> None:
+        for name in ("push_roll_rad", "grasp_roll_rad"):
+            value = getattr(self, name)
+            if not 0.0 <= value < math.pi / 4:
+                raise InputError(f"PushGraspParams.{name}", f"{value}; valid: 0 to pi/4 rad")
+        if not 0.0 <= self.push_extension_fraction <= 1.0:
+            raise InputError("PushGraspParams.push_extension_fraction",
+                             f"{self.push_extension_fraction}; valid: 0 to 1")
+        if not self.lift_m > 0.0:
+            raise InputError("PushGraspParams.lift_m", f"{self.lift_m}; valid: > 0")
 
 
 @dataclass(frozen=True)
@@ -260,6 +284,21 @@ def edge_foot(point_xy: ArrayLike, start_xy: ArrayLike,
     return a + t * ab, t
 
 
+def outer_finger_reach_m(T_base_tcp: ArrayLike, edge_point_xy_m: ArrayLike,
+                         normal_xy: ArrayLike) -> float:
+    """How far beyond an edge (m, along its outward ``normal_xy`` from ``edge_point_xy_m``)
+    the inner faces of the straight fingers on the far side of it are, at a TCP pose."""
+    T = np.asarray(T_base_tcp, dtype=np.float64)
+    n = np.asarray(normal_xy, dtype=np.float64)
+    p = np.asarray(edge_point_xy_m, dtype=np.float64)
+    g = SOFT_GRIPPER
+    reach = [float((T[:2, 3] + T[:2, 0] * sx * g.finger_pair_pitch_m / 2
+                    + T[:2, 1] * sy * g.finger_spacing_m / 2 - p) @ n)
+             for sx in (-1, 1) for sy in (-1, 1)]
+    outer = [r for r in reach if r > 0.0]
+    return (min(outer) if outer else max(reach)) - g.finger_radius_m
+
+
 def lowest_fingertip_z_m(T_base_tcp: ArrayLike) -> float:
     """Height (m) of the lowest point of the straight fingers' tips at a TCP pose.
 
@@ -288,6 +327,34 @@ def splayed_fingertip_tcp_m(rotation_sign: int) -> NDArray[np.float64]:
     return np.array([0.0, -r * lateral, -rise])
 
 
+def lead_under_fingers_m(footprint_xy_m: Polygon, origin_xy_m: ArrayLike,
+                         normal_xy: ArrayLike, *, half_span_m: float | None = None) -> float:
+    """How far (m) the footprint reaches from ``origin_xy_m`` along ``normal_xy`` within
+    ``half_span_m`` of it across (default: the grasping fingers' span, ± half the pair
+    pitch + a finger radius).
+
+    A straight ruler square to the edge reaches as far everywhere; a triangle's leading
+    side is slanted, and the outer fingers must come down beyond all of it.
+    """
+    n = np.asarray(normal_xy, dtype=np.float64)
+    u = np.array([-n[1], n[0]])
+    o = np.asarray(origin_xy_m, dtype=np.float64)
+    half = (0.5 * SOFT_GRIPPER.finger_pair_pitch_m + SOFT_GRIPPER.finger_radius_m
+            if half_span_m is None else half_span_m)
+    poly = np.asarray(footprint_xy_m, dtype=np.float64) - o
+    reach = []
+    for k in range(len(poly)):
+        a, b = poly[k], poly[(k + 1) % len(poly)]
+        ta, tb = float(a @ u), float(b @ u)
+        if abs(ta) <= half:
+            reach.append(float(a @ n))
+        for edge_t in (-half, half):
+            if (ta - edge_t) * (tb - edge_t) < 0.0:
+                w = (edge_t - ta) / (tb - ta)
+                reach.append(float((a + w * (b - a)) @ n))
+    return max(reach) if reach else float(np.max(poly @ n))
+
+
 def _edge_direction_at(polygon: Polygon, point_xy: ArrayLike) -> NDArray[np.float64]:
     """Unit direction of the polygon edge nearest a point on its boundary."""
     p = np.asarray(point_xy, dtype=np.float64)
@@ -303,7 +370,8 @@ def _tcp_x_yaw(axis_yaw_rad: float, flip: bool) -> float:
 
 def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: float,
                      surface_m: Polygon, edge_index: int, floor_z_m: float = -math.inf,
-                     flip: bool = False) -> PushGraspPoses | None:
+                     flip: bool = False,
+                     params: PushGraspParams = PushGraspParams()) -> PushGraspPoses | None:
     """Algorithm 1 for one ruler and one edge of its supporting surface S.
 
     ``footprint_xy_m``: the ruler's corners (4, or 3 for a triangle); ``obj_yaw_rad``: its
@@ -311,7 +379,8 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     ``edge_index``: edge k runs from vertex k to k + 1 of the CCW outline; ``floor_z_m``:
     the lowest the fingertips may go beyond the edge (the table below a book), or -inf;
     ``flip``: turn both hand poses 180° about the vertical (the gripper is symmetric, the
-    wrist is not). Returns None when the edge cannot be used: it is not within 45° of the
+    wrist is not); ``params``: θp, θg, the push extension and the lift. Returns None
+    when the edge cannot be used: it is not within 45° of the
     ruler's long side (Algorithm 1 pushes sideways only), or the foot of the perpendicular
     falls outside the edge (or the footprint is degenerate).
     """
@@ -333,7 +402,7 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     p_far = max(rect.long_edge_centres_m, key=lambda p: float(np.hypot(*(p - p_g))))
     outward = p_far - rect.centre_xy_m
     outward /= float(np.hypot(*outward))
-    p_p = p_far + PUSH_EXTENSION_FRACTION * rect.width_m * outward
+    p_p = p_far + params.push_extension_fraction * rect.width_m * outward
     hit = ray_polygon_interval(p_p, normal, footprint)
     through = ray_polygon_interval(position, normal, footprint)
     behind = ray_polygon_interval(position, -normal, footprint)
@@ -351,19 +420,40 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
         if float(n_e @ normal) > 0.0:
             n_e = -n_e  # towards the pusher
         cos_a = max(float(-n_e @ normal), 0.2)
-        contact_gap = (PUSH_EXTENSION_FRACTION * rect.width_m) / cos_a
+        contact_gap = (params.push_extension_fraction * rect.width_m) / cos_a
         p_p = q - contact_gap * normal
     elif hit is None:
         # The push from p_p would pass beside the ruler (a triangle turned far from the
         # edge): push through the centroid instead, from just behind its rear boundary.
-        p_p = position - (behind[1] + PUSH_EXTENSION_FRACTION * rect.width_m) * normal
-        contact_gap = PUSH_EXTENSION_FRACTION * rect.width_m
+        p_p = position - (behind[1] + params.push_extension_fraction * rect.width_m) * normal
+        contact_gap = params.push_extension_fraction * rect.width_m
     else:
         contact_gap = hit[0]
-    # The push: until the grasp line overhangs by PUSH_OVERHANG_M, centroid kept on S.
-    ahead = through[1]
+    # Grasp: TCP x along the edge, the ruler yaw turned by at most 45° onto it.
+    axis_yaw = edge_yaw if abs(wrap_angle(edge_yaw - obj_yaw_rad)) <= 0.5 * math.pi \
+        else edge_yaw + math.pi
+    grasp_yaw = _tcp_x_yaw(wrap_angle(axis_yaw), flip) - 0.5 * math.pi
+    y_grasp = np.array([math.cos(grasp_yaw), math.sin(grasp_yaw)])
+    r_g = 1 if float(y_grasp @ normal) >= 0.0 else -1
+    T_grasp = rotate_about_tcp_axis(
+        top_down(x_m=float(p_g[0] + GRASP_EDGE_OFFSET_M * normal[0]),
+                 y_m=float(p_g[1] + GRASP_EDGE_OFFSET_M * normal[1]),
+                 z_m=obj_z_m - GRASP_TCP_DROP_M,
+                 yaw_rad=grasp_yaw), "x", r_g * params.grasp_roll_rad)
+    low = lowest_fingertip_z_m(T_grasp)
+    if low < floor_z_m + FLOOR_CLEARANCE_M:
+        T_grasp[2, 3] += floor_z_m + FLOOR_CLEARANCE_M - low
+    # The push: until the grasp line overhangs by PUSH_OVERHANG_M, centroid kept on S. A
+    # triangle's leading side is slanted: it overhangs at most to OUTER_FINGER_GAP_M short
+    # of the outer fingers anywhere across their span, so they come down beyond it.
     to_edge = float((p_g - position) @ normal)
-    backset = max(ahead - PUSH_OVERHANG_M, CENTROID_BACKSET_M)
+    if pair_yaw is None:
+        backset = max(through[1] - PUSH_OVERHANG_M, CENTROID_BACKSET_M)
+    else:
+        overhang = min(PUSH_OVERHANG_M,
+                       outer_finger_reach_m(T_grasp, p_g, normal) - OUTER_FINGER_GAP_M)
+        backset = max(lead_under_fingers_m(footprint, position, normal) - overhang,
+                      CENTROID_BACKSET_M)
     shift = max(0.0, to_edge - backset)
     # 4-5: poses. Push: TCP x along the ruler (obj.θ); r = side of TCP y the push goes to.
     x_yaw = rect.long_yaw_rad
@@ -374,7 +464,7 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     y_push = np.array([math.cos(push_yaw), math.sin(push_yaw)])
     r = 1 if float(y_push @ normal) >= 0.0 else -1
     T_push = rotate_about_tcp_axis(
-        top_down(x_m=0.0, y_m=0.0, z_m=0.0, yaw_rad=push_yaw), "x", -r * PUSH_ROLL_RAD)
+        top_down(x_m=0.0, y_m=0.0, z_m=0.0, yaw_rad=push_yaw), "x", -r * params.push_roll_rad)
     # The splayed rear finger's axis (tip to root) in the TCP frame, and how far its tip
     # disc's rim reaches below the tip centre once rolled.
     # The pushing finger's axis (tip to root) in the TCP frame: splayed, or straight for a
@@ -391,26 +481,12 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     T_push[:3, 3] = tip - T_push[:3, :3] @ tip_tcp
     travel = contact_gap + shift
     T_push_end = translated(T_push, [travel * normal[0], travel * normal[1], 0.0])
-    # Grasp: TCP x along the edge, the ruler yaw turned by at most 45° onto it.
-    axis_yaw = edge_yaw if abs(wrap_angle(edge_yaw - obj_yaw_rad)) <= 0.5 * math.pi \
-        else edge_yaw + math.pi
-    grasp_yaw = _tcp_x_yaw(wrap_angle(axis_yaw), flip) - 0.5 * math.pi
-    y_grasp = np.array([math.cos(grasp_yaw), math.sin(grasp_yaw)])
-    r_g = 1 if float(y_grasp @ normal) >= 0.0 else -1
-    T_grasp = rotate_about_tcp_axis(
-        top_down(x_m=float(p_g[0] + GRASP_EDGE_OFFSET_M * normal[0]),
-                 y_m=float(p_g[1] + GRASP_EDGE_OFFSET_M * normal[1]),
-                 z_m=obj_z_m - GRASP_TCP_DROP_M,
-                 yaw_rad=grasp_yaw), "x", r_g * GRASP_ROLL_RAD)
-    low = lowest_fingertip_z_m(T_grasp)
-    if low < floor_z_m + FLOOR_CLEARANCE_M:
-        T_grasp[2, 3] += floor_z_m + FLOOR_CLEARANCE_M - low
     return PushGraspPoses(
         edge_index=edge_index, p_g_xy_m=p_g, p_p_xy_m=p_p, push_dir_xy=normal,
         rotation_sign=r, push_on_centroid_line=hit is None or pair_yaw is not None,
         push_start=T_push,
         push_end=T_push_end, grasp=T_grasp,
-        lift=translated(T_grasp, [0.0, 0.0, LIFT_M]), contact_gap_m=contact_gap,
+        lift=translated(T_grasp, [0.0, 0.0, params.lift_m]), contact_gap_m=contact_gap,
         ruler_shift_m=shift, push_closing_yaw_rad=wrap_angle(push_yaw),
         grasp_closing_yaw_rad=wrap_angle(grasp_yaw),
         push_grip="open" if pair_yaw is None else "relax")
