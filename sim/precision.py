@@ -1,4 +1,4 @@
-"""Contact-adaptive sub-stepping: a finer physics step while the robot touches a sheet.
+"""Contact-adaptive sub-stepping: a finer physics step while the robot presses a sheet.
 
 A sheet's strips weigh a fraction of a gram (0.5 g for a 21 mm strip of 80 GSM A4).
 Pressed between a fingertip link and the table, a strip is a light body squeezed between
@@ -8,8 +8,10 @@ step, so warm starting (:mod:`desk_tamp.sim.warm_start`) has no history to start
 and at the 1/240 s step the solver lets a tip sink into the 0.5 mm collision strip and
 catch its edge. That kicks the strip (its moment of inertia about its hinge is ~1e-7
 kg m²), and the chain crumples or a strip edge is driven into the table. Halving the
-step while the hand touches a sheet keeps the press and the drag on top of the sheet
-(measured in ``docs/paper-model.md``); everywhere else the desk runs at the base step.
+step while the hand touches a sheet that also touches a support keeps the press and
+the drag on top of the sheet, and the lay-down and release of the place repeatable
+(measured in ``docs/paper-model.md``); everywhere else, including while the hand
+carries a sheet through the air, the desk runs at the base step.
 
 The hook reads pybullet's contact points of the last step, so the first step of a touch
 still runs at the base step (a press builds up over several steps, as the fingertips'
@@ -27,14 +29,15 @@ from collections.abc import Iterable
 from desk_tamp.sim.simulation import Simulation
 
 PRECISE_SUBSTEPS = 2
-"""Physics sub-steps per control step while the robot touches a sheet (1/480 s)."""
+"""Physics sub-steps per control step while the robot presses a sheet (1/480 s)."""
 HOLD_S = 0.2
 """How long the finer step is kept after the last robot-sheet contact (s)."""
 
 
 class PrecisionHook:
-    """Step hook: ``substeps`` sub-steps per step while ``robot_body`` touches any of
-    ``paper_bodies`` (and for ``hold_s`` after), one otherwise."""
+    """Step hook: ``substeps`` sub-steps per step while ``robot_body`` touches one of
+    ``paper_bodies`` that touches another body too (and for ``hold_s`` after), one
+    otherwise."""
 
     def __init__(self, sim: Simulation, *, robot_body: int, paper_bodies: Iterable[int],
                  substeps: int = PRECISE_SUBSTEPS, hold_s: float = HOLD_S) -> None:
@@ -63,13 +66,17 @@ class PrecisionHook:
         return self._current > 1
 
     def touching(self) -> bool:
-        """True when the last step left contact points between the robot and a sheet."""
+        """True when the last step left a sheet in contact with the robot and with another
+        body (the table, a book, another sheet) at once."""
         bc = self._sim.bc
-        return any(bc.getContactPoints(bodyA=self._robot, bodyB=paper)
-                   for paper in self._papers)
+        for paper in self._papers:
+            others = {contact[2] for contact in bc.getContactPoints(bodyA=paper)}
+            if self._robot in others and len(others) > 1:
+                return True
+        return False
 
     def __call__(self) -> None:
-        """Choose this step's sub-steps from the robot-sheet contacts."""
+        """Choose this step's sub-steps from the sheets' contacts."""
         now_s = self._sim.time_s
         if self.touching():
             self._last_contact_s = now_s

@@ -1,11 +1,22 @@
 """Paper grasp by bending the sheet against its support; place it on the stack or set it aside.
 
 The paper's contact grasp applied to a sheet (Section III-B, Fig. "paper grasping"): the
-open gripper comes down at a long-edge midpoint of the sheet, ``PaperGraspParams.grasp_position_m``
-(70 mm, the paper's choice for 60–80 GSM) in from the edge, the fingers closing along
-the sheet's short direction. It presses the fingertips on the sheet and closes; the
-sheet buckles up between the fingertips and is held. It is lifted, carried, lowered
-onto its new support and released.
+open gripper comes down at a long-edge midpoint, the fingers closing across the sheet's
+short direction, until the open fingertips press on the sheet; it closes with the tips
+kept on the support, the sheet between them buckles up into a fold, and the fold is
+held between the fingers. Placing is the same in reverse: the sheet hanging from the
+fold is laid down on its new support, the fingertips press on it and the gripper
+opens, the tips sliding apart on the sheet and spreading the fold flat.
+
+Reading of the grasp position x (``PaperGraspParams.grasp_position_m``): the distance
+from the sheet's edge to where the inner fingertip of the open gripper touches down,
+i.e. the grasping length, the stretch of sheet the inner fingertip drives toward the
+edge. The paper finds the critical GSM growing with x to its peak at x = 90 mm, "close
+to the gripper opening limit", where "the grasping length reaches its maximum" and the
+outer finger meets the sheet's edge. Here the open tips touch down 81 mm apart (their
+tilted end discs dip lowest 40.7 mm either side of the TCP), so below x = 81 mm the
+outer fingertip comes down beyond the edge, on the support, and catches the edge as it
+closes. The TCP is ``x - 40.7 mm`` in from the edge (29 mm at the chosen 70 mm).
 
 Where the sheet goes (a modelling choice, stated here and kept by ``result_scene``):
 
@@ -17,11 +28,13 @@ Where the sheet goes (a modelling choice, stated here and kept by ``result_scene
   spot that lies on the table, clear of every other object and the pen holder, and in
   the arm's reach.
 
-Reading of the grasp position: the paper's "grasping position x" is taken as the
-distance from the sheet's edge to the TCP (the point between the fingertips). The
-paper's remark that x is capped by the gripper's opening (90 mm) suggests it may
-instead be measured to the inner fingertip, with the outer one at the edge; the
-parameter is the single place to change if that reading is adopted.
+How the sheet is laid down: held by the fold, the part beyond the inner fingertip
+(``W - x`` long) hangs below the fingers. The hand comes down over
+where that part's far edge belongs until it touches the support, then moves toward the
+final grasp point while lowering at the same rate (45°), so the hanging part bends onto
+the support and is laid out without sliding, like a rug unrolled; then the fingertips
+press on it and open. Opening spreads the fold back to the open fingertips' spacing,
+so the far part is laid short by the fold's inner leg, which the opening pushes out.
 
 Frames: every pose is ``T_base_tcp`` (UR5e base frame, metres); see
 :mod:`desk_tamp.primitives.base`.
@@ -60,6 +73,7 @@ from desk_tamp.primitives.base import (
     top_down,
     wrist_turn_rad,
 )
+from desk_tamp.robot.gripper import SOFT_GRIPPER, SoftGripper
 from desk_tamp.scene.model import (
     BASE_KEEPOUT_M,
     HOLDER,
@@ -86,27 +100,67 @@ ASIDE_SPOTS = 4
 class PaperGraspParams:
     """Parameters of the paper grasp and place (m).
 
-    ``grasp_position_m``: grasp position x, from the long edge's midpoint inward to the TCP
-    (the paper's 70 mm, chosen for 60–80 GSM paper; the critical thickness peaks at
-    120 GSM at 90 mm); ``press_depth_m``: how far below the sheet's top the straight-finger
-    TCP is sent, so the soft fingertips press on the sheet (the support stops them);
-    ``lift_height_m``: lift above the sheet's support after closing (the original's
-    contact-grasp lift, 0.15 m); ``approach_height_m``: approach and withdraw distance
-    above the grasp and release poses (the original's 0.10 m).
+    ``grasp_position_m``: grasp position x, from the long edge's midpoint inward to where
+    the inner open fingertip touches down (the grasping length; the paper's 70 mm,
+    chosen for 60–80 GSM paper; the critical thickness peaks at 120 GSM at 90 mm);
+    ``press_depth_m``: how far below the sheet's top the open fingertips' lowest points
+    are sent, so that every tip presses on the sheet (or beside it on the support) from
+    the start of the close and the axial slides keep them pressing as the fingers
+    straighten; ``carry_clearance_m``: how far the hanging sheet's lowest point clears
+    its old and new supports while it is carried; ``lay_end_height_m``: the closed
+    fingertips' height above the new support where the 45° lay-down ends and the
+    gripper opens; ``approach_height_m``: approach and withdraw distance above the grasp
+    and release poses (the original's 0.10 m); ``gripper``: the gripper whose open
+    fingertips land on the sheet.
     """
 
     grasp_position_m: float = 0.070
     press_depth_m: float = 0.002
-    lift_height_m: float = 0.15
+    carry_clearance_m: float = 0.05
+    lay_end_height_m: float = 0.01
     approach_height_m: float = PAPER_APPROACH_HEIGHT_M
+    gripper: SoftGripper = SOFT_GRIPPER
 
     def __post_init__(self) -> None:
-        for name in ("grasp_position_m", "lift_height_m", "approach_height_m"):
+        for name in ("grasp_position_m", "carry_clearance_m", "approach_height_m"):
             if not getattr(self, name) > 0.0:
                 raise InputError(f"PaperGraspParams.{name}", f"{getattr(self, name)}; valid: > 0")
-        if not self.press_depth_m >= 0.0:
-            raise InputError("PaperGraspParams.press_depth_m",
-                             f"{self.press_depth_m}; valid: >= 0")
+        for name in ("press_depth_m", "lay_end_height_m"):
+            if not getattr(self, name) >= 0.0:
+                raise InputError(f"PaperGraspParams.{name}", f"{getattr(self, name)}; valid: >= 0")
+
+
+@dataclass(frozen=True)
+class OpenTip:
+    """Where an open (splayed) fingertip is, relative to the TCP (m).
+
+    ``centre_m``: its end's centre across the closing axis (half the tips' spacing);
+    ``lowest_m``: its lowest point across the closing axis (the rim on the TCP's side:
+    the tilted end disc dips there); ``lift_m``: that point's height above the TCP plane.
+    """
+
+    centre_m: float
+    lowest_m: float
+    lift_m: float
+
+
+def open_tip(gripper: SoftGripper = SOFT_GRIPPER) -> OpenTip:
+    """The open fingertip of ``gripper``'s rigid-finger model: bent out by the open bend
+    beta, its centre is at W0/2 + L sin(beta) across and L (1 - cos beta) up; its end disc
+    (radius r) dips r sin(beta) lower at r cos(beta) nearer the TCP. 48.0 mm, 40.7 mm and
+    3.6 mm for the paper's gripper."""
+    beta = -gripper.open_bend_rad
+    centre = 0.5 * gripper.open_tip_span_m
+    return OpenTip(centre_m=centre,
+                   lowest_m=centre - gripper.finger_radius_m * math.cos(beta),
+                   lift_m=(gripper.finger_length_m * (1.0 - math.cos(beta))
+                           - gripper.finger_radius_m * math.sin(beta)))
+
+
+def hanging_length_m(paper: SceneObject, params: PaperGraspParams) -> float:
+    """Length of the sheet beyond the inner fingertip's touch-down point (m), ``W - x``:
+    the part that hangs from the fold once the sheet is lifted."""
+    return paper.size.width_m - params.grasp_position_m
 
 
 DEFAULT_PAPER_GRASP_PARAMS = PaperGraspParams()
@@ -125,16 +179,20 @@ class PaperGrasp:
     edge_normal_xy: NDArray[np.float64]
 
 
-def paper_grasps(paper: SceneObject, *, grasp_position_m: float) -> list[PaperGrasp]:
+def paper_grasps(paper: SceneObject, *,
+                 params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS) -> list[PaperGrasp]:
     """The sheet's grasps, best first: long edge nearer the robot base, then wrist turn.
 
+    The TCP is ``grasp_position_m`` less the open fingertip's reach to its lowest point
+    in from the edge (the inner open fingertip touches down ``grasp_position_m`` in).
     Each long edge gives two grasps (closing yaw along the edge normal, and turned 180°).
     """
     c, s = math.cos(paper.pose.yaw_rad), math.sin(paper.pose.yaw_rad)
+    inset_m = params.grasp_position_m - open_tip(params.gripper).lowest_m
     grasps: list[tuple[float, float, PaperGrasp]] = []
     for normal in (np.array([-s, c]), np.array([s, -c])):
         edge = paper.pose.xy + 0.5 * paper.size.width_m * normal
-        point = edge - grasp_position_m * normal
+        point = edge - inset_m * normal
         yaw = math.atan2(normal[1], normal[0])
         for wrist_yaw in (yaw, wrap_angle(yaw + math.pi)):
             grasps.append((float(np.linalg.norm(edge)), wrist_turn_rad(point, wrist_yaw),
@@ -158,11 +216,11 @@ def place_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
                               f"{paper.kind} {paper.id!r} onto {target.kind} {target.id!r}")
     place = Pose2D(target.pose.x_m, target.pose.y_m, target.pose.yaw_rad)
     result = moved_object(scene, paper.id, pose=place, support=target.id, z_m=target.top_z_m)
-    for grasp in paper_grasps(paper, grasp_position_m=params.grasp_position_m):
+    for grasp in paper_grasps(paper, params=params):
         yield Sketch(action=step,
                      variant=f"{_grasp_name(paper, grasp, params)}, centred on {target.id}",
-                     steps=paper_steps(paper, grasp, place=place, support_id=target.id,
-                                       support_top_z_m=target.top_z_m, params=params),
+                     steps=paper_steps(scene, paper, grasp, place=place, support_id=target.id,
+                                       params=params),
                      result_scene=result, carried=paper.id)
 
 
@@ -177,8 +235,8 @@ def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding, *,
     paper = object_named(scene, step.args[0])
     if paper.kind is not Kind.PAPER:
         raise PaperGraspError(f"set-paper-aside moves a paper; {paper.id!r} is a {paper.kind}")
-    spots = aside_spots(scene, paper, grasp_position_m=params.grasp_position_m)
-    grasps = paper_grasps(paper, grasp_position_m=params.grasp_position_m)
+    spots = aside_spots(scene, paper, params=params)
+    grasps = paper_grasps(paper, params=params)
     # The best edge's two wrists at every spot first, then the other edge: the refiner
     # tries only the first few alternatives, and the spot matters more than the edge.
     for grasp_group in (grasps[:2], grasps[2:]):
@@ -189,22 +247,21 @@ def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding, *,
                 yield Sketch(action=step,
                              variant=(f"{_grasp_name(paper, grasp, params)}, aside at "
                                       f"({spot.x_m:.3f}, {spot.y_m:.3f})"),
-                             steps=paper_steps(paper, grasp, place=spot, support_id=TABLE,
-                                               support_top_z_m=scene.table.top_z_m,
-                                               params=params),
+                             steps=paper_steps(scene, paper, grasp, place=spot,
+                                               support_id=TABLE, params=params),
                              result_scene=result, carried=paper.id)
 
 
 def aside_spots(scene: Scene, paper: SceneObject, *,
-                grasp_position_m: float = DEFAULT_PAPER_GRASP_PARAMS.grasp_position_m,
-                ) -> list[Pose2D]:
+                params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS) -> list[Pose2D]:
     """Up to ``ASIDE_SPOTS`` free table spots for ``paper``, nearest its current centre first.
 
     A spot's footprint (yaw square with the desk, the choice nearer the sheet's yaw
     first) lies on the table at least ``ASIDE_EDGE_MARGIN_M`` in from its edge, at least
     ``ASIDE_CLEARANCE_M`` from every other object not in the holder and from the pen
-    holder, and outside the base keep-out; the grasp points of the laid-down sheet are
-    within the arm's reach (``UR5E_REACH_M`` from the base axis).
+    holder, and outside the base keep-out; the grasp points of the laid-down sheet, and
+    where its lay-down starts, are within the arm's reach (``UR5E_REACH_M`` from the
+    base axis).
     """
     table = scene.table
     axis = table.axis_yaw_rad
@@ -219,8 +276,12 @@ def aside_spots(scene: Scene, paper: SceneObject, *,
     ys = np.arange(lo[1], hi[1] + 1e-9, ASIDE_GRID_STEP_M)
     candidates: list[tuple[float, int, Pose2D]] = []
     local = rectangle(paper.size.length_m, paper.size.width_m)
-    # Every grasp point of the laid-down sheet must be in reach, not just its centre.
-    reach = UR5E_REACH_M - abs(0.5 * paper.size.width_m - grasp_position_m)
+    # Every grasp point of the laid-down sheet, and where the lay-down to it starts, must
+    # be in reach, not just the centre.
+    grasp_from_centre_m = (0.5 * paper.size.width_m - params.grasp_position_m
+                           + open_tip(params.gripper).lowest_m)
+    start_from_centre_m = grasp_from_centre_m - hanging_length_m(paper, params)
+    reach = UR5E_REACH_M - max(abs(grasp_from_centre_m), abs(start_from_centre_m))
     for x in xs:
         for y in ys:
             for rank, yaw in enumerate(yaws):
@@ -246,44 +307,84 @@ def _spot_ok(footprint: NDArray[np.float64], outline: NDArray[np.float64],
     return all(polygon_distance(footprint, other) >= ASIDE_CLEARANCE_M for other in others)
 
 
-def paper_steps(paper: SceneObject, grasp: PaperGrasp, *, place: Pose2D, support_id: str,
-                support_top_z_m: float,
+def supports_below(scene: Scene, support_id: str) -> tuple[str, ...]:
+    """``support_id`` and everything under it down to the table (ids; the table last)."""
+    chain: list[str] = []
+    current = support_id
+    while current not in (TABLE, HOLDER) and current not in chain:
+        chain.append(current)
+        current = scene.get(current).support
+    return (*chain, TABLE)
+
+
+def paper_steps(scene: Scene, paper: SceneObject, grasp: PaperGrasp, *, place: Pose2D,
+                support_id: str,
                 params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS) -> tuple[SketchStep, ...]:
-    """Grasp ``paper`` with ``grasp``, carry it, release it at ``place`` on ``support_id``.
+    """Grasp ``paper`` with ``grasp``, carry it, lay it down at ``place`` on ``support_id``.
 
     The sheet turns with the wrist by the smaller rotation taking its yaw to
     ``place.yaw_rad`` (mod 180°); the TCP goes where the grasp point lands when the
-    sheet's centre is at ``place``. ``support_top_z_m`` is the new support's top (m).
+    sheet's centre is at ``place``, after the lay-down (module docstring) from where the
+    far edge belongs. Every contact of the fingertips with the sheet's old and new
+    supports and with whatever lies under them is declared.
     """
+    p = params
+    tip = open_tip(p.gripper)
+    support_top_z_m = (scene.table.top_z_m if support_id == TABLE
+                       else scene.get(support_id).top_z_m)
     turn = wrap_angle(2.0 * (place.yaw_rad - paper.pose.yaw_rad)) / 2.0
     c, s = math.cos(turn), math.sin(turn)
     offset = grasp.point_xy_m - paper.pose.xy
     place_xy = place.xy + np.array([c * offset[0] - s * offset[1], s * offset[0] + c * offset[1]])
     place_yaw = grasp.yaw_rad + turn
+    far = -np.array([c * grasp.edge_normal_xy[0] - s * grasp.edge_normal_xy[1],
+                     s * grasp.edge_normal_xy[0] + c * grasp.edge_normal_xy[1]])
+    hang_m = hanging_length_m(paper, p)
+    # Released over the grasp point: opening, the inner fingertip sweeps the fold's inner
+    # leg and the laid part with it back out toward the far side, as closing drew them
+    # in; released lay_end_height_m up, the leg's last lay_end_height_m fall flat toward
+    # the far side too, so the release point is moved that much toward the grasped edge.
+    release_xy = place_xy - p.lay_end_height_m * far
+    # The lay-down is one 45° line from the carry height to the release point, so the
+    # hanging sheet's bottom touches the support while the hand moves away from the far
+    # side and trails behind it (bending toward the far side), about the hanging length
+    # from the release point, where the far part belongs.
+    release_z_m = support_top_z_m + paper.size.height_m + p.lay_end_height_m
+    carry_z_m = max(paper.z_m, support_top_z_m) + hang_m + p.carry_clearance_m
+    start_xy = release_xy + (carry_z_m - release_z_m) * far
     gx, gy = (float(v) for v in grasp.point_xy_m)
-    px, py = (float(v) for v in place_xy)
-    p = params
-    T_above = top_down(x_m=gx, y_m=gy, z_m=paper.z_m + p.approach_height_m, yaw_rad=grasp.yaw_rad)
-    T_press = top_down(x_m=gx, y_m=gy, z_m=paper.top_z_m - p.press_depth_m, yaw_rad=grasp.yaw_rad)
-    T_lift = top_down(x_m=gx, y_m=gy, z_m=paper.z_m + p.lift_height_m, yaw_rad=grasp.yaw_rad)
-    T_over = top_down(x_m=px, y_m=py, z_m=support_top_z_m + p.lift_height_m, yaw_rad=place_yaw)
-    T_release = top_down(x_m=px, y_m=py, z_m=support_top_z_m + paper.size.height_m,
-                         yaw_rad=place_yaw)
-    T_away = top_down(x_m=px, y_m=py, z_m=support_top_z_m + p.approach_height_m,
+    rx, ry = (float(v) for v in release_xy)
+    sx, sy = (float(v) for v in start_xy)
+    # The open fingertips' lowest points (lift_m above the TCP plane, where the straight
+    # tips are) press_depth_m below the sheet's top.
+    press_z_m = paper.top_z_m - tip.lift_m - p.press_depth_m
+    T_above = top_down(x_m=gx, y_m=gy, z_m=press_z_m + p.approach_height_m,
+                       yaw_rad=grasp.yaw_rad)
+    T_press = top_down(x_m=gx, y_m=gy, z_m=press_z_m, yaw_rad=grasp.yaw_rad)
+    T_lift = top_down(x_m=gx, y_m=gy, z_m=carry_z_m, yaw_rad=grasp.yaw_rad)
+    T_over = top_down(x_m=sx, y_m=sy, z_m=carry_z_m, yaw_rad=place_yaw)
+    T_laid = top_down(x_m=rx, y_m=ry, z_m=release_z_m, yaw_rad=place_yaw)
+    T_away = top_down(x_m=rx, y_m=ry, z_m=release_z_m + p.approach_height_m,
                       yaw_rad=place_yaw)
     fingers = "finger_*"
-    at_grasp = AllowedContacts.of((fingers, paper.id), (fingers, paper.support))
+    at_grasp = AllowedContacts.of((fingers, paper.id),
+                                  *((fingers, below) for below in supports_below(scene,
+                                                                                 paper.support)))
     holding = AllowedContacts.of((fingers, paper.id))
-    at_place = AllowedContacts.of((fingers, paper.id), (fingers, support_id))
+    at_place = AllowedContacts.of((fingers, paper.id),
+                                  *((fingers, below) for below in supports_below(scene,
+                                                                                 support_id)))
     return (
         Grip("open", label="open over the sheet"),
         MoveTo(T_above, label="above the paper grasp point"),
-        MoveLinear(T_press, label="press the fingertips on the sheet", allowed=at_grasp),
+        MoveLinear(T_press, label="press the open fingertips on the sheet", allowed=at_grasp),
         Grip("close", label="close: the sheet buckles up between the fingertips"),
-        MoveLinear(T_lift, label="lift the sheet", allowed=at_grasp),
-        MoveTo(T_over, label="carry the sheet over its new place", allowed=holding),
-        MoveLinear(T_release, label="lower the sheet onto its new support", allowed=at_place),
-        Grip("open", label="release the sheet"),
+        MoveLinear(T_lift, label="lift the sheet clear of its support", allowed=at_grasp),
+        MoveTo(T_over, label="carry the sheet over beyond where its far edge belongs",
+               allowed=holding),
+        MoveLinear(T_laid, label="lay the sheet down (45°, away from its far side)",
+                   allowed=at_place),
+        Grip("open", label="open: the fold falls open onto the support"),
         MoveLinear(T_away, label="withdraw up", allowed=at_place),
     )
 

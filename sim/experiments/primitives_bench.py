@@ -54,7 +54,8 @@ OFFSETS = (("centre", 0.0, 0.0), ("lat+", 0.0, 1.0), ("lat-", 0.0, -1.0),
 PAPER_GSMS = (60.0, 80.0, 100.0, 120.0, 150.0)
 """Sheet grammages of the paper study (g/m²)."""
 PAPER_POSITIONS_M = (0.030, 0.050, 0.070, 0.090)
-"""Grasp positions of the paper study: from the long edge to the TCP (m)."""
+"""Grasp positions of the paper study: from the long edge to where the inner open fingertip
+touches down (m; :class:`desk_tamp.primitives.paper_grasp.PaperGraspParams`)."""
 RULERS = (("straight", {"kind": "ruler", "size": {"length_m": 0.20, "width_m": 0.030,
                                                   "height_m": 0.002}}),
           ("triangle 30°", {"kind": "triangle_ruler", "angle_deg": 30,

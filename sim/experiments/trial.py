@@ -55,7 +55,8 @@ class Overrides:
     grasp_depth_factor: float | None = None
     """Contact grasp depth below the object's top, in object heights."""
     paper_grasp_position_m: float | None = None
-    """Paper grasp position: from the long edge inward to the TCP (m)."""
+    """Paper grasp position: from the long edge inward to where the inner open fingertip
+    touches down (m)."""
     pry_angle_deg: float | None = None
     """Prying angle (deg) instead of asin(thickness / 0.095 m)."""
 

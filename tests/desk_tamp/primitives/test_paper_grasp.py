@@ -14,8 +14,11 @@ from desk_tamp.primitives.paper_grasp import (
     ASIDE_CLEARANCE_M,
     PaperGraspParams,
     aside_spots,
+    hanging_length_m,
+    open_tip,
     place_paper,
     set_paper_aside,
+    supports_below,
 )
 from desk_tamp.primitives.registry import primitive_for
 from desk_tamp.scene import Scene
@@ -48,22 +51,38 @@ def test_registry_maps_the_actions_here() -> None:
     assert primitive_for("set-paper-aside") is set_paper_aside
 
 
-def test_grasp_point_is_70_mm_in_from_a_long_edge_midpoint(scene: Scene) -> None:
+def test_open_fingertip_geometry() -> None:
+    # Bent out by asin(33 / 83) = 23.4°: the tip centre 15 + 33 = 48 mm across and
+    # 83 (1 - cos) = 6.8 mm up; the end disc dips 8 sin = 3.2 mm at 8 cos = 7.3 mm nearer.
+    tip = open_tip()
+    assert tip.centre_m == pytest.approx(0.048)
+    assert tip.lowest_m == pytest.approx(0.048 - 0.008 * math.cos(math.asin(33 / 83)))
+    assert tip.lift_m == pytest.approx(0.083 * (1 - math.cos(math.asin(33 / 83)))
+                                       - 0.008 * 33 / 83)
+    assert 0.0035 < tip.lift_m < 0.0037
+
+
+def test_grasp_point_puts_the_inner_open_fingertip_70_mm_in(scene: Scene) -> None:
     paper = scene.get("paper1")
     assert PaperGraspParams().grasp_position_m == 0.070
+    tip = open_tip()
     c, s = math.cos(paper.pose.yaw_rad), math.sin(paper.pose.yaw_rad)
     short_axis = np.array([-s, c])
     for sketch in place_paper(PLACE, scene, ground(scene)):
-        (press,) = _moves(sketch, "press")
+        (press,) = _moves(sketch, "press the open fingertips")
         T = press.T_base_tcp
         rel = T[:2, 3] - paper.pose.xy
         along_short = float(rel @ short_axis)
         assert abs(float(rel @ np.array([c, s]))) < 1e-9  # on the long edge's midline
-        assert abs(along_short) == pytest.approx(0.5 * paper.size.width_m - 0.070)
-        # Fingers close along the sheet's short direction, pointing down, pressing on it.
+        # The TCP 70 - 40.7 = 29.3 mm in from the edge: the inner open tip touches down
+        # 70 mm in, the outer one 11.4 mm beyond the edge.
+        assert abs(along_short) == pytest.approx(0.5 * paper.size.width_m
+                                                 - (0.070 - tip.lowest_m))
+        # Fingers close along the sheet's short direction, pointing down; the open tips'
+        # lowest points 2 mm below the sheet's top.
         assert abs(float(T[:2, 1] @ short_axis)) == pytest.approx(1.0)
         np.testing.assert_allclose(T[:3, 2], [0.0, 0.0, -1.0], atol=1e-12)
-        assert paper.z_m - 0.005 < T[2, 3] < paper.top_z_m
+        assert T[2, 3] == pytest.approx(paper.top_z_m - tip.lift_m - 0.002)
         assert press.allowed.allows("finger_1", "paper1")
         assert press.allowed.allows("finger_4", "table")
         assert not press.allowed.allows("finger_4", "book1")
@@ -72,12 +91,18 @@ def test_grasp_point_is_70_mm_in_from_a_long_edge_midpoint(scene: Scene) -> None
 def test_first_edge_is_the_one_nearer_the_robot_base(scene: Scene) -> None:
     sketches = list(place_paper(PLACE, scene, ground(scene)))
     assert len(sketches) == 4
-    d = [float(np.linalg.norm(_moves(s, "press")[0].T_base_tcp[:2, 3])) for s in sketches]
+    d = [float(np.linalg.norm(_moves(s, "press the open fingertips")[0].T_base_tcp[:2, 3]))
+         for s in sketches]
     assert d[0] == pytest.approx(d[1]) and d[2] == pytest.approx(d[3]) and d[0] < d[2]
 
 
 def test_place_centred_and_aligned_on_the_target(scene: Scene) -> None:
     paper, book = scene.get("paper1"), scene.get("book1")
+    params = PaperGraspParams()
+    tip = open_tip()
+    hang = hanging_length_m(paper, params)
+    c, s = math.cos(book.pose.yaw_rad), math.sin(book.pose.yaw_rad)
+    short_axis = np.array([-s, c])
     for sketch in place_paper(PLACE, scene, ground(scene)):
         assert sketch.carried == "paper1"
         assert [s.command for s in sketch.steps if isinstance(s, Grip)] == [
@@ -87,18 +112,52 @@ def test_place_centred_and_aligned_on_the_target(scene: Scene) -> None:
             book.pose.x_m, book.pose.y_m, book.pose.yaw_rad)
         assert moved.support == "book1" and moved.z_m == book.top_z_m
         assert is_neat(sketch.result_scene, moved)
-        (release,) = _moves(sketch, "lower the sheet")
-        T = release.T_base_tcp
-        assert T[2, 3] == pytest.approx(book.top_z_m + paper.size.height_m)
-        assert release.allowed.allows("finger_2", "book1")
-        # The grasp point lands where it sits on the centred sheet: on its short midline,
-        # 70 mm in from a long edge, and the closing axis across the book's long edges.
+        (over,) = _moves(sketch, "carry the sheet over")
+        (laid,) = _moves(sketch, "lay the sheet down")
+        T = laid.T_base_tcp
+        assert laid.allowed.allows("finger_2", "book1")
+        assert laid.allowed.allows("finger_2", "table")
+        # Released with the closed tips lay_end_height_m above the sheet, on the book's
+        # short midline, 70 - 40.7 = 29.3 mm in from a long edge of the centred sheet less
+        # lay_end_height_m (the fold's leg falls that far out), closing across the book.
+        assert T[2, 3] == pytest.approx(book.top_z_m + paper.size.height_m
+                                        + params.lay_end_height_m)
         rel = T[:2, 3] - book.pose.xy
-        c, s = math.cos(book.pose.yaw_rad), math.sin(book.pose.yaw_rad)
         assert abs(float(rel @ np.array([c, s]))) < 1e-9
-        assert abs(float(rel @ np.array([-s, c]))) == pytest.approx(
-            0.5 * paper.size.width_m - PaperGraspParams().grasp_position_m)
-        assert abs(float(T[:2, 1] @ np.array([-s, c]))) == pytest.approx(1.0)
+        inset = params.grasp_position_m - tip.lowest_m - params.lay_end_height_m
+        assert abs(float(rel @ short_axis)) == pytest.approx(0.5 * paper.size.width_m - inset)
+        assert abs(float(T[:2, 1] @ short_axis)) == pytest.approx(1.0)
+        # The lay-down: one 45° line from the carry height over the far side of the book
+        # (where the hanging part's bottom meets the book after the hand has come down the
+        # clearance), ending over the release point.
+        start = over.T_base_tcp[:3, 3]
+        assert start[2] == pytest.approx(book.top_z_m + hang + params.carry_clearance_m)
+        run = float(np.linalg.norm(start[:2] - T[:2, 3]))
+        assert run == pytest.approx(start[2] - T[2, 3])
+        assert float(np.linalg.norm(start[:2] - book.pose.xy)) < float(
+            np.linalg.norm(T[:2, 3] - book.pose.xy)) + run  # toward the far side
+        assert float((start[:2] - T[:2, 3]) @ (book.pose.xy - T[:2, 3])) > 0.0
+
+
+def test_the_hanging_length_is_the_sheet_beyond_the_inner_fingertip() -> None:
+    sheet = make_desk(make_obj("paper1", "paper", 0.5, 0.0, 0.0, PAPER)).get("paper1")
+    # 210 mm wide, the inner tip touching down 70 mm in: 140 mm.
+    assert hanging_length_m(sheet, PaperGraspParams()) == pytest.approx(0.14)
+    assert hanging_length_m(sheet, PaperGraspParams(grasp_position_m=0.09)) == pytest.approx(
+        hanging_length_m(sheet, PaperGraspParams()) - 0.02)
+
+
+def test_a_sheet_onto_a_sheet_may_touch_the_whole_stack_under_it() -> None:
+    desk = make_desk(make_obj("book1", "book", 0.48, 0.17, 0.35, (0.24, 0.17, 0.009)),
+                     make_obj("paper2", "paper", 0.48, 0.17, 0.35, PAPER, on="book1"),
+                     make_obj("paper1", "paper", 0.56, -0.2, -0.2, PAPER))
+    assert supports_below(desk, "paper2") == ("paper2", "book1", "table")
+    assert supports_below(desk, "table") == ("table",)
+    step = PlanStep("place-paper", ("paper1", "table", "paper2", "many", "many"))
+    for sketch in place_paper(step, desk, ground(desk)):
+        (laid,) = _moves(sketch, "lay the sheet down")
+        for below in ("paper2", "book1", "table"):
+            assert laid.allowed.allows("finger_3", below)
 
 
 @pytest.fixture
@@ -137,11 +196,12 @@ def test_set_aside_lays_the_sheet_on_the_table_square_with_the_desk(covered: Sce
         moved = sketch.result_scene.get("paper1")
         assert moved.support == "table" and moved.z_m == covered.table.top_z_m
         assert is_neat(sketch.result_scene, moved)
-        (press,) = _moves(sketch, "press")
+        (press,) = _moves(sketch, "press the open fingertips")
         assert press.allowed.allows("finger_1", "book1")  # the sheet's support
-        (release,) = _moves(sketch, "lower the sheet")
+        (release,) = _moves(sketch, "lay the sheet down")
         assert release.allowed.allows("finger_1", "table")
-        assert release.T_base_tcp[2, 3] == pytest.approx(moved.top_z_m)
+        assert release.T_base_tcp[2, 3] == pytest.approx(
+            moved.top_z_m + PaperGraspParams().lay_end_height_m)
     # Several spots are on offer within the first few alternatives.
     assert len({(s.result_scene.get("paper1").pose.x_m, s.result_scene.get("paper1").pose.y_m)
                 for s in sketches[:8]}) >= 2
