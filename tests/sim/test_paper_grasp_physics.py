@@ -1,0 +1,132 @@
+"""The paper grasp in physics: a resting sheet stays flat, fingertips pressed and closed on
+it stay on top of it, the grasp lifts an 80 GSM A4 sheet and lays it on a book, and
+without friction it cannot (real pybullet, the real robot)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from desk_tamp.primitives.paper_grasp import DEFAULT_PAPER_GRASP_PARAMS, open_tip
+from desk_tamp.refine.plan import HOME_Q_RAD
+from desk_tamp.scene.io import scene_from_dict
+from desk_tamp.sim.config import SimConfig
+from desk_tamp.sim.executor import PybulletExecutor
+from desk_tamp.sim.experiments.primitives_bench import paper_scene
+from desk_tamp.sim.paper import COLLISION_THICKNESS_M
+from desk_tamp.sim.precision import install_precision_hook
+from desk_tamp.sim.robot import SimRobot
+from desk_tamp.sim.rollout import ActionStatus, rollout
+from desk_tamp.sim.simulation import Simulation, connect
+from desk_tamp.sim.world import SimWorld, build_world
+
+from .helpers_robot import chain, ik, joint_move, top_down_T
+
+TABLE = {"top_z_m": 0.0, "outline_m": [[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]]}
+HOLDER = {"x_m": 0.3, "y_m": 0.36, "radius_m": 0.045, "height_m": 0.1}
+SHEET_XY_M = (0.5, 0.0)
+GRASP_XY_M = (0.5, 0.01)
+"""Where the tests press: the open tips land 8 mm and 9 mm from the strips' seams."""
+
+
+def _sheet_world(config: SimConfig) -> SimWorld:
+    """An 80 GSM A4 sheet alone on the table, long edge along world x."""
+    sheet = {"id": "paper1", "kind": "paper", "gsm": 80,
+             "pose": {"x_m": SHEET_XY_M[0], "y_m": SHEET_XY_M[1], "yaw_rad": 0.0},
+             "size": {"length_m": 0.297, "width_m": 0.21}}
+    scene = scene_from_dict({"format": "desk-tamp-scene", "version": 1, "name": "sheet",
+                             "table": TABLE, "pen_holder": HOLDER, "objects": [sheet]})
+    return build_world(scene, sim=Simulation(connect(), config), seed=0)
+
+
+def _strip_heights_m(world: SimWorld) -> np.ndarray:
+    so = world.objects["paper1"]
+    bc = world.sim.bc
+    return np.array([bc.getBasePositionAndOrientation(so.body_id)[0][2] if link < 0
+                     else bc.getLinkState(so.body_id, link)[0][2] for link in so.link_indices])
+
+
+def test_a_sheet_at_rest_stays_within_half_a_millimetre_of_flat_for_10_s():
+    world = _sheet_world(SimConfig())
+    flat = COLLISION_THICKNESS_M / 2.0
+    worst = 0.0
+    for _ in range(20):
+        world.sim.settle(0.5)
+        worst = max(worst, float(np.max(np.abs(_strip_heights_m(world) - flat))))
+    assert worst < 0.0005
+    world.sim.close()
+
+
+def _press(config: SimConfig, *, precise: bool, open_fingers: bool) -> float:
+    """Fingertips pressed onto the sheet and held 1.5 s: open, as the paper grasp presses
+    them (the open tips' lowest points 2 mm below the sheet's top), or relaxed (straight)
+    with the TCP 4 mm below the sheet's top. Returns the least gap (m) between a
+    fingertip and the table (Bullet's contact distance; negative = touching it)."""
+    world = _sheet_world(config)
+    sim, bc = world.sim, world.sim.bc
+    if open_fingers:
+        press_z_m = (COLLISION_THICKNESS_M - open_tip().lift_m
+                     - DEFAULT_PAPER_GRASP_PARAMS.press_depth_m)
+    else:
+        press_z_m = COLLISION_THICKNESS_M - 0.004
+    q_above = ik(top_down_T(*GRASP_XY_M, press_z_m + 0.05), HOME_Q_RAD)
+    q_press = ik(top_down_T(*GRASP_XY_M, press_z_m), q_above)
+    robot = SimRobot.load(sim, q_rad=q_above)
+    if precise:
+        install_precision_hook(sim, robot_body=robot.body_id,
+                               paper_bodies=[world.objects["paper1"].body_id])
+    fingers = set(robot.finger_link_indices)
+    least = [np.inf]
+
+    def watch() -> None:
+        gaps = [c[8] for c in bc.getContactPoints(bodyA=robot.body_id, bodyB=world.table_body)
+                if c[3] in fingers]
+        least[0] = min([least[0], *gaps])
+
+    sim.add_hook(watch)
+    grip = "open" if open_fingers else "relax"
+    trajectory = chain((grip, 0.5), joint_move(q_above, q_press, start_s=0.0, duration_s=0.8),
+                       (grip, 1.5))
+    PybulletExecutor(sim, robot).execute(trajectory)
+    sim.close()
+    return least[0]
+
+
+@pytest.mark.parametrize("open_fingers", [True, False])
+def test_fingertips_pressed_onto_a_sheet_never_reach_the_table_through_it(open_fingers):
+    # Every contact between a fingertip and the table keeps a positive distance (the
+    # tilted open tips' rims end 0.015 mm above it, sunk into the 0.5 mm strip; the
+    # straight tips' flat ends stay on top of it).
+    assert _press(SimConfig(), precise=True, open_fingers=open_fingers) > 0.0
+    # The cause it fixes: Bullet's cold-started solver at the plain step lets the tips
+    # sink through the 0.5 mm strips onto the table.
+    assert _press(SimConfig(articulated_warm_starting=0.0), precise=False,
+                  open_fingers=open_fingers) < 1e-5
+
+
+def _paper_rollout(config: SimConfig):
+    scene = scene_from_dict(json.loads(json.dumps(paper_scene(80.0))))
+    return rollout(scene, seed=0, config=config, max_attempts=1)
+
+
+@pytest.mark.slow
+def test_the_paper_grasp_lifts_an_80_gsm_a4_sheet_and_lays_it_on_the_book():
+    result = _paper_rollout(SimConfig())
+    (place,) = [a for a in result.actions if a.step.action == "place-paper"]
+    assert place.status is ActionStatus.SUCCEEDED, place.problems
+    paper = result.final_scene.get("paper1")
+    book = result.final_scene.get("book1")
+    assert paper.support == "book1"
+    assert np.hypot(paper.pose.x_m - book.pose.x_m, paper.pose.y_m - book.pose.y_m) < 0.01
+
+
+@pytest.mark.slow
+def test_without_friction_the_paper_grasp_fails():
+    """The fold is made by the fingertips dragging the sheet: with no friction on the
+    sheet they slide over it, nothing is lifted, and the rollout says so."""
+    result = _paper_rollout(SimConfig(object_friction_scale=0.0))
+    place = next(a for a in result.actions if a.step.action == "place-paper")
+    assert place.status is ActionStatus.FAILED
+    assert result.final_scene.get("paper1").support == "table"
