@@ -22,6 +22,12 @@ class SimConfig:
     bodies, taken here; 1.0 over-drives a light body pinched between closing fingers: a
     10 g pen was thrown 0.4 m): a numerical setting of the solver, not a physical
     constant.
+
+    The sheet model (:mod:`desk_tamp.sim.paper`, :mod:`desk_tamp.sim.precision`):
+    ``paper_strip_width_m`` the target width of a sheet's rigid strips (m);
+    ``paper_press_substeps`` and ``paper_press_iterations`` the physics sub-steps per
+    step and the solver iterations while the robot touches a sheet that touches another
+    body (2 and the base 50 by default; ``docs/paper-model.md`` compares settings).
     """
 
     time_step_s: float = 1.0 / 240.0
@@ -29,6 +35,9 @@ class SimConfig:
     gravity_m_s2: float = 9.81
     object_friction_scale: float = 1.0
     articulated_warm_starting: float = 0.85
+    paper_strip_width_m: float = 0.021
+    paper_press_substeps: int = 2
+    paper_press_iterations: int = 50
 
     def __post_init__(self) -> None:
         if not 1e-4 <= self.time_step_s <= 0.01:
@@ -38,6 +47,15 @@ class SimConfig:
         if not 0.0 <= self.articulated_warm_starting <= 1.0:
             raise InputError("articulated_warm_starting",
                              f"{self.articulated_warm_starting}; valid: 0 to 1")
+        if not 0.002 <= self.paper_strip_width_m <= 0.3:
+            raise InputError("paper_strip_width_m",
+                             f"{self.paper_strip_width_m} m; valid: 0.002 to 0.3 m")
+        if self.paper_press_substeps < 1:
+            raise InputError("paper_press_substeps", f"{self.paper_press_substeps}; valid: >= 1")
+        if self.paper_press_iterations < self.solver_iterations:
+            raise InputError("paper_press_iterations",
+                             f"{self.paper_press_iterations}; valid: >= solver_iterations "
+                             f"({self.solver_iterations})")
         if self.object_friction_scale < 0.0:
             raise InputError("object_friction_scale",
                              f"{self.object_friction_scale}; valid: >= 0")

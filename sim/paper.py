@@ -1,23 +1,25 @@
 """A sheet of paper as a chain of thin rigid strips joined by spring-loaded hinges.
 
-pybullet's soft bodies explode or fall through the table at the mesh sizes a sheet
-needs, so a sheet is an articulated body: ``n`` strips, each the sheet's full length
-(its long edge, the object's x) by ``width / n``, joined by revolute hinges whose axes
-run parallel to the long edge. The sheet therefore bends across its width, which is how
-it buckles between the fingertips of the paper grasp; it cannot bend along its length.
+A sheet is an articulated body: ``n`` strips, each the sheet's full length (its long
+edge, the object's x) by ``width / n`` (at most :attr:`SimConfig.paper_strip_width_m`,
+21 mm: 10 strips for A4), joined by revolute hinges whose axes run parallel to the long
+edge. The sheet therefore bends across its width, which is how it buckles between the
+fingertips of the paper grasp (a fold along the whole length: a sheet bends cheaply
+only into developable shapes); it cannot bend along its length. The choice against
+other strip widths and pybullet's cloth is measured in ``docs/paper-model.md``.
 
 Stiffness. A plate's bending stiffness per unit width is D = E t³ / 12 (E the paper's
 Young's modulus, t its thickness = grammage / 800 kg/m³). A hinge joining strips of
 width w along a hinge of length L lumps the bending of one strip width:
-k = D * L / w (N m / rad). 80 GSM office paper (t = 0.1 mm, E = 4 GPa) with 15 mm strips
-gives k = 6.6e-3 N m / rad; k grows with grammage cubed.
+k = D * L / w (N m / rad). 80 GSM office paper (t = 0.1 mm, E = 4 GPa) with 21 mm strips
+gives k = 4.7e-3 N m / rad; k grows with grammage cubed.
 
-Integration. A strip's inertia about its hinge is tiny (m w² / 3 = 2.7e-8 kg m² for
-80 GSM, 15 mm), so the hinge's natural frequency sqrt(k / I) is ~500 rad/s and an
-explicit spring torque -k θ at the 1/240 s step (ω dt ≈ 2) diverges. A torque computed
-outside the solver (even linearly implicitly, from the contact-free mass matrix) also
-blows the chain up once the sheet is pinched between fingertips and the table: the
-prediction ignores the contacts that hold the strips. The spring is therefore solved
+Integration. A strip's inertia about its hinge is tiny (m w² / 3 = 7.3e-8 kg m² for
+80 GSM, 21 mm), so the hinge's natural frequency sqrt(k / I) is ~250 rad/s and an
+explicit spring torque -k θ at the 1/240 s step (ω dt ≈ 1, 2 at 15 mm) is marginal. A
+torque computed outside the solver (even linearly implicitly, from the contact-free
+mass matrix) also blows the chain up once the sheet is pinched between fingertips and
+the table: the prediction ignores the contacts that hold the strips. The spring is therefore solved
 *inside* the constraint solver, together with the contacts: each hinge carries a
 position motor towards flat (0 rad) whose torque limit is set every step to the spring's
 torque k |θ| (plus :data:`HINGE_HOLD_TORQUE_N_M`, so that a flat sheet stays flat). A
@@ -36,16 +38,20 @@ is quadratic, so this linearisation overstates it at slower speeds (by ~3x at 0.
 and applies it to in-plane sliding too (where it is 0.1-0.4 m/s² against ~4 m/s² of
 table friction). It is explicit but stable (b dt = 0.04).
 
-Solver accuracy. Loading a 0.3 g strip between a fingertip and the table needs far more
-solver iterations than the rest of the desk (:mod:`desk_tamp.sim.precision` raises them
-while the robot touches a sheet).
+Solver accuracy. A 0.5 g strip pressed between a fingertip and the table converges only
+with the multibody solver warm started (:mod:`desk_tamp.sim.warm_start`) and, while the
+hand presses it, at half the step (:mod:`desk_tamp.sim.precision`). A resting sheet
+sleeps (:func:`desk_tamp.sim.world.enable_sleeping`) and costs nothing; its hinge hook
+then skips the motor update (the angles have not changed).
 
 Thickness. The real sheet is 0.06-0.15 mm thick; the collision strips are
 :data:`COLLISION_THICKNESS_M` thick, because Bullet's contact generation between a box
 thinner than its ~0.1 mm contact slop and a falling pen or a sliding fingertip loses
 contacts and lets bodies tunnel; 0.5 mm rests flat and stays put at the 1/240 s step
-(no jitter, no sinking, measured in ``tests/sim/test_paper.py``). The mass is the real
-one (grammage times area), spread evenly over the strips.
+(no jitter, no sinking, measured in ``tests/sim/test_paper.py``); the tilted rim of an
+open fingertip pressed on it sinks 0.485 mm into it and stays off the table
+(``tests/sim/test_paper_grasp_physics.py``). The mass is the real one (grammage times
+area), spread evenly over the strips.
 """
 
 from __future__ import annotations
@@ -65,8 +71,6 @@ PAPER_YOUNGS_MODULUS_PA = 4.0e9
 """Office paper's Young's modulus, 3-5 GPa in the machine direction (4 GPa taken)."""
 COLLISION_THICKNESS_M = 0.0005
 """Thickness of the collision strips (m); see the module note (the real sheet is ~0.1 mm)."""
-STRIP_WIDTH_M = 0.021
-"""Target strip width (m): about a fingertip's width, so the grasp's buckle is resolved."""
 MIN_STRIPS = 3
 HINGE_RETURN_GAIN = 0.1
 """Fraction of a hinge's angle the unloaded spring recovers per step (numerical: the
@@ -106,11 +110,12 @@ class PaperLayout:
     hinge_stiffness_n_m_rad: float
 
 
-def paper_layout(obj: SceneObject) -> PaperLayout:
-    """The chain layout of a paper object (strips across its width)."""
+def paper_layout(obj: SceneObject, *, strip_width_m: float) -> PaperLayout:
+    """The chain layout of a paper object: strips across its width, each at most
+    ``strip_width_m`` (m) wide (:attr:`SimConfig.paper_strip_width_m`)."""
     if obj.kind is not Kind.PAPER or obj.gsm is None:
         raise ValueError(f"{obj.id}: not a paper with a grammage")
-    n = max(MIN_STRIPS, math.ceil(obj.size.width_m / STRIP_WIDTH_M - 1e-9))
+    n = max(MIN_STRIPS, math.ceil(obj.size.width_m / strip_width_m - 1e-9))
     w = obj.size.width_m / n
     m = paper_mass_kg(obj) / n
     k = bending_stiffness_n_m(obj.gsm) * obj.size.length_m / w
@@ -126,6 +131,7 @@ class HingeSprings:
         self._joints = list(range(layout.strips - 1))
         self._k = layout.hinge_stiffness_n_m_rad
         n = len(self._joints)
+        self._last_q: np.ndarray | None = None
         self._zeros = [0.0] * n
         self._position_gains = [HINGE_RETURN_GAIN] * n
         self._velocity_gains = [1.0] * n
@@ -134,6 +140,9 @@ class HingeSprings:
         """Set this step's hinge motors: target flat, torque limit k |θ| (N m)."""
         bc = self._sim.bc
         q = np.array([s[0] for s in bc.getJointStates(self._body, self._joints)])
+        if self._last_q is not None and np.array_equal(q, self._last_q):
+            return  # unchanged (a sleeping sheet): the motors keep their last limits
+        self._last_q = q
         limit = self._k * np.abs(q) + HINGE_HOLD_TORQUE_N_M
         bc.setJointMotorControlArray(self._body, self._joints, pybullet.POSITION_CONTROL,
                                      targetPositions=self._zeros,
@@ -152,7 +161,7 @@ def build_paper(sim: Simulation, obj: SceneObject, *, position_m: tuple[float, f
     the link indices from the -y edge to the +y edge.
     """
     bc = sim.bc
-    layout = paper_layout(obj)
+    layout = paper_layout(obj, strip_width_m=sim.config.paper_strip_width_m)
     n, w = layout.strips, layout.strip_width_m
     half = [obj.size.length_m / 2.0, w / 2.0, COLLISION_THICKNESS_M / 2.0]
     colour = COLOUR_OF_KIND[Kind.PAPER]

@@ -28,42 +28,40 @@ from collections.abc import Iterable
 
 from desk_tamp.sim.simulation import Simulation
 
-PRECISE_SUBSTEPS = 2
-"""Physics sub-steps per control step while the robot presses a sheet (1/480 s)."""
 HOLD_S = 0.2
 """How long the finer step is kept after the last robot-sheet contact (s)."""
 
 
 class PrecisionHook:
-    """Step hook: ``substeps`` sub-steps per step while ``robot_body`` touches one of
-    ``paper_bodies`` that touches another body too (and for ``hold_s`` after), one
-    otherwise."""
+    """Step hook: the config's ``paper_press_substeps`` sub-steps and
+    ``paper_press_iterations`` solver iterations per step while ``robot_body`` touches
+    one of ``paper_bodies`` that touches another body too (and for ``hold_s`` after),
+    the plain step otherwise."""
 
     def __init__(self, sim: Simulation, *, robot_body: int, paper_bodies: Iterable[int],
-                 substeps: int = PRECISE_SUBSTEPS, hold_s: float = HOLD_S) -> None:
-        if substeps < 1:
-            raise ValueError(f"substeps {substeps} < 1")
+                 hold_s: float = HOLD_S) -> None:
         if hold_s < 0.0:
             raise ValueError(f"hold_s {hold_s} < 0")
         self._sim = sim
         self._robot = robot_body
         self._papers = tuple(paper_bodies)
-        self._substeps = substeps
+        self._substeps = sim.config.paper_press_substeps
+        self._iterations = sim.config.paper_press_iterations
         self._hold_s = hold_s
         self._last_contact_s: float | None = None
-        self._current = 1
+        self._precise = False
         #: Simulated seconds spent sub-stepped (s), for timing reports.
         self.precise_time_s = 0.0
 
     @property
     def substeps(self) -> int:
         """The sub-steps the coming step runs with."""
-        return self._current
+        return self._substeps if self._precise else 1
 
     @property
     def precise(self) -> bool:
-        """True while the steps are sub-stepped."""
-        return self._current > 1
+        """True while the precise setting is on."""
+        return self._precise
 
     def touching(self) -> bool:
         """True when the last step left a sheet in contact with the robot and with another
@@ -82,17 +80,20 @@ class PrecisionHook:
             self._last_contact_s = now_s
         recent = (self._last_contact_s is not None
                   and now_s - self._last_contact_s <= self._hold_s + 1e-9)
-        wanted = self._substeps if recent else 1
-        if wanted != self._current:
+        if recent != self._precise:
+            config = self._sim.config
             # pybullet: 0 sub-steps = the plain fixed step.
-            self._sim.bc.setPhysicsEngineParameter(numSubSteps=wanted if wanted > 1 else 0)
-            self._current = wanted
+            self._sim.bc.setPhysicsEngineParameter(
+                numSubSteps=self._substeps if recent and self._substeps > 1 else 0,
+                numSolverIterations=(self._iterations if recent
+                                     else config.solver_iterations))
+            self._precise = recent
         if self.precise:
             self.precise_time_s += self._sim.dt_s
 
 
 def install_precision_hook(sim: Simulation, *, robot_body: int,
-                           paper_bodies: Iterable[int], substeps: int = PRECISE_SUBSTEPS,
+                           paper_bodies: Iterable[int],
                            hold_s: float = HOLD_S) -> PrecisionHook:
     """Register a :class:`PrecisionHook` with ``sim`` and return it.
 
@@ -101,6 +102,6 @@ def install_precision_hook(sim: Simulation, *, robot_body: int,
     contacts and sets the next step's sub-steps).
     """
     hook = PrecisionHook(sim, robot_body=robot_body, paper_bodies=paper_bodies,
-                         substeps=substeps, hold_s=hold_s)
+                         hold_s=hold_s)
     sim.add_hook(hook)
     return hook

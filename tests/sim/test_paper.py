@@ -58,7 +58,7 @@ def test_hinge_stiffness_follows_plate_theory():
     assert bending_stiffness_n_m(80.0) == pytest.approx(4e9 * 1e-12 / 12.0, rel=1e-9)
     scene = scene_from_dict({"format": "desk-tamp-scene", "version": 1, "table": TABLE,
                              "pen_holder": HOLDER, "objects": [_paper(80)]})
-    layout = paper_layout(scene.get("paper1"))
+    layout = paper_layout(scene.get("paper1"), strip_width_m=SimConfig().paper_strip_width_m)
     assert layout.strips == 10
     assert layout.hinge_stiffness_n_m_rad == pytest.approx(3.333e-4 * 0.297 / 0.021, rel=1e-3)
     assert layout.strip_mass_kg * layout.strips == pytest.approx(0.080 * 0.297 * 0.21)

@@ -6,10 +6,11 @@ from __future__ import annotations
 import pybullet
 import pytest
 
+from desk_tamp.errors import InputError
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.paper import COLLISION_THICKNESS_M
-from desk_tamp.sim.precision import HOLD_S, PRECISE_SUBSTEPS, PrecisionHook, install_precision_hook
+from desk_tamp.sim.precision import HOLD_S, PrecisionHook, install_precision_hook
 from desk_tamp.sim.simulation import Simulation, connect
 from desk_tamp.sim.world import SimWorld, build_world
 
@@ -49,23 +50,27 @@ def test_substeps_rise_on_contact_and_fall_after_the_hold_time():
                         maxForce=3.0)
     sim.settle(0.5)
     assert hook.touching()
-    assert hook.precise and _engine_substeps(world) == PRECISE_SUBSTEPS
+    assert hook.precise and _engine_substeps(world) == SimConfig().paper_press_substeps == 2
     # Lifted away: stays sub-stepped for the hold time, then back to the plain step.
     bc.changeConstraint(servo, [0.55, 0.0, 0.05], maxForce=3.0)
     sim.step(3)
     assert not hook.touching()
     sim.settle(HOLD_S * 0.5)
-    assert hook.substeps == PRECISE_SUBSTEPS
+    assert hook.substeps == 2
     sim.settle(HOLD_S * 0.6)
     assert not hook.precise and _engine_substeps(world) == 0
     assert 0.4 < hook.precise_time_s < 0.5 + 2 * HOLD_S
     sim.close()
 
 
-def test_the_hook_rejects_bad_settings():
+def test_the_hook_and_the_config_reject_bad_settings():
     sim = Simulation(connect(), SimConfig())
-    with pytest.raises(ValueError):
-        PrecisionHook(sim, robot_body=0, paper_bodies=[], substeps=0)
     with pytest.raises(ValueError):
         PrecisionHook(sim, robot_body=0, paper_bodies=[], hold_s=-1.0)
     sim.close()
+    with pytest.raises(InputError, match="paper_press_substeps"):
+        SimConfig(paper_press_substeps=0)
+    with pytest.raises(InputError, match="paper_press_iterations"):
+        SimConfig(paper_press_iterations=10)
+    with pytest.raises(InputError, match="paper_strip_width_m"):
+        SimConfig(paper_strip_width_m=0.0)
