@@ -147,6 +147,34 @@ def action_table(records: Sequence[Record]) -> Table:
                  "`desk-tamp run` recovers by default), so each failure ends a trial.")
 
 
+PLACE_TOL_M = 0.005
+"""A paper placement is exact within this of the planned centre (m; the issue's 5 mm)."""
+PLACE_TOL_DEG = 3.0
+"""... and this of the planned yaw (deg)."""
+
+
+def paper_place_table(records: Sequence[Record]) -> Table:
+    """place-paper executions: succeeded (the judge), and exact (the read-back sheet within
+    PLACE_TOL_M and PLACE_TOL_DEG of the planned pose, whatever the judge said)."""
+    acts = [a for r in records if _ok(r) for a in r["actions"] if a["action"] == "place-paper"]
+    measured = [a for a in acts if "placement_error_m" in a]
+    exact = [a for a in measured if a["placement_error_m"] <= PLACE_TOL_M
+             and a["placement_error_deg"] <= PLACE_TOL_DEG]
+    judged = [a for a in acts if a["status"] == "succeeded"]
+    both = [a for a in exact if a["status"] == "succeeded"]
+    errors = sorted(a["placement_error_m"] * 1000 for a in measured)
+    rows = (("executions", len(acts)), ("succeeded (judge)", pct(len(judged), len(acts))),
+            (f"within {PLACE_TOL_M * 1000:g} mm and {PLACE_TOL_DEG:g}° of the planned pose",
+             pct(len(exact), len(measured))),
+            ("both", pct(len(both), len(acts))),
+            ("centre error median / p90 (mm)",
+             f"{errors[len(errors) // 2]:.1f} / {errors[int(0.9 * (len(errors) - 1))]:.1f}"
+             if errors else "-"))
+    return Table("Paper placements (place-paper)", ("figure", "simulation"), rows,
+                 "Planned pose: centred on the target sheet or book, square with it; "
+                 "measured from the simulator right after each place-paper.")
+
+
 def combination_table(records: Sequence[Record]) -> Table:
     """Success per combination: the paper's /15 against ours."""
     rows = []
@@ -243,7 +271,8 @@ def failure_table(records: Sequence[Record]) -> Table:
 def scene_tables(records: Sequence[Record]) -> list[Table]:
     """Every table of the whole-task benchmark, from its records."""
     return [combination_table(records), summary_table(records), metrics_table(records),
-            failure_table(records), action_table(records), scene_table(records)]
+            failure_table(records), action_table(records), paper_place_table(records),
+            scene_table(records)]
 
 
 def write_scene_report(records: Sequence[Record], out_dir: str | Path, *,

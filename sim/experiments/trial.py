@@ -146,6 +146,9 @@ class _Tracker:
         self.world: SimWorld | None = None
         self.start_z_m: float | None = None
         self.max_rise_m: dict[int, float] = {}
+        self._planned: dict[int, tuple[str, Pose2D]] = {}
+        #: Per place-paper action index: (centre error m, yaw error rad) after it.
+        self.placement_errors: dict[int, tuple[float, float]] = {}
 
     def observe(self, world: SimWorld) -> Scene:
         self.world = world
@@ -166,12 +169,30 @@ class _Tracker:
         return float(np.mean(zs))
 
     def on_event(self, event: RolloutEvent) -> None:
+        self._track_paper_place(event)
         if event.stage != "action" or self.start_z_m is None:
             return
         z = self._z_m()
         if z is not None:
             rise = z - self.start_z_m
             self.max_rise_m[event.index] = max(self.max_rise_m.get(event.index, -math.inf), rise)
+
+
+    def _track_paper_place(self, event: RolloutEvent) -> None:
+        """For every place-paper: the sheet's read-back pose after the action against the
+        planned one (centred on the target with its yaw, as read back before it)."""
+        if self.world is None or not event.text.startswith("place-paper "):
+            return
+        args = event.text.split()[1:]
+        if event.stage == "action" and event.index not in self._planned:
+            state = read_state(self.world)
+            self._planned[event.index] = (args[0], state.get(args[2]).pose)
+        elif event.stage == "done" and event.index in self._planned:
+            sheet, planned = self._planned[event.index]
+            pose = read_state(self.world).get(sheet).pose
+            turn = (pose.yaw_rad - planned.yaw_rad + math.pi / 2) % math.pi - math.pi / 2
+            self.placement_errors[event.index] = (
+                math.hypot(pose.x_m - planned.x_m, pose.y_m - planned.y_m), abs(turn))
 
 
 def classify(record: dict[str, Any], *, target: str | None) -> str:
@@ -202,7 +223,10 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     """Roll out ``spec`` (pybullet DIRECT) and return its JSON-ready record.
 
     The record is :func:`desk_tamp.sim.report.rollout_record` plus ``spec``, ``study``,
-    ``key``, ``labels``, each action's ``target_max_rise_m`` (m), the ``outcome``
+    ``key``, ``labels``, each action's ``target_max_rise_m`` (m), each place-paper's
+    ``placement_error_m`` and ``placement_error_deg`` (the sheet's read-back centre and
+    yaw after it against the planned pose: centred on its target, square with it), the
+    ``outcome``
     (:func:`classify`), the OCRTOC-style ``scene_score`` (fraction of objects whose goal
     atoms hold), ``placements`` (objects whose goal atoms hold at the end) and ``code``
     (:func:`code_fingerprint`).
@@ -223,6 +247,10 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     for action in record["actions"]:
         rise = tracker.max_rise_m.get(action["index"])
         action["target_max_rise_m"] = rise if rise is None or math.isfinite(rise) else None
+        if action["index"] in tracker.placement_errors:
+            error_m, error_rad = tracker.placement_errors[action["index"]]
+            action["placement_error_m"] = error_m
+            action["placement_error_deg"] = math.degrees(error_rad)
     met = [o["goal_met"] for o in record["objects"]]
     record.update(
         study=spec.study, key=spec.key, labels=dict(spec.labels), spec=spec.record(),
