@@ -13,9 +13,9 @@ the drag on top of the sheet, and the lay-down and release of the place repeatab
 (measured in ``docs/paper-model.md``); everywhere else, including while the hand
 carries a sheet through the air, the desk runs at the base step.
 
-The hook reads pybullet's contact points of the last step and, so that the first step of
-a touch-down is fine too, the bounding boxes of the fingertips and the sheets (within
-:data:`NEAR_M`); it keeps the finer step :data:`HOLD_S` after the last such step (hysteresis:
+The hook reads pybullet's contact points of the last step, so the first step of a touch
+still runs at the base step (a press builds up over several steps, as the fingertips'
+does), and it keeps the finer step :data:`HOLD_S` after the last contact (hysteresis:
 a pinch that flickers does not toggle every step). The control rate (the executor's
 commands, the gripper's and the sheets' step hooks) stays at the base step; pybullet
 divides each step into ``substeps`` equal sub-steps with the same joint commands. This
@@ -28,9 +28,6 @@ from collections.abc import Iterable
 
 from desk_tamp.sim.simulation import Simulation
 
-NEAR_M = 0.005
-"""Fingertips this close to a sheet (bounding boxes, m) sub-step already: the first step of
-a touch-down is then precise too."""
 HOLD_S = 0.2
 """How long the finer step is kept after the last robot-sheet contact (s)."""
 
@@ -38,18 +35,16 @@ HOLD_S = 0.2
 class PrecisionHook:
     """Step hook: the config's ``paper_press_substeps`` sub-steps and
     ``paper_press_iterations`` solver iterations per step while ``robot_body`` touches
-    one of ``paper_bodies``, or one of its ``probe_links`` (the fingertips) comes within
-    :data:`NEAR_M` of one, and that sheet touches another body too (and for ``hold_s``
-    after); the plain step otherwise."""
+    one of ``paper_bodies`` that touches another body too (and for ``hold_s`` after),
+    the plain step otherwise."""
 
     def __init__(self, sim: Simulation, *, robot_body: int, paper_bodies: Iterable[int],
-                 probe_links: Iterable[int] = (), hold_s: float = HOLD_S) -> None:
+                 hold_s: float = HOLD_S) -> None:
         if hold_s < 0.0:
             raise ValueError(f"hold_s {hold_s} < 0")
         self._sim = sim
         self._robot = robot_body
         self._papers = tuple(paper_bodies)
-        self._probe_links = tuple(probe_links)
         self._substeps = sim.config.paper_press_substeps
         self._iterations = sim.config.paper_press_iterations
         self._hold_s = hold_s
@@ -68,26 +63,13 @@ class PrecisionHook:
         """True while the precise setting is on."""
         return self._precise
 
-    def near(self) -> set[int]:
-        """The sheets whose bounding boxes come within NEAR_M of the probe links' (the
-        robot's fingertips) bounding box."""
-        if not self._probe_links or not self._papers:
-            return set()
-        bc = self._sim.bc
-        boxes = [bc.getAABB(self._robot, link) for link in self._probe_links]
-        lo = [min(b[0][k] for b in boxes) - NEAR_M for k in range(3)]
-        hi = [max(b[1][k] for b in boxes) + NEAR_M for k in range(3)]
-        hits = bc.getOverlappingObjects(lo, hi) or ()
-        return {body for body, _ in hits if body in self._papers}
-
     def touching(self) -> bool:
-        """True when the last step left a sheet touching another body (the table, a book,
-        another sheet) while the robot touches it or its fingertips are near it."""
+        """True when the last step left a sheet in contact with the robot and with another
+        body (the table, a book, another sheet) at once."""
         bc = self._sim.bc
-        near = self.near()
         for paper in self._papers:
             others = {contact[2] for contact in bc.getContactPoints(bodyA=paper)}
-            if (self._robot in others or paper in near) and others - {self._robot}:
+            if self._robot in others and len(others) > 1:
                 return True
         return False
 
@@ -111,7 +93,7 @@ class PrecisionHook:
 
 
 def install_precision_hook(sim: Simulation, *, robot_body: int,
-                           paper_bodies: Iterable[int], probe_links: Iterable[int] = (),
+                           paper_bodies: Iterable[int],
                            hold_s: float = HOLD_S) -> PrecisionHook:
     """Register a :class:`PrecisionHook` with ``sim`` and return it.
 
@@ -120,6 +102,6 @@ def install_precision_hook(sim: Simulation, *, robot_body: int,
     contacts and sets the next step's sub-steps).
     """
     hook = PrecisionHook(sim, robot_body=robot_body, paper_bodies=paper_bodies,
-                         probe_links=probe_links, hold_s=hold_s)
+                         hold_s=hold_s)
     sim.add_hook(hook)
     return hook

@@ -220,8 +220,7 @@ def rollout(
         world = build_world(scene, sim=sim, seed=seed)
         robot = SimRobot.load(sim, q_rad=HOME_Q_RAD)
         install_precision_hook(sim, robot_body=robot.body_id, paper_bodies=[
-            o.body_id for o in world.objects.values() if o.kind is Kind.PAPER],
-            probe_links=robot.finger_link_indices)
+            o.body_id for o in world.objects.values() if o.kind is Kind.PAPER])
         run = _Run(scene=scene, world=world, robot=robot, seed=seed, planner=planner,
                    observe=observe or _read_back, clear_view=clear_view,
                    max_attempts=max_attempts, on_event=on_event, params=params)

@@ -189,8 +189,7 @@ def press_gap_m(config: SimConfig, *, open_fingers: bool, hold_s: float,
         q.append(np.array(found.q))
     robot = SimRobot.load(sim, q_rad=q[0])
     install_precision_hook(sim, robot_body=robot.body_id,
-                           paper_bodies=[world.objects["paper1"].body_id],
-                           probe_links=robot.finger_link_indices)
+                           paper_bodies=[world.objects["paper1"].body_id])
     fingers = set(robot.finger_link_indices)
     least = [math.inf]
 
