@@ -197,3 +197,25 @@ def test_the_cli_writes_the_report_and_prints_its_tables(tmp_path, capsys):
     assert (tmp_path / "primitives.md").is_file()
     assert (tmp_path / "primitives_contact.png").is_file()
     assert len(list((tmp_path / TRIALS_DIR).glob("*.json"))) == 6
+
+
+def test_the_paper_placement_table_counts_judged_and_exact_placements():
+    def action(status: str, error_mm: float | None, error_deg: float = 1.0) -> dict:
+        a = {"action": "place-paper", "status": status, "objects": ["paper1", "table", "book1"]}
+        if error_mm is not None:
+            a.update(placement_error_m=error_mm / 1000, placement_error_deg=error_deg)
+        return a
+
+    records = [{"status": "tidy", "actions": [action("succeeded", 3.0)]},
+               {"status": "tidy", "actions": [action("succeeded", 4.0, error_deg=4.0)]},
+               {"status": "action failed", "actions": [action("failed", 2.0)]},
+               {"status": "action failed", "actions": [action("failed", 300.0, 30.0),
+                                                       {"action": "reorient", "status": "x",
+                                                        "objects": ["book1"]}]},
+               {"status": "error", "actions": [action("succeeded", 1.0)]}]
+    table = sb.paper_place_table(records)
+    rows = dict(table.rows)
+    assert rows["executions"] == 4
+    assert rows["succeeded (judge)"] == pct(2, 4)
+    assert rows["within 5 mm and 3° of the planned pose"] == pct(2, 4)  # 3 mm and 2 mm
+    assert rows["both"] == pct(1, 4)
