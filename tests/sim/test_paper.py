@@ -189,3 +189,25 @@ def test_a_sheet_pinched_under_a_pressed_box_stays_stable():
     # It rests on the sheet (Bullet lets it sink ~0.1 mm into the 0.5 mm strip), not the table.
     assert bc.getBasePositionAndOrientation(box)[0][2] - half_m > 0.5 * COLLISION_THICKNESS_M
     sim.close()
+
+
+def test_a_sleeping_sheet_wakes_when_something_lands_on_it():
+    # The sheet overhangs its book by 35 mm at its +y long edge; after 3 s at rest it is
+    # asleep (Bullet's deactivation). A 20 g box dropped on the overhang wakes it: the
+    # overhang bends down under the box (it stays put if the sheet were not woken).
+    book = {"id": "book1", "kind": "book", "pose": {"x_m": 0.55, "y_m": -0.035, "yaw_rad": 0.0},
+            "size": {"length_m": 0.26, "width_m": 0.21, "height_m": 0.012}}
+    sheet = dict(_paper(80, on="book1"), pose={"x_m": 0.55, "y_m": 0.0, "yaw_rad": 0.0})
+    world = _world([book, sheet])
+    world.sim.settle(3.0)
+    before = _strip_positions(world)
+    bc = world.sim.bc
+    half_m = 0.01
+    shape = bc.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[half_m] * 3)
+    top_m = before[-1, 2] + COLLISION_THICKNESS_M / 2
+    bc.createMultiBody(0.02, shape, -1, basePosition=[0.55, 0.095, top_m + half_m + 0.01])
+    world.sim.settle(1.0)
+    after = _strip_positions(world)
+    assert after[-1, 2] < before[-1, 2] - 0.002  # the edge strip went down
+    assert np.max(np.abs(after[:3, 2] - before[:3, 2])) < 5e-4  # the far part stays on the book
+    world.sim.close()
