@@ -4,9 +4,8 @@ The paper's contact grasp applied to a sheet (Section III-B, Fig. "paper graspin
 open gripper comes down at a long-edge midpoint, the fingers closing across the sheet's
 short direction, until the open fingertips press on the sheet; it closes with the tips
 kept on the support, the sheet between them buckles up into a fold, and the fold is
-held between the fingers. Placing is the same in reverse: the sheet hanging from the
-fold is laid down on its new support, the fingertips press on it and the gripper
-opens, the tips sliding apart on the sheet and spreading the fold flat.
+held between the fingers. To place it, the sheet hanging from the fold is laid down
+on its new support and the gripper opens just above it over the grasp point.
 
 Reading of the grasp position x (``PaperGraspParams.grasp_position_m``): the distance
 from the sheet's edge to where the inner fingertip of the open gripper touches down,
@@ -29,12 +28,15 @@ Where the sheet goes (a modelling choice, stated here and kept by ``result_scene
   the arm's reach.
 
 How the sheet is laid down: held by the fold, the part beyond the inner fingertip
-(``W - x`` long) hangs below the fingers. The hand comes down over
-where that part's far edge belongs until it touches the support, then moves toward the
-final grasp point while lowering at the same rate (45°), so the hanging part bends onto
-the support and is laid out without sliding, like a rug unrolled; then the fingertips
-press on it and open. Opening spreads the fold back to the open fingertips' spacing,
-so the far part is laid short by the fold's inner leg, which the opening pushes out.
+(``W - x`` long) hangs below the fingers. The hand carries it to beyond where that
+part's far edge belongs, ``W - x`` plus a clearance above the supports, and comes down
+one 45° line toward the grasp point of the placed sheet, so the hanging part's bottom
+touches the support while the hand moves away from it, trails behind and is laid like
+a rug unrolled. The gripper opens ``lay_end_height_m`` above the support: the inner
+fingertip sweeps the fold's inner leg and the laid part back out, as closing drew them
+in, and the leg's last ``lay_end_height_m`` falls flat outward, so the release point is
+that much nearer the grasped edge (measured: opening 4, 10 and 20 mm up laid the sheet
+4.8, 9 and 16 mm too far out; ``docs/paper-model.md``).
 
 Frames: every pose is ``T_base_tcp`` (UR5e base frame, metres); see
 :mod:`desk_tamp.primitives.base`.
