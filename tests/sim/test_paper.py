@@ -58,9 +58,9 @@ def test_hinge_stiffness_follows_plate_theory():
     assert bending_stiffness_n_m(80.0) == pytest.approx(4e9 * 1e-12 / 12.0, rel=1e-9)
     scene = scene_from_dict({"format": "desk-tamp-scene", "version": 1, "table": TABLE,
                              "pen_holder": HOLDER, "objects": [_paper(80)]})
-    layout = paper_layout(scene.get("paper1"))
-    assert layout.strips == 14
-    assert layout.hinge_stiffness_n_m_rad == pytest.approx(3.333e-4 * 0.297 / 0.015, rel=1e-3)
+    layout = paper_layout(scene.get("paper1"), strip_width_m=SimConfig().paper_strip_width_m)
+    assert layout.strips == 10
+    assert layout.hinge_stiffness_n_m_rad == pytest.approx(3.333e-4 * 0.297 / 0.021, rel=1e-3)
     assert layout.strip_mass_kg * layout.strips == pytest.approx(0.080 * 0.297 * 0.21)
     # Grammage cubed: 120 GSM is (120/60)^3 = 8 times stiffer than 60 GSM.
     assert bending_stiffness_n_m(120.0) / bending_stiffness_n_m(60.0) == pytest.approx(8.0)
@@ -123,7 +123,7 @@ def _lift_edge(gsm: float, force_n: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_sheet_bends_when_its_edge_is_lifted_and_heavier_paper_is_stiffer():
-    force_n = 0.012  # 12 mN: 2.3 (120 GSM) and 4.6 (60 GSM) times the edge strip's weight
+    force_n = 0.02  # 20 mN: 2.7 (120 GSM) and 5.4 (60 GSM) times the edge strip's weight
     z60, q60 = _lift_edge(60.0, force_n)
     z120, q120 = _lift_edge(120.0, force_n)
     for z, q in ((z60, q60), (z120, q120)):
@@ -186,5 +186,28 @@ def test_a_sheet_pinched_under_a_pressed_box_stays_stable():
     z = _strip_positions(world)[:, 2]
     assert np.all(np.abs(z - COLLISION_THICKNESS_M / 2.0) < 2e-4)
     assert np.max(np.abs(_hinge_angles(world))) < math.radians(2.0)
-    assert bc.getBasePositionAndOrientation(box)[0][2] - half_m > 0.8 * COLLISION_THICKNESS_M
+    # It rests on the sheet (Bullet lets it sink ~0.1 mm into the 0.5 mm strip), not the table.
+    assert bc.getBasePositionAndOrientation(box)[0][2] - half_m > 0.5 * COLLISION_THICKNESS_M
     sim.close()
+
+
+def test_a_sleeping_sheet_wakes_when_something_lands_on_it():
+    # The sheet overhangs its book by 35 mm at its +y long edge; after 3 s at rest it is
+    # asleep (Bullet's deactivation). A 20 g box dropped on the overhang wakes it: the
+    # overhang bends down under the box (it stays put if the sheet were not woken).
+    book = {"id": "book1", "kind": "book", "pose": {"x_m": 0.55, "y_m": -0.035, "yaw_rad": 0.0},
+            "size": {"length_m": 0.26, "width_m": 0.21, "height_m": 0.012}}
+    sheet = dict(_paper(80, on="book1"), pose={"x_m": 0.55, "y_m": 0.0, "yaw_rad": 0.0})
+    world = _world([book, sheet])
+    world.sim.settle(3.0)
+    before = _strip_positions(world)
+    bc = world.sim.bc
+    half_m = 0.01
+    shape = bc.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[half_m] * 3)
+    top_m = before[-1, 2] + COLLISION_THICKNESS_M / 2
+    bc.createMultiBody(0.02, shape, -1, basePosition=[0.55, 0.095, top_m + half_m + 0.01])
+    world.sim.settle(1.0)
+    after = _strip_positions(world)
+    assert after[-1, 2] < before[-1, 2] - 0.002  # the edge strip went down
+    assert np.max(np.abs(after[:3, 2] - before[:3, 2])) < 5e-4  # the far part stays on the book
+    world.sim.close()
