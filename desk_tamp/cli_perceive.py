@@ -211,10 +211,16 @@ def _print_summary(result: Any, snapshot_dir: Path, out: Path | None) -> None:
               f"yaw {o.pose.yaw_rad:7.4f}  {1000 * o.size.length_m:5.1f} x "
               f"{1000 * o.size.width_m:5.1f} x {1000 * o.size.height_m:4.1f} mm  on "
               f"{o.support}  [{reason}]")
-    for d in result.output.detections:
-        if d.kind is None:
-            x, y = d.geometry.centre_xy_m
-            print(f"  (skipped)    {d.label:<15} x {x:7.4f} y {y:7.4f}  [{d.reason}]")
+    unknown = [d for d in result.output.detections if d.kind is None]
+    for d in unknown:
+        g = d.geometry
+        x, y = g.centre_xy_m
+        print(f"  (unknown)    {'not a scene object':<15} x {x:7.4f} y {y:7.4f} "
+              f"yaw {g.yaw_rad:7.4f}  {1000 * g.length_m:5.1f} x {1000 * g.width_m:5.1f} x "
+              f"{1000 * d.top_m:4.1f} mm footprint  [{d.reason}]")
+    if unknown:
+        print(f"  {len(unknown)} region(s) could not be explained: they are left out of the "
+              "scene, so a plan from it does not see them")
     h = result.scene.holder
     print(f"  holder       x {h.x_m:7.4f} y {h.y_m:7.4f} r {h.radius_m:.4f} h {h.height_m:.4f}")
     if out is not None:
@@ -228,7 +234,11 @@ def perceive_record(result: Any) -> dict[str, Any]:
     return {"scene": scene_to_dict(result.scene), "detector": result.output.name,
             "timings_ms": {k: 1000 * v for k, v in result.timings.as_dict().items()},
             "table_edges": [{"start": list(e.start_xy_m), "end": list(e.end_xy_m),
-                             "observed": e.observed} for e in result.table.edges]}
+                             "observed": e.observed} for e in result.table.edges],
+            "unknown": [{"centre_xy_m": list(d.geometry.centre_xy_m),
+                         "footprint_xy_m": [list(p) for p in d.geometry.hull_xy_m],
+                         "top_m": d.top_m, "reason": d.reason}
+                        for d in result.output.detections if d.kind is None]}
 
 
 def add_bench_perception_arguments(parser: argparse.ArgumentParser) -> None:

@@ -24,10 +24,11 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from desk_tamp.perception.classify import classify
+from desk_tamp.perception.classify import THIN_M, classify
 from desk_tamp.perception.holder_contents import HolderItem, holder_contents
 from desk_tamp.perception.keypoints import RegionGeometry, region_geometry
-from desk_tamp.perception.segment import Region, segment
+from desk_tamp.perception.layers import lying_over, split_flat_layers
+from desk_tamp.perception.segment import Region, region_stats, segment
 from desk_tamp.perception.snapshot import Snapshot
 from desk_tamp.perception.support import Footprint, infer_supports, support_top_m
 from desk_tamp.perception.table import TableEstimate
@@ -61,13 +62,16 @@ class FrameGeometry:
 @dataclass(frozen=True)
 class Detection:
     """One detected object: ``label`` (a Kind value, "pen_holder" or "unknown"), its image
-    mask, footprint geometry, top height above the table (m) and the classifier's reason."""
+    mask, footprint geometry, top height above the table (m), the classifier's reason,
+    and the detections (indices into the same ``DetectorOutput.detections``) it is seen
+    lying over (``perception.layers``)."""
 
     label: str
     mask: NDArray[np.bool_] = field(repr=False)
     geometry: RegionGeometry
     top_m: float
     reason: str
+    over: tuple[int, ...] = ()
 
     @property
     def kind(self) -> Kind | None:
@@ -161,14 +165,15 @@ class GeometricDetector:
         """Segment, measure, infer supports and classify (see the module note)."""
         seg = segment(snapshot.rgb, frame.heights_m, frame.table.region)
         fx = snapshot.camera.intrinsics.fx_px
+        regions, stacked = _split_sheet_stacks(seg.regions, snapshot, frame)
         holder = None
-        tall = sorted(seg.regions, key=lambda r: -r.height_m)
+        tall = sorted(regions, key=lambda r: -r.height_m)
         for region in tall:
             holder = _holder(region, frame)
             if holder is not None:
                 break
         items: list[tuple[Region, RegionGeometry, float]] = []
-        for region in seg.regions:
+        for region in regions:
             if holder is not None and region.mask is holder.mask:
                 continue
             geo = region_geometry(_solid_part(region, frame.heights_m), frame.points_base_m,
@@ -180,13 +185,21 @@ class GeometricDetector:
                     < holder.radius_m:
                 continue  # the cup's floor, or something standing in the cup
             items.append((region, geo, region.height_m))
-        # Provisional supports: any larger region below may hold a smaller one.
-        feet = [Footprint(g.centre_xy_m, top, g.hull_xy_m, True) for _, g, top in items]
         areas = [g.hull_area_m2 for _, g, _ in items]
+        over = lying_over([r.mask for r, _, _ in items], [r.bbox for r, _, _ in items],
+                          [top for _, _, top in items], areas)
+        index = {r.label: k for k, (r, _, _) in enumerate(items)}
+        for upper, lower in stacked:
+            if upper in index and lower in index:
+                k = index[upper]
+                over[k] = tuple(sorted({*over[k], index[lower]}))
+        # Provisional supports: any larger region below may hold a smaller one.
+        feet = [Footprint(g.centre_xy_m, top, g.hull_xy_m, True, over[i])
+                for i, (_, g, top) in enumerate(items)]
         provisional = []
         for i in range(len(feet)):
-            allowed = [Footprint(f.centre_xy_m, f.top_m, f.hull_xy_m, areas[j] > areas[i])
-                       for j, f in enumerate(feet)]
+            allowed = [Footprint(f.centre_xy_m, f.top_m, f.hull_xy_m, areas[j] > areas[i],
+                                 f.over) for j, f in enumerate(feet)]
             provisional.append(infer_supports(allowed)[i])
         detections = []
         for i, (region, geo, top) in enumerate(items):
@@ -194,8 +207,38 @@ class GeometricDetector:
             c = classify(geo, height)
             label = c.kind.value if c.kind is not None else UNKNOWN_LABEL
             detections.append(Detection(label=label, mask=region.mask, geometry=geo,
-                                        top_m=top, reason=c.reason))
+                                        top_m=top, reason=c.reason, over=over[i]))
         return detector_output(detections, holder=holder, frame=frame, name=self.name)
+
+
+def _split_sheet_stacks(regions: tuple[Region, ...], snapshot: Snapshot,
+                        frame: FrameGeometry) -> tuple[list[Region], list[tuple[int, int]]]:
+    """Regions with every flat one of one colour split where a sheet lies on a sheet
+    (``perception.layers.split_flat_layers``), and the (upper, lower) label pairs."""
+    out: list[Region] = []
+    pairs: list[tuple[int, int]] = []
+    next_label = max((r.label for r in regions), default=2) + 1
+    fx = snapshot.camera.intrinsics.fx_px
+    for region in regions:
+        if region.height_m >= THIN_M:
+            out.append(region)
+            continue
+        depth = snapshot.depth_m[region.mask]
+        depth = depth[depth > 0]
+        if depth.size == 0:
+            out.append(region)
+            continue
+        split = split_flat_layers(region.mask, frame.heights_m,
+                                  pixel_m=float(np.median(depth)) / fx)
+        if split is None:
+            out.append(region)
+            continue
+        upper, lower = split
+        out.append(region_stats(next_label, upper, frame.heights_m, snapshot.rgb))
+        out.append(region_stats(region.label, lower, frame.heights_m, snapshot.rgb))
+        pairs.append((next_label, region.label))
+        next_label += 1
+    return out, pairs
 
 
 def detector_output(detections: list[Detection], *, holder: HolderDetection | None,

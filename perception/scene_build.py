@@ -74,8 +74,11 @@ def build_scene(output: DetectorOutput, table: TableEstimate, *, name: str = "pe
     objects = [d for d in output.detections if d.kind is not None]
     objects.sort(key=lambda d: (_KIND_ORDER.index(d.kind), round(d.geometry.centre_xy_m[0], 3),
                                 round(d.geometry.centre_xy_m[1], 3)))
+    position = {id(d): k for k, d in enumerate(objects)}
+    below = [tuple(position[id(output.detections[j])] for j in d.over
+                   if id(output.detections[j]) in position) for d in objects]
     feet = [Footprint(d.geometry.centre_xy_m, d.top_m, d.geometry.hull_xy_m,
-                      d.kind in SUPPORTING_KINDS) for d in objects]
+                      d.kind in SUPPORTING_KINDS, below[k]) for k, d in enumerate(objects)]
     supports = infer_supports(feet)
     counts: dict[str, int] = {}
     ids = []

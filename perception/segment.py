@@ -16,7 +16,10 @@ its colour. The steps, all on the image grid:
 4. A watershed on the colour image grows the markers to the object boundaries.
 5. Regions split by shading are merged with their neighbours when height and colour
    agree; a region split by an object lying across it (a sheet under a ruler) is merged
-   when its pieces match and the gap between them is covered by higher objects.
+   when its pieces match and the gap between them is covered by higher objects, or by
+   one object touching both pieces that stands no lower than they do: the visible rim
+   of a book around a sheet lying on it (the sheet's 0.5 mm cannot be told from depth)
+   is the book's, whatever the sheet's yaw.
 """
 
 from __future__ import annotations
@@ -142,8 +145,9 @@ def segment(rgb: NDArray[np.uint8], heights: NDArray[np.float32],
     return _regions(markers, hm, rgb, heights)
 
 
-def _stats(label: int, mask: NDArray[np.bool_], heights: NDArray[np.float32],
-           rgb: NDArray[np.uint8]) -> Region:
+def region_stats(label: int, mask: NDArray[np.bool_], heights: NDArray[np.float32],
+                 rgb: NDArray[np.uint8]) -> Region:
+    """The Region of ``mask`` (H, W): its size, median height (m), colour and box."""
     h = heights[mask]
     h = h[np.isfinite(h)]
     ys, xs = np.nonzero(mask)
@@ -208,10 +212,18 @@ def _gap_covered(a: Region, b: Region, higher: NDArray[np.bool_]) -> bool:
     return float(np.mean(higher[gap])) >= OCCLUDED_GAP_COVER
 
 
+def _lying_on(a: Region, b: Region, regions: list[Region]) -> list[Region]:
+    """Regions other than ``a`` and ``b`` touching both and standing no lower than either
+    (within MERGE_HEIGHT_M): what may lie on the object that ``a`` and ``b`` are pieces of."""
+    floor_m = max(a.height_m, b.height_m) - MERGE_HEIGHT_M
+    return [r for r in regions if r is not a and r is not b and r.height_m >= floor_m
+            and _adjacent(r, a) and _adjacent(r, b)]
+
+
 def _regions(markers: NDArray[np.int32], hm: NDArray[np.float32], rgb: NDArray[np.uint8],
              heights: NDArray[np.float32]) -> Segmentation:
     labels = [int(v) for v in np.unique(markers) if v >= 3]
-    regions = [_stats(v, markers == v, heights, rgb) for v in labels]
+    regions = [region_stats(v, markers == v, heights, rgb) for v in labels]
     regions = [r for r in regions if r.area_px >= MIN_REGION_PX]
     merged = True
     while merged:
@@ -228,9 +240,11 @@ def _regions(markers: NDArray[np.int32], hm: NDArray[np.float32], rgb: NDArray[n
                         if r.height_m > max(a.height_m, b.height_m) + RAISED_M:
                             higher |= r.mask
                     join = _gap_covered(a, b, higher)
+                if not join:
+                    join = any(_gap_covered(a, b, r.mask) for r in _lying_on(a, b, regions))
                 if join:
                     union = a.mask | b.mask
-                    regions[i] = _stats(a.label, union, heights, rgb)
+                    regions[i] = region_stats(a.label, union, heights, rgb)
                     del regions[j]
                     merged = True
                     break

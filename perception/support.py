@@ -17,26 +17,31 @@ CONTAIN_TOL_M = 0.002
 
 @dataclass(frozen=True)
 class Footprint:
-    """A detection's centre (base xy, m), top height above the table (m), hull (N, 2), and
-    whether it may hold other objects."""
+    """A detection's centre (base xy, m), top height above the table (m), hull (N, 2),
+    whether it may hold other objects, and the items it is seen lying over (indices into
+    the same sequence: their visible parts surround it, see ``perception.layers``)."""
 
     centre_xy_m: tuple[float, float]
     top_m: float
     hull_xy_m: tuple[tuple[float, float], ...]
     can_support: bool
+    over: tuple[int, ...] = ()
 
 
 def infer_supports(items: Sequence[Footprint]) -> list[int | None]:
     """For each item, the index of the item it rests on (None: the table).
 
     The support is the highest supporting item whose footprint holds the centre and
-    whose top lies below this item's top by at least STACK_MIN_STEP_M.
+    whose top lies below this item's top by at least STACK_MIN_STEP_M, or that this item
+    is seen lying over (a sheet on a book: 0.5 mm, less than depth resolves).
     """
     out: list[int | None] = []
     for i, a in enumerate(items):
         best: int | None = None
         for j, b in enumerate(items):
-            if j == i or not b.can_support or b.top_m > a.top_m - STACK_MIN_STEP_M:
+            if j == i or not b.can_support:
+                continue
+            if j not in a.over and b.top_m > a.top_m - STACK_MIN_STEP_M:
                 continue
             hull = np.asarray(b.hull_xy_m)
             if len(hull) < 3 or not contains_point(hull, a.centre_xy_m, tol_m=CONTAIN_TOL_M):

@@ -20,12 +20,23 @@ FLOOR_RGB = (235, 235, 235)
 
 @dataclass(frozen=True)
 class Box:
-    """An axis-aligned box on the table: x/y ranges (m), top height (m), colour."""
+    """A box on the table: x/y ranges (m) before it is turned by ``yaw_rad`` about their
+    centre, top height (m), colour."""
 
     x_m: tuple[float, float]
     y_m: tuple[float, float]
     top_m: float
     rgb: tuple[int, int, int]
+    yaw_rad: float = 0.0
+
+    def covers(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Whether base-frame points (m) lie in the box's footprint."""
+        cx, cy = 0.5 * sum(self.x_m), 0.5 * sum(self.y_m)
+        c, s = np.cos(self.yaw_rad), np.sin(self.yaw_rad)
+        lx = c * (x - cx) + s * (y - cy)
+        ly = -s * (x - cx) + c * (y - cy)
+        return (np.abs(lx) <= 0.5 * (self.x_m[1] - self.x_m[0])) & (
+            np.abs(ly) <= 0.5 * (self.y_m[1] - self.y_m[0]))
 
 
 def synthetic_snapshot(*, table_x_m: tuple[float, float] = (0.2, 0.8),
@@ -56,10 +67,11 @@ def synthetic_snapshot(*, table_x_m: tuple[float, float] = (0.2, 0.8),
     rgb[on] = TABLE_RGB
     for box in sorted(boxes, key=lambda b: b.top_m):
         s, x, y = hit_plane(box.top_m)
-        on = (x >= box.x_m[0]) & (x <= box.x_m[1]) & (y >= box.y_m[0]) & (y <= box.y_m[1])
+        on = box.covers(x, y)
         depth[on] = s[on]
         rgb[on] = box.rgb
     if noise_m > 0.0:
         depth = depth + np.random.default_rng(seed).normal(0.0, noise_m, depth.shape)
+        # D415 quantisation (perception.noise.DEPTH_UNIT_M)
         depth = np.round(depth / 0.001) * 0.001
     return Snapshot(rgb=rgb, depth_m=depth.astype(np.float32), camera=cam, source="synthetic")
