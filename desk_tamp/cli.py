@@ -110,6 +110,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("scenes", help="list the built-in scenes")
 
+    from desk_tamp.dataset import add_dataset_arguments
+
+    add_dataset_arguments(sub.add_parser(
+        "dataset", help="seeded synthetic RGB-D desks: snapshots, ground truth, YOLO labels"))
+
     bench = sub.add_parser("bench", help="benchmarks that print figures")
     bench_sub = bench.add_subparsers(dest="bench", required=True, parser_class=_Parser)
     planning = bench_sub.add_parser("planning", help="symbolic plan time and length")
@@ -369,9 +374,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     from desk_tamp.cli_perceive import cmd_perceive
+    from desk_tamp.dataset import cmd_dataset
 
     handlers = {"plan": cmd_plan, "run": cmd_run, "perceive": cmd_perceive, "scenes": cmd_scenes,
-                "bench": cmd_bench}
+                "bench": cmd_bench, "dataset": cmd_dataset}
     try:
         return handlers[args.command](args)
     except InputError as err:

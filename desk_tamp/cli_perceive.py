@@ -39,9 +39,11 @@ def desk_camera(scene: Any, *, width_px: int = 640, height_px: int = 480,
     return type(camera)(intrinsics=camera.intrinsics, T_base_camera=t, model=camera.model)
 
 
-def capture_snapshot(bc: Any, *, camera: Any, renderer: Any, seed: int, source: str) -> Any:
+def capture_snapshot(bc: Any, *, camera: Any, renderer: Any, seed: int, source: str,
+                     lighting: Any = None) -> Any:
     """Render the pybullet client ``bc`` through ``camera`` and add the D415 depth noise.
 
+    ``lighting`` (a ``desk_tamp.sim.camera.Lighting``) replaces pybullet's default light.
     For the closed loop: call it on the running simulation (``sim.bc``) at any time;
     ``renderer`` is what ``desk_tamp.sim.camera.select_renderer`` returned for that client.
     Only the colour and the noisy depth go into the snapshot (no segmentation, no poses).
@@ -55,7 +57,8 @@ def capture_snapshot(bc: Any, *, camera: Any, renderer: Any, seed: int, source: 
     i = camera.intrinsics
     far_m = 3.0 + float(camera.T_base_camera[2, 3])
     frame = render(bc, intrinsics=CameraIntrinsics.clipped(i, near_m=0.16, far_m=far_m),
-        T_world_camera=CameraPose(np.array(camera.T_base_camera)), renderer=renderer)
+        T_world_camera=CameraPose(np.array(camera.T_base_camera)), renderer=renderer,
+        lighting=lighting)
     depth = np.where(frame.depth_m >= 0.999 * far_m, 0.0, frame.depth_m)
     noisy = DepthNoiseModel().apply(depth, rng=np.random.default_rng(seed))
     return Snapshot(rgb=frame.rgb, depth_m=noisy, camera=camera,

@@ -240,17 +240,36 @@ def select_renderer(bc: BulletClient, *, prefer_egl: bool = True) -> Renderer:
     return Renderer.EGL if prefer_egl and enable_egl(bc) else Renderer.TINY
 
 
+@dataclass(frozen=True)
+class Lighting:
+    """The renderer's one light: direction towards it (world frame, unit-free), and the
+    ambient, diffuse and specular shares of the shading (pybullet's TinyRenderer
+    defaults are 0.6, 0.35 and 0.05)."""
+
+    direction: tuple[float, float, float]
+    ambient: float
+    diffuse: float
+    specular: float
+
+    def as_kwargs(self) -> dict[str, object]:
+        """``getCameraImage`` keyword arguments for this light."""
+        return {"lightDirection": list(self.direction), "lightAmbientCoeff": self.ambient,
+                "lightDiffuseCoeff": self.diffuse, "lightSpecularCoeff": self.specular}
+
+
 def render(
     bc: BulletClient,
     *,
     intrinsics: CameraIntrinsics,
     T_world_camera: CameraPose | ArrayLike,
     renderer: Renderer,
+    lighting: Lighting | None = None,
 ) -> Frame:
     """Render one RGB, depth (m, along the optical axis) and segmentation frame.
 
     ``renderer`` must be what :func:`select_renderer` returned for this client (see
     the module notes: the EGL plugin, once loaded, renders every image of its client).
+    ``lighting`` replaces pybullet's default light.
     """
     pose = _as_pose(T_world_camera)
     if renderer is Renderer.EGL:
@@ -265,7 +284,8 @@ def render(
                                          cy_px=intrinsics.cy_px + 0.5).gl_projection()
     w, h = intrinsics.width_px, intrinsics.height_px
     _, _, rgba, depth_buffer, seg = bc.getCameraImage(
-        w, h, viewMatrix=pose.gl_view(), projectionMatrix=projection, renderer=flag)
+        w, h, viewMatrix=pose.gl_view(), projectionMatrix=projection, renderer=flag,
+        **({} if lighting is None else lighting.as_kwargs()))
     rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
     d = np.asarray(depth_buffer, dtype=np.float64).reshape(h, w)
     n, f = intrinsics.near_m, intrinsics.far_m

@@ -8,6 +8,7 @@ import sys
 CORE_MODULES = (
     "desk_tamp.cli", "desk_tamp.cli_perceive", "desk_tamp.refine.tamp", "desk_tamp.refine.retreat",
     "desk_tamp.symbolic.solve", "desk_tamp.scene.io", "desk_tamp.bench.refinement",
+    "desk_tamp.dataset", "desk_tamp.scene.perception_desk",
 )
 
 
