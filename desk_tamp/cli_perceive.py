@@ -252,6 +252,11 @@ def add_bench_perception_arguments(parser: argparse.ArgumentParser) -> None:
                         help="world and depth-noise seeds per scene (default: 0 1 2)")
     parser.add_argument("--no-plan", action="store_true",
                         help="skip the symbolic-plan comparison")
+    parser.add_argument("--random", type=int, default=None, metavar="N",
+                        help="score N generated desks (as 'desk-tamp dataset' draws them) "
+                             "instead of the built-in scenes")
+    parser.add_argument("--seed", type=int, default=0, metavar="S",
+                        help="with --random: the desks' seed (default: 0)")
     parser.add_argument("--json", action="store_true", help="print the records as JSON")
 
 
@@ -264,6 +269,8 @@ def cmd_bench_perception(args: argparse.Namespace) -> int:
     if unknown:
         raise InputError("scenes", f"{unknown[0]!r} is not a built-in scene; see "
                                    "'desk-tamp scenes'")
+    if args.random is not None:
+        return _bench_random(args)
 
     def render(scene: Any, seed: int) -> Any:
         with QuietStdout():
@@ -271,6 +278,30 @@ def cmd_bench_perception(args: argparse.Namespace) -> int:
 
     return run_perception_bench(render=render, names=args.scenes or None, seeds=args.seeds,
                                 plan=not args.no_plan, as_json=args.json)
+
+
+def _bench_random(args: argparse.Namespace) -> int:
+    """``bench perception --random N``: the desks ``desk-tamp dataset`` would write."""
+    from desk_tamp.dataset import MAX_DESKS, generated_desks, render_desk
+    from desk_tamp.perception.bench import run_perception_bench
+
+    if args.scenes:
+        raise InputError("scenes", "--random scores generated desks; give no scene names")
+    if not 1 <= args.random <= MAX_DESKS:
+        raise InputError("--random", f"{args.random}; valid: 1 to {MAX_DESKS}")
+    if args.seed < 0:
+        raise InputError("--seed", f"{args.seed}; valid: a non-negative integer")
+    desks = list(generated_desks(args.random, seed=args.seed))
+    looks = {scene.name: appearance for _, scene, appearance, _ in desks}
+
+    def render(scene: Any, seed: int) -> Any:
+        with QuietStdout():
+            return render_desk(scene, looks[scene.name], seed=seed)
+
+    return run_perception_bench(
+        render=render, plan=not args.no_plan, as_json=args.json,
+        frames=[(scene, render_seed) for _, scene, _, render_seed in desks],
+        title=f"{args.random} generated desks, seed {args.seed}")
 
 
 PERCEPTION_OBSERVATION = ("perception: rendered desk camera (D415 model, noisy depth), "
