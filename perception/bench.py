@@ -63,8 +63,13 @@ def perceive_frame(scene: Scene, seed: int, render: Callable[[Scene, int], Snaps
     try:
         result = perceive_scene(snapshot)
     except PerceptionError as err:
-        return FrameRecord(scene.name, seed, math.nan, 1000 * (t1 - t0), str(err), [], 0,
-                           math.nan, None)
+        missed = [{"id": o.id, "kind": o.kind.value, "found_kind": None,
+                   "position_error_mm": math.inf, "yaw_error_deg": math.inf,
+                   "size_error_mm": math.inf, "support_ok": False,
+                   "on": o.support if o.support in (TABLE, HOLDER)
+                   else scene.get(o.support).kind.value} for o in scene.objects]
+        return FrameRecord(scene.name, seed, math.nan, 1000 * (t1 - t0), str(err), missed, 0,
+                           math.nan, None if not plan else False)
     score = score_scene(result.scene, scene)
     same = None
     if plan:

@@ -121,7 +121,29 @@ def _fit_circle(xy: NDArray[np.float64]) -> tuple[float, float, float]:
     return float(cx), float(cy), r
 
 
-def _holder(region: Region, frame: FrameGeometry) -> HolderDetection | None:
+def _cup_mask(region: Region, regions: tuple[Region, ...] | list[Region], frame: FrameGeometry,
+              centre_xy_m: tuple[float, float], radius_m: float) -> NDArray[np.bool_]:
+    """``region``'s mask joined with every other region lying within the fitted circle and
+    every pixel there standing a cup's height tall: a cup lit from the side shows its
+    rim, walls and floor in shades that colour edges cut into pieces of different heights,
+    and the watershed may give a wall the table's label."""
+    with np.errstate(invalid="ignore"):
+        wall = frame.heights_m > HOLDER_MIN_HEIGHT_M
+    xy = frame.points_base_m[:, :, :2]
+    mask = region.mask | (wall & (np.hypot(xy[:, :, 0] - centre_xy_m[0],
+                                           xy[:, :, 1] - centre_xy_m[1]) < radius_m))
+    for other in regions:
+        if other is region:
+            continue
+        xy = frame.points_base_m[other.mask][:, :2]
+        xy = xy[np.all(np.isfinite(xy), axis=1)]
+        if len(xy) and math.dist(np.median(xy, axis=0), centre_xy_m) < radius_m:
+            mask |= other.mask
+    return mask
+
+
+def _holder(region: Region, frame: FrameGeometry,
+            regions: tuple[Region, ...] | list[Region] = ()) -> HolderDetection | None:
     h = frame.heights_m[region.mask]
     h = h[np.isfinite(h)]
     if h.size < 50:
@@ -138,12 +160,13 @@ def _holder(region: Region, frame: FrameGeometry) -> HolderDetection | None:
     radius = float(np.percentile(np.hypot(xy[:, 0] - cx, xy[:, 1] - cy), 98))
     if radius < HOLDER_MIN_RADIUS_M:
         return None
-    all_xy = frame.points_base_m[region.mask][:, :2]
+    mask = _cup_mask(region, regions, frame, (cx, cy), radius)
+    all_xy = frame.points_base_m[mask][:, :2]
     all_xy = all_xy[np.all(np.isfinite(all_xy), axis=1)]
     hull_area = float(cv2.contourArea(cv2.convexHull(all_xy.astype(np.float32))))
     if hull_area < HOLDER_MIN_ROUNDNESS * math.pi * radius * radius:
         return None
-    return HolderDetection(x_m=cx, y_m=cy, radius_m=radius, height_m=top, mask=region.mask)
+    return HolderDetection(x_m=cx, y_m=cy, radius_m=radius, height_m=top, mask=mask)
 
 
 def _solid_part(region: Region, heights_m: NDArray[np.float32]) -> NDArray[np.bool_]:
@@ -169,12 +192,12 @@ class GeometricDetector:
         holder = None
         tall = sorted(regions, key=lambda r: -r.height_m)
         for region in tall:
-            holder = _holder(region, frame)
+            holder = _holder(region, frame, regions)
             if holder is not None:
                 break
         items: list[tuple[Region, RegionGeometry, float]] = []
         for region in regions:
-            if holder is not None and region.mask is holder.mask:
+            if holder is not None and not np.any(region.mask & ~holder.mask):
                 continue
             geo = region_geometry(_solid_part(region, frame.heights_m), frame.points_base_m,
                                   snapshot.depth_m, fx)
@@ -187,7 +210,7 @@ class GeometricDetector:
             items.append((region, geo, region.height_m))
         areas = [g.hull_area_m2 for _, g, _ in items]
         over = lying_over([r.mask for r, _, _ in items], [r.bbox for r, _, _ in items],
-                          [top for _, _, top in items], areas)
+                          [top for _, _, top in items], [g for _, g, _ in items])
         index = {r.label: k for k, (r, _, _) in enumerate(items)}
         for upper, lower in stacked:
             if upper in index and lower in index:

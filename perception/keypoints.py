@@ -23,6 +23,11 @@ APPROX_EPS_FRACTION = 0.02
 """approxPolyDP epsilon as a fraction of the hull perimeter (the paper's value)."""
 
 
+REFIT_MAX_SHIFT = 3.0
+"""A refitted corner may move at most this many side tolerances from its approxPolyDP
+place (a pixel's rounding moves it about one)."""
+
+
 @dataclass(frozen=True)
 class RegionGeometry:
     """A region's footprint in the base frame.
@@ -66,7 +71,10 @@ def refit_polygon(vertices: NDArray[np.float64], points: NDArray[np.float64], *,
     """Refit each side of a polygon to the outline ``points`` near it and re-intersect.
 
     Only the middle 80 % of each side's points are used (corners are rounded by pixel
-    sampling). A side with fewer than 5 points keeps its original line.
+    sampling). A side with fewer than 5 points keeps its original line, and a corner the
+    refitted sides would move by more than REFIT_MAX_SHIFT x ``tol_m`` keeps its place
+    (points of an inner outline, such as the rim of a book around a sheet, can pull a
+    side askew).
     """
     k = len(vertices)
     lines = []
@@ -92,9 +100,11 @@ def refit_polygon(vertices: NDArray[np.float64], points: NDArray[np.float64], *,
         m = np.array([[d1[0], -d2[0]], [d1[1], -d2[1]]])
         if abs(np.linalg.det(m)) < 1e-6:
             out.append(vertices[i])
-        else:
-            s = np.linalg.solve(m, p2 - p1)
-            out.append(p1 + s[0] * d1)
+            continue
+        s = np.linalg.solve(m, p2 - p1)
+        corner = p1 + s[0] * d1
+        far = float(np.linalg.norm(corner - vertices[i])) > REFIT_MAX_SHIFT * tol_m
+        out.append(vertices[i] if far else corner)
     return np.asarray(out)
 
 

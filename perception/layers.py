@@ -3,8 +3,7 @@
 A sheet on a book is 0.5 mm above it (0.1 mm on a real desk), below what the D415's
 depth resolves per region, so the height step cannot say that the sheet rests on the
 book. The layering can: the sheet touches the book's visible part, and the book's
-outline (the convex hull of what is visible of it, its rim around the sheet included)
-holds the sheet. ``lying_over`` finds these pairs; ``perception.support`` then lets the
+rectangle (fitted to what is visible of it, its rim around the sheet) holds the sheet. ``lying_over`` finds these pairs; ``perception.support`` then lets the
 upper object rest on the lower one without a measurable step.
 """
 
@@ -16,10 +15,12 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from desk_tamp.perception.keypoints import APPROX_EPS_FRACTION, refit_polygon
+from desk_tamp.perception.keypoints import APPROX_EPS_FRACTION, RegionGeometry, refit_polygon
 
-OVER_MIN_INSIDE = 0.9
-"""Share of the upper region's pixels that must lie inside the lower one's image hull."""
+OVER_MIN_INSIDE = 0.85
+"""Share of the upper footprint's area that must lie in the lower one's fitted rectangle:
+a sheet may hang over a book's edge a little, and the rectangle of a rim seen in thin
+slivers is a few millimetres short."""
 OVER_HEIGHT_TOL_M = 0.0015
 """The lower region may stand at most this much (m) higher than the upper one (noise of
 the per-region median height; the same tolerance as segmentation's merge)."""
@@ -45,13 +46,6 @@ LAYER_MIN_AREA_M2 = 0.9 * 0.148 * 0.105
 calls paper) less a tenth for the pixels the averaging window blurs at its edge."""
 
 
-def _hull_mask(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    pts = cv2.findNonZero(mask.astype(np.uint8))
-    filled = np.zeros(mask.shape, np.uint8)
-    cv2.fillConvexPoly(filled, cv2.convexHull(pts), 1)
-    return filled > 0
-
-
 def _window(a: tuple[int, int, int, int], b: tuple[int, int, int, int],
             pad: int) -> tuple[slice, slice] | None:
     """The image window holding both boxes (x, y, w, h) grown by ``pad``; None if apart."""
@@ -64,34 +58,47 @@ def _window(a: tuple[int, int, int, int], b: tuple[int, int, int, int],
     return slice(max(y0, 0), y1), slice(max(x0, 0), x1)
 
 
+def _share_inside(upper: RegionGeometry, lower: RegionGeometry) -> float:
+    """Share of ``upper``'s footprint hull area inside ``lower``'s minimum-area rectangle."""
+    c, s = np.cos(lower.yaw_rad), np.sin(lower.yaw_rad)
+    half = 0.5 * np.array([[lower.length_m, lower.width_m], [-lower.length_m, lower.width_m],
+                           [-lower.length_m, -lower.width_m], [lower.length_m, -lower.width_m]])
+    rect = np.asarray(lower.centre_xy_m) + half @ np.array([[c, s], [-s, c]])
+    hull = np.asarray(upper.hull_xy_m)
+    # OpenCV's convex clipping in millimetres (float32 keeps 0.1 mm there).
+    area, _ = cv2.intersectConvexConvex((1000 * rect).astype(np.float32),
+                                        (1000 * hull).astype(np.float32))
+    own = cv2.contourArea((1000 * hull).astype(np.float32))
+    return float(area) / own if own > 0.0 else 0.0
+
+
 def lying_over(masks: Sequence[NDArray[np.bool_]], bboxes_px: Sequence[tuple[int, int, int, int]],
-               heights_m: Sequence[float], areas_m2: Sequence[float]
+               heights_m: Sequence[float], geometries: Sequence[RegionGeometry]
                ) -> list[tuple[int, ...]]:
     """For each region, the indices of the regions it is seen lying over.
 
     ``masks`` are image masks (H, W) with their bounding boxes (x, y, w, h, px),
-    ``heights_m`` their median heights over the table
-    (m), ``areas_m2`` their footprint hull areas (m²). Region ``i`` lies over ``j`` when
-    ``j`` is larger, touches ``i``, stands no higher than ``i`` (within
-    :data:`OVER_HEIGHT_TOL_M`), and :data:`OVER_MIN_INSIDE` of ``i``'s pixels lie inside
-    the convex hull of ``j``'s visible pixels.
+    ``heights_m`` their median heights over the table (m), ``geometries`` their
+    footprints. Region ``i`` lies over ``j`` when ``j``'s footprint is larger, the two
+    touch in the image, ``j`` stands no higher than ``i`` (within
+    :data:`OVER_HEIGHT_TOL_M`), and :data:`OVER_MIN_INSIDE` of ``i``'s footprint hull
+    lies in ``j``'s rectangle (fitted to what is visible of ``j``, its rim around ``i``
+    included).
     """
     kernel = np.ones((2 * TOUCH_PX + 1, 2 * TOUCH_PX + 1), np.uint8)
     out: list[tuple[int, ...]] = []
     for i, upper in enumerate(masks):
         below = []
         for j, lower in enumerate(masks):
-            if j == i or areas_m2[j] <= areas_m2[i] \
+            if j == i or geometries[j].hull_area_m2 <= geometries[i].hull_area_m2 \
                     or heights_m[j] > heights_m[i] + OVER_HEIGHT_TOL_M:
+                continue
+            if _share_inside(geometries[i], geometries[j]) < OVER_MIN_INSIDE:
                 continue
             win = _window(bboxes_px[i], bboxes_px[j], TOUCH_PX)
             if win is None:
                 continue
-            up, low = upper[win], lower[win]
-            if not np.any((cv2.dilate(up.astype(np.uint8), kernel) > 0) & low):
-                continue
-            inside = np.count_nonzero(up & _hull_mask(low))
-            if inside >= OVER_MIN_INSIDE * max(int(np.count_nonzero(up)), 1):
+            if np.any((cv2.dilate(upper[win].astype(np.uint8), kernel) > 0) & lower[win]):
                 below.append(j)
         out.append(tuple(below))
     return out

@@ -47,6 +47,10 @@ ASSUMED_PAPER_GSM = 80.0
 """Office paper's usual grammage: a camera cannot weigh a sheet."""
 MIN_HEIGHT_M = 0.0005
 """Least height written for a measured object (m): the scene format needs > 0."""
+QUAD_MIN_FILL = 0.9
+"""Below this hull-over-rectangle fill a rectangle's visible part is not the whole of it
+(a book's rim around a sheet, L-shaped): its pose is the minimum-area rectangle, which
+the visible corners span, not the four approxPolyDP corners of the cut-off hull."""
 ID_PREFIX = {Kind.TRIANGLE_RULER: "triangle"}
 """Id prefixes differing from the kind's name (as in the built-in scenes)."""
 _KIND_ORDER = tuple(Kind)
@@ -57,7 +61,8 @@ def _pose(d: Detection, kind: Kind) -> tuple[tuple[float, float], float, float, 
     corners = g.keypoints_xy_m
     if kind is Kind.TRIANGLE_RULER and len(corners) == 3:
         return triangle_pose(corners)
-    if kind in (Kind.RULER, Kind.PAPER, Kind.BOOK) and len(corners) == 4:
+    if kind in (Kind.RULER, Kind.PAPER, Kind.BOOK) and len(corners) == 4 \
+            and g.fill >= QUAD_MIN_FILL:
         return quad_pose(corners)
     return g.centre_xy_m, g.yaw_rad, g.length_m, g.width_m
 
@@ -110,6 +115,7 @@ def build_scene(output: DetectorOutput, table: TableEstimate, *, name: str = "pe
     h = output.holder
     holder = PenHolder(x_m=h.x_m, y_m=h.y_m, radius_m=h.radius_m, height_m=h.height_m)
     nudge_apart(raws, holder=holder)
+    nudge_onto_table(raws, outline_xy_m=np.asarray(table.outline_xy_m))
     for item in output.in_holder:
         prefix = ID_PREFIX.get(item.kind, item.kind.value)
         counts[prefix] = counts.get(prefix, 0) + 1
@@ -178,6 +184,32 @@ def nudge_apart(raws: list[dict[str, Any]], *, holder: PenHolder,
                     moved = True
         if not moved:
             return
+
+
+def nudge_onto_table(raws: list[dict[str, Any]], *, outline_xy_m: Any,
+                     max_nudge_m: float = MAX_NUDGE_M) -> None:
+    """Move objects lying on the table whose footprint reaches up to ``max_nudge_m`` (m)
+    past its outline (any winding, convex) back onto it, in place; farther is left for
+    the scene check to report (perception noise at a table edge is a few millimetres)."""
+    outline = np.asarray(outline_xy_m, dtype=float)
+    area = float(np.sum(outline[:, 0] * np.roll(outline[:, 1], -1)
+                        - np.roll(outline[:, 0], -1) * outline[:, 1]))
+    if area < 0.0:
+        outline = outline[::-1]
+    for raw in raws:
+        if raw["on"] != TABLE:
+            continue
+        corners = np.asarray(_footprint(raw))
+        shift = np.zeros(2)
+        for k in range(len(outline)):
+            a, b = outline[k], outline[(k + 1) % len(outline)]
+            d = (b - a) / max(float(np.linalg.norm(b - a)), 1e-12)
+            inward = np.array([-d[1], d[0]])
+            out = float(np.max(-(corners - a) @ inward))
+            if out > 0.0:
+                shift += inward * (out + NUDGE_CLEARANCE_M)
+        if 0.0 < float(np.hypot(*shift)) <= max_nudge_m + NUDGE_CLEARANCE_M:
+            _move(raw, shift)
 
 
 def unknown_detections(output: DetectorOutput) -> Sequence[Detection]:
