@@ -3,8 +3,10 @@
 A sheet on a book is 0.5 mm above it (0.1 mm on a real desk), below what the D415's
 depth resolves per region, so the height step cannot say that the sheet rests on the
 book. The layering can: the sheet touches the book's visible part, and the book's
-rectangle (fitted to what is visible of it, its rim around the sheet) holds the sheet. ``lying_over`` finds these pairs; ``perception.support`` then lets the
-upper object rest on the lower one without a measurable step.
+rectangle (fitted to what is visible of it, its rim around the sheet) holds the sheet.
+``lying_over`` finds these pairs; ``perception.support`` then lets the upper object rest
+on the lower one without a measurable step. ``split_flat_layers`` finds a sheet on a
+sheet of the same colour from the averaged depth step.
 """
 
 from __future__ import annotations
