@@ -166,6 +166,8 @@ def _holder(region: Region, frame: FrameGeometry,
     hull_area = float(cv2.contourArea(cv2.convexHull(all_xy.astype(np.float32))))
     if hull_area < HOLDER_MIN_ROUNDNESS * math.pi * radius * radius:
         return None
+    rim = frame.heights_m[mask]
+    top = max(top, float(np.percentile(rim[np.isfinite(rim)], 98)))
     return HolderDetection(x_m=cx, y_m=cy, radius_m=radius, height_m=top, mask=mask)
 
 

@@ -1,0 +1,42 @@
+"""Generated desks (``desk-tamp dataset`` / ``bench perception --random``) that once failed.
+
+Seed 0's desks 46 and 47: a cup lit from the side on a dark table (its wall split into
+pieces, part of it labelled table); desk 15: an A5 sheet nearly as large as its book (the
+book's rim an L of slivers); desk 32: a light cup whose rim was read as items standing in
+it. Each is rendered through the pybullet world with its drawn look and D415 noise.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from functools import cache
+
+import pytest
+
+from desk_tamp.dataset import generated_desks, render_desk
+from desk_tamp.perception.evaluate import score_scene
+from desk_tamp.perception.pipeline import PerceptionResult, perceive_scene
+from desk_tamp.scene.model import HOLDER, Scene
+
+
+@cache
+def _perceived(index: int) -> tuple[Scene, PerceptionResult]:
+    _, scene, look, seed = next(itertools.islice(generated_desks(index + 1, seed=0), index,
+                                                 None))
+    return scene, perceive_scene(render_desk(scene, look, seed=seed))
+
+
+@pytest.mark.parametrize("index", [15, 32, 46, 47])
+def test_generated_desk_is_perceived(index: int) -> None:
+    truth, result = _perceived(index)
+    score = score_scene(result.scene, truth)
+    assert not score.spurious, score.spurious
+    for o in score.objects:
+        assert o.class_ok, f"{o.true_id} seen as {o.perceived_kind}"
+        assert o.position_error_m <= 0.005 and o.yaw_error_deg <= 3.0, o
+        assert o.support_ok, f"{o.true_id}: wrong support"
+    h, t = result.scene.holder, truth.holder
+    assert math.hypot(h.x_m - t.x_m, h.y_m - t.y_m) <= 0.005
+    assert abs(h.height_m - t.height_m) <= 0.005
+    assert not [o for o in result.scene.objects if o.support == HOLDER]
