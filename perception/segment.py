@@ -38,7 +38,12 @@ DEPTH_STEP_M = 0.003
 CHROMA_MIN_DIFF = 0.03
 """Least chromaticity distance from the table that counts as another colour."""
 BRIGHTNESS_RANGE = (0.45, 1.45)
-"""Brightness relative to the table's median that still counts as table (shadows)."""
+"""Brightness relative to the table's median that still counts as table (shadows), at
+most; brighter than the table counts from BRIGHTER_MIN_DIFF where the table is even."""
+BRIGHTER_MIN_DIFF = 0.15
+"""Least relative brightening over the table's median that counts as another surface: a
+sheet of paper on a pale desk top (0.8 grey) is 1.25 times as bright. Raised to six times
+the table's own spread (its median absolute deviation, relative), as for chromaticity."""
 MIN_CORE_PX = 12
 """Marker cores smaller than this (px) are noise."""
 MIN_REGION_PX = 40
@@ -116,6 +121,9 @@ def segment(rgb: NDArray[np.uint8], heights: NDArray[np.float32],
     dist = np.linalg.norm(chroma - table_c, axis=2)
     spread = float(np.median(dist[on_plane][::4])) if np.any(on_plane) else 0.0
     lo, hi = BRIGHTNESS_RANGE
+    if np.any(on_plane):
+        ratio = bright[on_plane][::4] / max(table_v, 1e-6)
+        hi = min(hi, 1.0 + max(BRIGHTER_MIN_DIFF, 6.0 * float(np.median(np.abs(ratio - 1.0)))))
     differs = (dist > max(CHROMA_MIN_DIFF, 6.0 * spread)) | (bright < lo * table_v) | (
         bright > hi * table_v)
     raised = hm > RAISED_M
