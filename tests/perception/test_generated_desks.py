@@ -1,7 +1,8 @@
 """Generated desks (``desk-tamp dataset`` / ``bench perception --random``) that once failed.
 
-Seed 0's desks 46 and 47: a cup lit from the side on a dark table (its wall split into
-pieces, part of it labelled table); desk 15: an A5 sheet nearly as large as its book (the
+Seed 0's desk 0: a white sheet on a pale desk top (only 1.28 times as bright); desks 46
+and 47: a cup lit from the side on a dark table (its wall split into pieces, part of it
+labelled table); desk 15: an A5 sheet nearly as large as its book (the
 book's rim an L of slivers); desk 32: a light cup whose rim was read as items standing in
 it. Each is rendered through the pybullet world with its drawn look and D415 noise.
 """
@@ -27,7 +28,7 @@ def _perceived(index: int) -> tuple[Scene, PerceptionResult]:
     return scene, perceive_scene(render_desk(scene, look, seed=seed))
 
 
-@pytest.mark.parametrize("index", [15, 32, 46, 47])
+@pytest.mark.parametrize("index", [0, 15, 32, 46, 47])
 def test_generated_desk_is_perceived(index: int) -> None:
     truth, result = _perceived(index)
     score = score_scene(result.scene, truth)

@@ -60,3 +60,22 @@ def _scene_footprint(raws: list[dict], i: int):
     from desk_tamp.perception.scene_build import _footprint
 
     return _footprint(raws[i])
+
+
+def _sheet(x_m: float) -> dict:
+    return {"id": "paper1", "kind": "paper", "gsm": 80, "on": "table",
+            "pose": {"x_m": x_m, "y_m": 0.0, "yaw_rad": 0.0},
+            "size": {"length_m": 0.297, "width_m": 0.21}}
+
+
+def test_a_sheet_reaching_past_the_table_edge_by_noise_is_moved_onto_it():
+    from desk_tamp.perception.scene_build import nudge_onto_table
+
+    outline = [[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]]
+    raws = [_sheet(0.8 - 0.1485 + 0.002)]  # 2 mm past the +x edge
+    nudge_onto_table(raws, outline_xy_m=outline[::-1])  # either winding
+    right = raws[0]["pose"]["x_m"] + 0.1485
+    assert 0.7990 <= right <= 0.8
+    far = [_sheet(0.8 - 0.1485 + 0.01)]
+    nudge_onto_table(far, outline_xy_m=outline)
+    assert far[0]["pose"]["x_m"] == 0.8 - 0.1485 + 0.01  # left for the scene check
