@@ -19,7 +19,8 @@ its colour. The steps, all on the image grid:
    when its pieces match and the gap between them is covered by higher objects, or by
    one object touching both pieces that stands no lower than they do: the visible rim
    of a book around a sheet lying on it (the sheet's 0.5 mm cannot be told from depth)
-   is the book's, whatever the sheet's yaw.
+   is the book's, whatever the sheet's yaw. Two raised pieces of one colour are joined
+   when the gap between them stands at their height (a highlight across a pen).
 """
 
 from __future__ import annotations
@@ -57,6 +58,14 @@ MERGE_HUE_DEG = 25.0
 specular highlights (which add white), brightness and saturation do not."""
 OCCLUDED_GAP_COVER = 0.85
 """Share of the gap between two pieces that higher objects must cover to join them."""
+
+GAP_MAX_SHARE = 0.35
+"""Two pieces are joined across a raised gap only if the gap is at most this share of
+their joint area (a highlight across a pen, not the space between two objects)."""
+GAP_MIN_RAISED = 0.6
+"""Share of that gap's pixels that must stand at half the pieces' height: the hull of two
+pieces of one long object adds slivers of table along its sides (a quarter in a pen
+split in two), the space between two objects is all table."""
 
 _BACKGROUND, _TABLE = 1, 2
 
@@ -220,6 +229,26 @@ def _gap_covered(a: Region, b: Region, higher: NDArray[np.bool_]) -> bool:
     return float(np.mean(higher[gap])) >= OCCLUDED_GAP_COVER
 
 
+def _gap_level(a: Region, b: Region, heights: NDArray[np.float32]) -> bool:
+    """Whether the gap between two raised pieces (their joint convex hull less both, at
+    most GAP_MAX_SHARE of them) is mostly raised to at least half their height: one
+    object that a highlight or a shading edge across it cut in two (a pen lit from the
+    side), not two objects with the table between them."""
+    floor_m = min(a.height_m, b.height_m)
+    if floor_m < RAISED_M or not _boxes_touch(a, b, 2):
+        return False
+    box = _union_box(a, b, 1)
+    both = a.mask[box] | b.mask[box]
+    filled = np.zeros(both.shape, np.uint8)
+    cv2.fillConvexPoly(filled, cv2.convexHull(cv2.findNonZero(both.astype(np.uint8))), 1)
+    gap = (filled > 0) & ~both
+    if not np.any(gap) or np.count_nonzero(gap) > GAP_MAX_SHARE * np.count_nonzero(both):
+        return False
+    with np.errstate(invalid="ignore"):
+        raised = heights[box][gap] > 0.5 * floor_m
+    return float(np.mean(raised)) >= GAP_MIN_RAISED
+
+
 def _lying_on(a: Region, b: Region, regions: list[Region]) -> list[Region]:
     """Regions other than ``a`` and ``b`` touching both and standing no lower than either
     (within MERGE_HEIGHT_M): what may lie on the object that ``a`` and ``b`` are pieces of."""
@@ -250,6 +279,8 @@ def _regions(markers: NDArray[np.int32], hm: NDArray[np.float32], rgb: NDArray[n
                     join = _gap_covered(a, b, higher)
                 if not join:
                     join = any(_gap_covered(a, b, r.mask) for r in _lying_on(a, b, regions))
+                if not join:
+                    join = _gap_level(a, b, heights)
                 if join:
                     union = a.mask | b.mask
                     regions[i] = region_stats(a.label, union, heights, rgb)

@@ -4,7 +4,8 @@ Seed 0's desk 0: a white sheet on a pale desk top (only 1.28 times as bright); d
 and 47: a cup lit from the side on a dark table (its wall split into pieces, part of it
 labelled table); desk 15: an A5 sheet nearly as large as its book (the
 book's rim an L of slivers); desk 32: a light cup whose rim was read as items standing in
-it. Each is rendered through the pybullet world with its drawn look and D415 noise.
+it; desk 40: a pen lit from the side, its highlight cutting it into two "lead cases".
+Each is rendered through the pybullet world with its drawn look and D415 noise.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ def _perceived(index: int) -> tuple[Scene, PerceptionResult]:
     return scene, perceive_scene(render_desk(scene, look, seed=seed))
 
 
-@pytest.mark.parametrize("index", [0, 15, 32, 46, 47])
+@pytest.mark.parametrize("index", [0, 15, 32, 40, 46, 47])
 def test_generated_desk_is_perceived(index: int) -> None:
     truth, result = _perceived(index)
     score = score_scene(result.scene, truth)
