@@ -166,8 +166,6 @@ def _holder(region: Region, frame: FrameGeometry,
     hull_area = float(cv2.contourArea(cv2.convexHull(all_xy.astype(np.float32))))
     if hull_area < HOLDER_MIN_ROUNDNESS * math.pi * radius * radius:
         return None
-    rim = frame.heights_m[mask]
-    top = max(top, float(np.percentile(rim[np.isfinite(rim)], 98)))
     return HolderDetection(x_m=cx, y_m=cy, radius_m=radius, height_m=top, mask=mask)
 
 
@@ -191,12 +189,10 @@ class GeometricDetector:
         seg = segment(snapshot.rgb, frame.heights_m, frame.table.region)
         fx = snapshot.camera.intrinsics.fx_px
         regions, stacked = _split_sheet_stacks(seg.regions, snapshot, frame)
-        holder = None
-        tall = sorted(regions, key=lambda r: -r.height_m)
-        for region in tall:
-            holder = _holder(region, frame, regions)
-            if holder is not None:
-                break
+        # Every tall round region is a candidate (a pen leaning in the cup can pass as a
+        # narrow one); the cup is the widest.
+        found = [h for h in (_holder(r, frame, regions) for r in regions) if h is not None]
+        holder = max(found, key=lambda h: h.radius_m, default=None)
         items: list[tuple[Region, RegionGeometry, float]] = []
         for region in regions:
             if holder is not None and not np.any(region.mask & ~holder.mask):
