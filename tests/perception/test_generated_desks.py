@@ -43,7 +43,6 @@ def test_generated_desk_is_perceived(index: int) -> None:
     assert math.hypot(h.x_m - t.x_m, h.y_m - t.y_m) <= 0.005
 
 
-
 @pytest.mark.xfail(reason="open: the rim of a cup lit from the side is read below its top "
                           "(its largest piece's 98th percentile), so the rim itself is seen "
                           "protruding as rulers standing in the empty cup", strict=False)
