@@ -44,9 +44,10 @@ SOLID_FRACTION = 0.4
 """Share of a region's median height a pixel must reach to count as its solid part."""
 HOLDER_MIN_ROUNDNESS = 0.6
 """Hull area over the fitted circle's area for a round cup."""
-HOLDER_MIN_RADIUS_M = 0.02
-"""A pen holder is at least this wide in radius (m); a pen standing in it, tall and round
-too, is at most 8 mm."""
+HOLDER_MIN_RADIUS_M = 0.03
+"""A pen holder is at least this wide in radius (m): office pen cups are 60-100 mm across.
+A pen standing upright in it, tall and round too, is at most 8 mm; one leaning on its
+wall spreads its points 20 mm about their circle (C321)."""
 
 
 @dataclass(frozen=True)
@@ -121,29 +122,20 @@ def _fit_circle(xy: NDArray[np.float64]) -> tuple[float, float, float]:
     return float(cx), float(cy), r
 
 
-def _cup_mask(region: Region, regions: tuple[Region, ...] | list[Region], frame: FrameGeometry,
-              centre_xy_m: tuple[float, float], radius_m: float) -> NDArray[np.bool_]:
-    """``region``'s mask joined with every other region lying within the fitted circle and
-    every pixel there standing a cup's height tall: a cup lit from the side shows its
-    rim, walls and floor in shades that colour edges cut into pieces of different heights,
-    and the watershed may give a wall the table's label."""
+def _cup_mask(region: Region, frame: FrameGeometry, centre_xy_m: tuple[float, float],
+              radius_m: float) -> NDArray[np.bool_]:
+    """``region``'s mask joined with every pixel within the fitted circle standing a cup's
+    height tall: a cup lit from the side shows its rim and walls in shades that colour
+    edges cut apart, and the watershed may give part of its wall the table's label. Other
+    regions are not joined (a pen leaning in the cup would join the cup's floor)."""
     with np.errstate(invalid="ignore"):
         wall = frame.heights_m > HOLDER_MIN_HEIGHT_M
     xy = frame.points_base_m[:, :, :2]
-    mask = region.mask | (wall & (np.hypot(xy[:, :, 0] - centre_xy_m[0],
+    return region.mask | (wall & (np.hypot(xy[:, :, 0] - centre_xy_m[0],
                                            xy[:, :, 1] - centre_xy_m[1]) < radius_m))
-    for other in regions:
-        if other is region:
-            continue
-        xy = frame.points_base_m[other.mask][:, :2]
-        xy = xy[np.all(np.isfinite(xy), axis=1)]
-        if len(xy) and math.dist(np.median(xy, axis=0), centre_xy_m) < radius_m:
-            mask |= other.mask
-    return mask
 
 
-def _holder(region: Region, frame: FrameGeometry,
-            regions: tuple[Region, ...] | list[Region] = ()) -> HolderDetection | None:
+def _holder(region: Region, frame: FrameGeometry) -> HolderDetection | None:
     h = frame.heights_m[region.mask]
     h = h[np.isfinite(h)]
     if h.size < 50:
@@ -160,7 +152,7 @@ def _holder(region: Region, frame: FrameGeometry,
     radius = float(np.percentile(np.hypot(xy[:, 0] - cx, xy[:, 1] - cy), 98))
     if radius < HOLDER_MIN_RADIUS_M:
         return None
-    mask = _cup_mask(region, regions, frame, (cx, cy), radius)
+    mask = _cup_mask(region, frame, (cx, cy), radius)
     all_xy = frame.points_base_m[mask][:, :2]
     all_xy = all_xy[np.all(np.isfinite(all_xy), axis=1)]
     hull_area = float(cv2.contourArea(cv2.convexHull(all_xy.astype(np.float32))))
@@ -189,10 +181,11 @@ class GeometricDetector:
         seg = segment(snapshot.rgb, frame.heights_m, frame.table.region)
         fx = snapshot.camera.intrinsics.fx_px
         regions, stacked = _split_sheet_stacks(seg.regions, snapshot, frame)
-        # Every tall round region is a candidate (a pen leaning in the cup can pass as a
-        # narrow one); the cup is the widest.
-        found = [h for h in (_holder(r, frame, regions) for r in regions) if h is not None]
-        holder = max(found, key=lambda h: h.radius_m, default=None)
+        holder = None
+        for region in sorted(regions, key=lambda r: -r.height_m):
+            holder = _holder(region, frame)
+            if holder is not None:
+                break
         items: list[tuple[Region, RegionGeometry, float]] = []
         for region in regions:
             if holder is not None and not np.any(region.mask & ~holder.mask):
