@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any, NoReturn
 
+from desk_tamp.cli_args import seed
 from desk_tamp.errors import DeskTampError, InputError
 from desk_tamp.quiet_stdout import QuietStdout
 
@@ -80,12 +81,13 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--speed", type=_fraction, default=1.0, metavar="FRACTION",
                       help="scale of the joint velocity limits, 0 < f <= 1 (acceleration by "
                            "f²; default: 1)")
-    plan.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
+    plan.add_argument("--seed", type=seed, default=0, help="seed of the motion planner")
 
-    run = sub.add_parser("run", help="plan, refine and execute a desk in pybullet; judge it")
+    run = sub.add_parser("run", help="plan, refine and execute a desk in pybullet or on the "
+                                     "UR5e; judge it")
     run.add_argument("scene", nargs="?", default=None,
                      help="scene file or built-in name (default: the demo desk)")
-    run.add_argument("--seed", type=int, default=0,
+    run.add_argument("--seed", type=seed, default=0,
                      help="seed of the motion planner and the world's random parts")
     run.add_argument("--json", action="store_true", help="machine-readable record on stdout")
     run.add_argument("--gui", action="store_true", help="show the pybullet GUI (needs a display)")
@@ -101,6 +103,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="tries per ground action with state feedback: a failed action is "
                           "recovered from by observing again and replanning (default: 3; "
                           "1 stops at the first failure)")
+    from desk_tamp.cli_hardware import add_hardware_run_arguments
+
+    add_hardware_run_arguments(run)
 
     from desk_tamp.cli_perceive import add_bench_perception_arguments, add_perceive_arguments
 
@@ -133,18 +138,19 @@ def build_parser() -> argparse.ArgumentParser:
                                       help="scene -> timed trajectories; motion time")
     refinement.add_argument("scenes", nargs="*", help="built-in scenes (default: the 36 paper "
                                                       "scenes)")
-    refinement.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
+    refinement.add_argument("--seed", type=seed, default=0, help="seed of the motion planner")
     rollout = bench_sub.add_parser("rollout", help="pybullet rollouts: verdict, wall time, "
                                                    "real-time factor")
     rollout.add_argument("scenes", nargs="*", help="built-in scenes (default: C211 C221 C331 "
                                                    "C351 demo)")
-    rollout.add_argument("--seed", type=int, default=0, help="seed of the rollouts")
+    rollout.add_argument("--seed", type=seed, default=0, help="seed of the rollouts")
     rollout.add_argument("--json", action="store_true", help="print the records as JSON")
     rollout.add_argument("--perception", action="store_true",
                          help="plan from the rendered desk camera, as run --perception")
     rollout.add_argument("--attempts", type=_positive_int, default=3, metavar="N",
                          help="tries per ground action, as run --attempts (default: 3)")
     from desk_tamp.cli_experiments import (
+        add_bench_faults_arguments,
         add_bench_primitives_arguments,
         add_bench_scenes_arguments,
     )
@@ -153,6 +159,17 @@ def build_parser() -> argparse.ArgumentParser:
         "scenes", help="the 36 paper scenes x seeds, perturbed, beside the paper's table"))
     add_bench_primitives_arguments(bench_sub.add_parser(
         "primitives", help="the paper's primitive studies in physics, beside its numbers"))
+    add_bench_faults_arguments(bench_sub.add_parser(
+        "faults", help="scenes under injected faults, with and without recovery, "
+                       "verdicts cross-checked"))
+    hardware_loop = bench_sub.add_parser(
+        "hardware-loop", help="servo-loop jitter against the pybullet RobotLink; pre-flight "
+                              "time per trajectory")
+    hardware_loop.add_argument("scene", nargs="?", default="C511",
+                               help="built-in scene whose whole plan is streamed (default: "
+                                    "C511)")
+    hardware_loop.add_argument("--seed", type=seed, default=0, help="seed of the motion planner")
+    hardware_loop.add_argument("--json", action="store_true", help="print the record as JSON")
     bench_perception = bench_sub.add_parser("perception",
                                             help="perception time and per-class accuracy")
     add_bench_perception_arguments(bench_perception)
@@ -202,6 +219,7 @@ def _plan_record(scene: Any, scene_plan: Any) -> dict[str, Any]:
                   "objects": _display_args(s)} for s in result.plan],
         "valid": scene_plan.replay.goal_reached if scene_plan.replay else None,
         "notes": list(scene_plan.grounding.notes),
+        "cut_by_time_limit": result.cut_by_time_limit,
     }
 
 
@@ -280,6 +298,7 @@ def _refinement_record(tamp: Any) -> dict[str, Any]:
                      "alternatives_tried": a.sketches_tried} for a in tamp.actions],
         "failures": [f.summary() for f in tamp.failures],
         "replans": len(tamp.symbolic) - 1,
+        "cut_by_time_limit": tamp.cut_by_time_limit,
     }
 
 
@@ -297,14 +316,22 @@ def _print_refinement(tamp: Any) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """``desk-tamp run``: plan, refine, execute in pybullet, print each action and the verdict."""
+    """``desk-tamp run``: plan, refine, execute (pybullet or the UR5e), print each action
+    and the verdict."""
+    from desk_tamp.cli_hardware import check_run_options, cmd_run_ur5e, preflight_for
+
     scene = resolve_scene(args.scene)
+    check_run_options(args)
+    if args.executor == "ur5e":
+        return cmd_run_ur5e(args, scene)
     if args.video is not None and args.video.suffix.lower() not in (".mp4", ".gif"):
         raise InputError("--video", f"{str(args.video)!r} has no video extension; valid: "
                                     "FILE.mp4 or FILE.gif")
+    preflight = preflight_for(args, scene, behind_base=args.perception)
     with QuietStdout():
-        from desk_tamp.sim.report import ProgressDisplay, print_rollout, rollout_record
-        from desk_tamp.sim.rollout import Feedback, rollout
+        from desk_tamp.execution.loop import Feedback, RolloutStatus
+        from desk_tamp.execution.report import ProgressDisplay, print_rollout, rollout_record
+        from desk_tamp.sim.rollout import rollout
 
     observe = None
     if args.perception:
@@ -316,12 +343,14 @@ def cmd_run(args: argparse.Namespace) -> int:
                          feedback=Feedback(args.feedback), observe=observe,
                          clear_view=args.perception,
                          observation=PERCEPTION_OBSERVATION if args.perception else "",
-                         max_attempts=args.attempts,
-                         on_event=ProgressDisplay(sys.stderr))
+                         max_attempts=args.attempts, speed_fraction=preflight.speed_fraction,
+                         workspace=preflight.workspace, on_event=ProgressDisplay(sys.stderr))
     if args.json:
         print(json.dumps(rollout_record(result), indent=2))
     else:
         print_rollout(result)
+    if result.status is RolloutStatus.REFUSED:
+        return EXIT_BAD_INPUT
     return EXIT_OK if result.tidy else EXIT_NO_PLAN
 
 
@@ -337,14 +366,27 @@ def cmd_scenes(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """``desk-tamp bench ...``: run a benchmark and print its figures."""
-    if args.bench in ("scenes", "primitives"):
-        from desk_tamp.cli_experiments import cmd_bench_primitives, cmd_bench_scenes
+    if args.bench in ("scenes", "primitives", "faults"):
+        from desk_tamp.cli_experiments import (
+            cmd_bench_faults,
+            cmd_bench_primitives,
+            cmd_bench_scenes,
+        )
 
-        return cmd_bench_scenes(args) if args.bench == "scenes" else cmd_bench_primitives(args)
+        return {"scenes": cmd_bench_scenes, "primitives": cmd_bench_primitives,
+                "faults": cmd_bench_faults}[args.bench](args)
     if args.bench == "perception":
         from desk_tamp.cli_perceive import cmd_bench_perception
 
         return cmd_bench_perception(args)
+    if args.bench == "hardware-loop":
+        from desk_tamp.bench.hardware_loop import run_hardware_loop_bench
+        from desk_tamp.scene.builtin import BUILTIN_NAMES
+
+        if args.scene not in BUILTIN_NAMES:
+            raise InputError("scene", f"{args.scene!r} is not a built-in scene; see "
+                                      "'desk-tamp scenes'")
+        return run_hardware_loop_bench(name=args.scene, seed=args.seed, as_json=args.json)
     if args.bench in ("refinement", "rollout"):
         from desk_tamp.scene.builtin import BUILTIN_NAMES
 
