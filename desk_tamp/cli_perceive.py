@@ -41,9 +41,11 @@ def desk_camera(scene: Any, *, width_px: int = 640, height_px: int = 480,
     return type(camera)(intrinsics=camera.intrinsics, T_base_camera=t, model=camera.model)
 
 
-def capture_snapshot(bc: Any, *, camera: Any, renderer: Any, seed: int, source: str) -> Any:
+def capture_snapshot(bc: Any, *, camera: Any, renderer: Any, seed: int, source: str,
+                     lighting: Any = None) -> Any:
     """Render the pybullet client ``bc`` through ``camera`` and add the D415 depth noise.
 
+    ``lighting`` (a ``desk_tamp.sim.camera.Lighting``) replaces pybullet's default light.
     For the closed loop: call it on the running simulation (``sim.bc``) at any time;
     ``renderer`` is what ``desk_tamp.sim.camera.select_renderer`` returned for that client.
     Only the colour and the noisy depth go into the snapshot (no segmentation, no poses).
@@ -57,7 +59,8 @@ def capture_snapshot(bc: Any, *, camera: Any, renderer: Any, seed: int, source: 
     i = camera.intrinsics
     far_m = 3.0 + float(camera.T_base_camera[2, 3])
     frame = render(bc, intrinsics=CameraIntrinsics.clipped(i, near_m=0.16, far_m=far_m),
-        T_world_camera=CameraPose(np.array(camera.T_base_camera)), renderer=renderer)
+        T_world_camera=CameraPose(np.array(camera.T_base_camera)), renderer=renderer,
+        lighting=lighting)
     depth = np.where(frame.depth_m >= 0.999 * far_m, 0.0, frame.depth_m)
     noisy = DepthNoiseModel().apply(depth, rng=np.random.default_rng(seed))
     return Snapshot(rgb=frame.rgb, depth_m=noisy, camera=camera,
@@ -234,10 +237,16 @@ def _print_summary(result: Any, snapshot_dir: Path, out: Path | None) -> None:
               f"yaw {o.pose.yaw_rad:7.4f}  {1000 * o.size.length_m:5.1f} x "
               f"{1000 * o.size.width_m:5.1f} x {1000 * o.size.height_m:4.1f} mm  on "
               f"{o.support}  [{reason}]")
-    for d in result.output.detections:
-        if d.kind is None:
-            x, y = d.geometry.centre_xy_m
-            print(f"  (skipped)    {d.label:<15} x {x:7.4f} y {y:7.4f}  [{d.reason}]")
+    unknown = [d for d in result.output.detections if d.kind is None]
+    for d in unknown:
+        g = d.geometry
+        x, y = g.centre_xy_m
+        print(f"  (unknown)    {'not a scene object':<15} x {x:7.4f} y {y:7.4f} "
+              f"yaw {g.yaw_rad:7.4f}  {1000 * g.length_m:5.1f} x {1000 * g.width_m:5.1f} x "
+              f"{1000 * d.top_m:4.1f} mm footprint  [{d.reason}]")
+    if unknown:
+        print(f"  {len(unknown)} region(s) could not be explained: they are left out of the "
+              "scene, so a plan from it does not see them")
     h = result.scene.holder
     print(f"  holder       x {h.x_m:7.4f} y {h.y_m:7.4f} r {h.radius_m:.4f} h {h.height_m:.4f}")
     if out is not None:
@@ -251,7 +260,11 @@ def perceive_record(result: Any) -> dict[str, Any]:
     return {"scene": scene_to_dict(result.scene), "detector": result.output.name,
             "timings_ms": {k: 1000 * v for k, v in result.timings.as_dict().items()},
             "table_edges": [{"start": list(e.start_xy_m), "end": list(e.end_xy_m),
-                             "observed": e.observed} for e in result.table.edges]}
+                             "observed": e.observed} for e in result.table.edges],
+            "unknown": [{"centre_xy_m": list(d.geometry.centre_xy_m),
+                         "footprint_xy_m": [list(p) for p in d.geometry.hull_xy_m],
+                         "top_m": d.top_m, "reason": d.reason}
+                        for d in result.output.detections if d.kind is None]}
 
 
 def add_bench_perception_arguments(parser: argparse.ArgumentParser) -> None:
@@ -262,6 +275,11 @@ def add_bench_perception_arguments(parser: argparse.ArgumentParser) -> None:
                         help="world and depth-noise seeds per scene (default: 0 1 2)")
     parser.add_argument("--no-plan", action="store_true",
                         help="skip the symbolic-plan comparison")
+    parser.add_argument("--random", type=int, default=None, metavar="N",
+                        help="score N generated desks (as 'desk-tamp dataset' draws them) "
+                             "instead of the built-in scenes")
+    parser.add_argument("--seed", type=int, default=0, metavar="S",
+                        help="with --random: the desks' seed (default: 0)")
     parser.add_argument("--json", action="store_true", help="print the records as JSON")
 
 
@@ -274,6 +292,8 @@ def cmd_bench_perception(args: argparse.Namespace) -> int:
     if unknown:
         raise InputError("scenes", f"{unknown[0]!r} is not a built-in scene; see "
                                    "'desk-tamp scenes'")
+    if args.random is not None:
+        return _bench_random(args)
 
     def render(scene: Any, seed: int) -> Any:
         with QuietStdout():
@@ -281,6 +301,30 @@ def cmd_bench_perception(args: argparse.Namespace) -> int:
 
     return run_perception_bench(render=render, names=args.scenes or None, seeds=args.seeds,
                                 plan=not args.no_plan, as_json=args.json)
+
+
+def _bench_random(args: argparse.Namespace) -> int:
+    """``bench perception --random N``: the desks ``desk-tamp dataset`` would write."""
+    from desk_tamp.dataset import MAX_DESKS, generated_desks, render_desk
+    from desk_tamp.perception.bench import run_perception_bench
+
+    if args.scenes:
+        raise InputError("scenes", "--random scores generated desks; give no scene names")
+    if not 1 <= args.random <= MAX_DESKS:
+        raise InputError("--random", f"{args.random}; valid: 1 to {MAX_DESKS}")
+    if args.seed < 0:
+        raise InputError("--seed", f"{args.seed}; valid: a non-negative integer")
+    desks = list(generated_desks(args.random, seed=args.seed))
+    looks = {scene.name: appearance for _, scene, appearance, _ in desks}
+
+    def render(scene: Any, seed: int) -> Any:
+        with QuietStdout():
+            return render_desk(scene, looks[scene.name], seed=seed)
+
+    return run_perception_bench(
+        render=render, plan=not args.no_plan, as_json=args.json,
+        frames=[(scene, render_seed) for _, scene, _, render_seed in desks],
+        title=f"{args.random} generated desks, seed {args.seed}")
 
 
 PERCEPTION_OBSERVATION = ("perception: rendered desk camera (D415 model, noisy depth), "

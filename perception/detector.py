@@ -24,10 +24,11 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from desk_tamp.perception.classify import classify
+from desk_tamp.perception.classify import THIN_M, classify
 from desk_tamp.perception.holder_contents import HolderItem, holder_contents
 from desk_tamp.perception.keypoints import RegionGeometry, region_geometry
-from desk_tamp.perception.segment import Region, segment
+from desk_tamp.perception.layers import lying_over, split_flat_layers
+from desk_tamp.perception.segment import Region, region_stats, segment
 from desk_tamp.perception.snapshot import Snapshot
 from desk_tamp.perception.support import Footprint, infer_supports, support_top_m
 from desk_tamp.perception.table import TableEstimate
@@ -43,9 +44,10 @@ SOLID_FRACTION = 0.4
 """Share of a region's median height a pixel must reach to count as its solid part."""
 HOLDER_MIN_ROUNDNESS = 0.6
 """Hull area over the fitted circle's area for a round cup."""
-HOLDER_MIN_RADIUS_M = 0.02
-"""A pen holder is at least this wide in radius (m); a pen standing in it, tall and round
-too, is at most 8 mm."""
+HOLDER_MIN_RADIUS_M = 0.03
+"""A pen holder is at least this wide in radius (m): office pen cups are 60-100 mm across.
+A pen standing upright in it, tall and round too, is at most 8 mm; one leaning on its
+wall spreads its points 20 mm about their circle (C321)."""
 
 
 @dataclass(frozen=True)
@@ -61,13 +63,16 @@ class FrameGeometry:
 @dataclass(frozen=True)
 class Detection:
     """One detected object: ``label`` (a Kind value, "pen_holder" or "unknown"), its image
-    mask, footprint geometry, top height above the table (m) and the classifier's reason."""
+    mask, footprint geometry, top height above the table (m), the classifier's reason,
+    and the detections (indices into the same ``DetectorOutput.detections``) it is seen
+    lying over (``perception.layers``)."""
 
     label: str
     mask: NDArray[np.bool_] = field(repr=False)
     geometry: RegionGeometry
     top_m: float
     reason: str
+    over: tuple[int, ...] = ()
 
     @property
     def kind(self) -> Kind | None:
@@ -117,6 +122,19 @@ def _fit_circle(xy: NDArray[np.float64]) -> tuple[float, float, float]:
     return float(cx), float(cy), r
 
 
+def _cup_mask(region: Region, frame: FrameGeometry, centre_xy_m: tuple[float, float],
+              radius_m: float) -> NDArray[np.bool_]:
+    """``region``'s mask joined with every pixel within the fitted circle standing a cup's
+    height tall: a cup lit from the side shows its rim and walls in shades that colour
+    edges cut apart, and the watershed may give part of its wall the table's label. Other
+    regions are not joined (a pen leaning in the cup would join the cup's floor)."""
+    with np.errstate(invalid="ignore"):
+        wall = frame.heights_m > HOLDER_MIN_HEIGHT_M
+    xy = frame.points_base_m[:, :, :2]
+    return region.mask | (wall & (np.hypot(xy[:, :, 0] - centre_xy_m[0],
+                                           xy[:, :, 1] - centre_xy_m[1]) < radius_m))
+
+
 def _holder(region: Region, frame: FrameGeometry) -> HolderDetection | None:
     h = frame.heights_m[region.mask]
     h = h[np.isfinite(h)]
@@ -134,12 +152,13 @@ def _holder(region: Region, frame: FrameGeometry) -> HolderDetection | None:
     radius = float(np.percentile(np.hypot(xy[:, 0] - cx, xy[:, 1] - cy), 98))
     if radius < HOLDER_MIN_RADIUS_M:
         return None
-    all_xy = frame.points_base_m[region.mask][:, :2]
+    mask = _cup_mask(region, frame, (cx, cy), radius)
+    all_xy = frame.points_base_m[mask][:, :2]
     all_xy = all_xy[np.all(np.isfinite(all_xy), axis=1)]
     hull_area = float(cv2.contourArea(cv2.convexHull(all_xy.astype(np.float32))))
     if hull_area < HOLDER_MIN_ROUNDNESS * math.pi * radius * radius:
         return None
-    return HolderDetection(x_m=cx, y_m=cy, radius_m=radius, height_m=top, mask=region.mask)
+    return HolderDetection(x_m=cx, y_m=cy, radius_m=radius, height_m=top, mask=mask)
 
 
 def _solid_part(region: Region, heights_m: NDArray[np.float32]) -> NDArray[np.bool_]:
@@ -161,15 +180,15 @@ class GeometricDetector:
         """Segment, measure, infer supports and classify (see the module note)."""
         seg = segment(snapshot.rgb, frame.heights_m, frame.table.region)
         fx = snapshot.camera.intrinsics.fx_px
+        regions, stacked = _split_sheet_stacks(seg.regions, snapshot, frame)
         holder = None
-        tall = sorted(seg.regions, key=lambda r: -r.height_m)
-        for region in tall:
+        for region in sorted(regions, key=lambda r: -r.height_m):
             holder = _holder(region, frame)
             if holder is not None:
                 break
         items: list[tuple[Region, RegionGeometry, float]] = []
-        for region in seg.regions:
-            if holder is not None and region.mask is holder.mask:
+        for region in regions:
+            if holder is not None and not np.any(region.mask & ~holder.mask):
                 continue
             geo = region_geometry(_solid_part(region, frame.heights_m), frame.points_base_m,
                                   snapshot.depth_m, fx)
@@ -180,13 +199,21 @@ class GeometricDetector:
                     < holder.radius_m:
                 continue  # the cup's floor, or something standing in the cup
             items.append((region, geo, region.height_m))
-        # Provisional supports: any larger region below may hold a smaller one.
-        feet = [Footprint(g.centre_xy_m, top, g.hull_xy_m, True) for _, g, top in items]
         areas = [g.hull_area_m2 for _, g, _ in items]
+        over = lying_over([r.mask for r, _, _ in items], [r.bbox for r, _, _ in items],
+                          [top for _, _, top in items], [g for _, g, _ in items])
+        index = {r.label: k for k, (r, _, _) in enumerate(items)}
+        for upper, lower in stacked:
+            if upper in index and lower in index:
+                k = index[upper]
+                over[k] = tuple(sorted({*over[k], index[lower]}))
+        # Provisional supports: any larger region below may hold a smaller one.
+        feet = [Footprint(g.centre_xy_m, top, g.hull_xy_m, True, over[i])
+                for i, (_, g, top) in enumerate(items)]
         provisional = []
         for i in range(len(feet)):
-            allowed = [Footprint(f.centre_xy_m, f.top_m, f.hull_xy_m, areas[j] > areas[i])
-                       for j, f in enumerate(feet)]
+            allowed = [Footprint(f.centre_xy_m, f.top_m, f.hull_xy_m, areas[j] > areas[i],
+                                 f.over) for j, f in enumerate(feet)]
             provisional.append(infer_supports(allowed)[i])
         detections = []
         for i, (region, geo, top) in enumerate(items):
@@ -194,8 +221,38 @@ class GeometricDetector:
             c = classify(geo, height)
             label = c.kind.value if c.kind is not None else UNKNOWN_LABEL
             detections.append(Detection(label=label, mask=region.mask, geometry=geo,
-                                        top_m=top, reason=c.reason))
+                                        top_m=top, reason=c.reason, over=over[i]))
         return detector_output(detections, holder=holder, frame=frame, name=self.name)
+
+
+def _split_sheet_stacks(regions: tuple[Region, ...], snapshot: Snapshot,
+                        frame: FrameGeometry) -> tuple[list[Region], list[tuple[int, int]]]:
+    """Regions with every flat one of one colour split where a sheet lies on a sheet
+    (``perception.layers.split_flat_layers``), and the (upper, lower) label pairs."""
+    out: list[Region] = []
+    pairs: list[tuple[int, int]] = []
+    next_label = max((r.label for r in regions), default=2) + 1
+    fx = snapshot.camera.intrinsics.fx_px
+    for region in regions:
+        if region.height_m >= THIN_M:
+            out.append(region)
+            continue
+        depth = snapshot.depth_m[region.mask]
+        depth = depth[depth > 0]
+        if depth.size == 0:
+            out.append(region)
+            continue
+        split = split_flat_layers(region.mask, frame.heights_m,
+                                  pixel_m=float(np.median(depth)) / fx)
+        if split is None:
+            out.append(region)
+            continue
+        upper, lower = split
+        out.append(region_stats(next_label, upper, frame.heights_m, snapshot.rgb))
+        out.append(region_stats(region.label, lower, frame.heights_m, snapshot.rgb))
+        pairs.append((next_label, region.label))
+        next_label += 1
+    return out, pairs
 
 
 def detector_output(detections: list[Detection], *, holder: HolderDetection | None,
