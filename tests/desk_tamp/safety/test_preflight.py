@@ -188,15 +188,8 @@ def test_workspace_file_round_trip_and_errors(tmp_path):
         assert err.value.field == field and str(path) in str(err.value)
 
 
-ARM_FLIP = {"C512"}
-"""Its table-edge push-grasp refines only on an IK branch that flips the arm over the
-base, taking the hand 0.71 m outside the table's box: refused, rightly (docs/hardware.md)."""
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [
-    pytest.param(n, marks=pytest.mark.xfail(strict=True, reason="arm flip over the base"))
-    if n in ARM_FLIP else n for n in BUILTIN_NAMES])
+@pytest.mark.parametrize("name", BUILTIN_NAMES)
 def test_every_builtin_plan_passes_preflight(name):
     from desk_tamp.refine.tamp import plan_and_refine
 
