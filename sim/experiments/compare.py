@@ -21,7 +21,7 @@ from desk_tamp.sim.experiments.report import Table
 from desk_tamp.sim.experiments.sweep import TRIALS_DIR, load_records
 
 MACHINE_KEYS = frozenset({"wall_s", "execution_wall_s", "real_time_factor", "trial_wall_s",
-                          "time_s", "platform", "code", "traceback"})
+                          "time_s", "preflight_s", "platform", "code", "traceback"})
 """Record keys (at any depth) that measure the machine or the run, not the trial."""
 
 Record = dict[str, Any]
