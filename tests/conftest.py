@@ -59,3 +59,20 @@ def write_scene(tmp_path: Path):
         return path
 
     return write
+
+
+@pytest.fixture(scope="session")
+def refined():
+    """``refined(name)``: the built-in scene's plan, refined at seed 0 (computed once per
+    session: the refinement tests and the pre-flight test share it)."""
+    from desk_tamp.refine.tamp import plan_and_refine
+    from desk_tamp.scene.builtin import builtin_scene
+
+    cache: dict[str, object] = {}
+
+    def get(name: str):
+        if name not in cache:
+            cache[name] = plan_and_refine(builtin_scene(name), seed=0)
+        return cache[name]
+
+    return get

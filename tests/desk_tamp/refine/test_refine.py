@@ -14,18 +14,6 @@ from desk_tamp.robot import JointLimits
 from desk_tamp.scene.builtin import BUILTIN_NAMES, builtin_scene
 
 
-@pytest.fixture(scope="module")
-def refined():
-    cache: dict[str, object] = {}
-
-    def get(name: str):
-        if name not in cache:
-            cache[name] = plan_and_refine(builtin_scene(name))
-        return cache[name]
-
-    return get
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("name", BUILTIN_NAMES)
 def test_every_builtin_scene_refines(name, refined):

@@ -190,11 +190,9 @@ def test_workspace_file_round_trip_and_errors(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", BUILTIN_NAMES)
-def test_every_builtin_plan_passes_preflight(name):
-    from desk_tamp.refine.tamp import plan_and_refine
-
+def test_every_builtin_plan_passes_preflight(name, refined):
     scene = builtin_scene(name)
-    tamp = plan_and_refine(scene, seed=0)
+    tamp = refined(name)
     preflight = Preflight(LIMITS, 1.0, Workspace.around(scene))
     q = HOME_Q_RAD
     for action in tamp.actions:
