@@ -91,9 +91,8 @@ def _command_line() -> str:
     return "desk-tamp " + " ".join(shlex.quote(a) for a in sys.argv[1:])
 
 
-def cmd_bench_scenes(args: argparse.Namespace) -> int:
-    """Run the whole-task benchmark, write the report, print its tables; return 0."""
-    from desk_tamp.quiet_stdout import QuietStdout
+def _check_scenes_and_seeds(args: argparse.Namespace) -> None:
+    """Raise :class:`InputError` for a scene that is not built in or seeds out of range."""
     from desk_tamp.scene.builtin import BUILTIN_NAMES
 
     unknown = [n for n in args.scenes if n not in BUILTIN_NAMES]
@@ -101,6 +100,13 @@ def cmd_bench_scenes(args: argparse.Namespace) -> int:
         raise InputError("scenes", f"{unknown[0]!r} is not a built-in scene; see "
                                    "'desk-tamp scenes'")
     _check_seed_range(args.seed, args.seeds)
+
+
+def cmd_bench_scenes(args: argparse.Namespace) -> int:
+    """Run the whole-task benchmark, write the report, print its tables; return 0."""
+    from desk_tamp.quiet_stdout import QuietStdout
+
+    _check_scenes_and_seeds(args)
     with QuietStdout():
         from desk_tamp.sim.experiments.scenes_bench import (
             PAPER_SCENES,
@@ -139,13 +145,8 @@ def add_bench_faults_arguments(parser: argparse.ArgumentParser) -> None:
 def cmd_bench_faults(args: argparse.Namespace) -> int:
     """Run the fault-injection benchmark, write the report, print its tables; return 0."""
     from desk_tamp.quiet_stdout import QuietStdout
-    from desk_tamp.scene.builtin import BUILTIN_NAMES
 
-    unknown = [n for n in args.scenes if n not in BUILTIN_NAMES]
-    if unknown:
-        raise InputError("scenes", f"{unknown[0]!r} is not a built-in scene; see "
-                                   "'desk-tamp scenes'")
-    _check_seed_range(args.seed, args.seeds)
+    _check_scenes_and_seeds(args)
     with QuietStdout():
         from desk_tamp.sim.experiments.faults_bench import (
             fault_tables,

@@ -51,28 +51,6 @@ class Retreat:
     cut_by_time_limit: bool = False
 
 
-def retreat_trajectory(
-    scene: Scene,
-    *,
-    q_start_rad: NDArray[np.float64],
-    q_goal_rad: NDArray[np.float64] = OBSERVE_Q_RAD,
-    limits: JointLimits | None = None,
-    seed: int | None = 0,
-    speed_fraction: float = 1.0,
-    workspace: Workspace | None = None,
-) -> Trajectory | None:
-    """A collision-free timed free motion from ``q_start_rad`` to ``q_goal_rad`` (rad).
-
-    Checked against ``scene``'s collision world (robot inflated as in refinement), timed
-    at ``speed_fraction`` of the joint limits, kept inside ``workspace`` if given (it
-    must reach behind the base: :meth:`Workspace.around` with ``behind_base``).
-    Returns an empty trajectory when the arm is already there, None when no motion is
-    found within the free motion's budget. :func:`retreat` also says whether it was cut.
-    """
-    return retreat(scene, q_start_rad=q_start_rad, q_goal_rad=q_goal_rad, limits=limits,
-                   seed=seed, speed_fraction=speed_fraction, workspace=workspace).trajectory
-
-
 def retreat(
     scene: Scene,
     *,
@@ -83,7 +61,14 @@ def retreat(
     speed_fraction: float = 1.0,
     workspace: Workspace | None = None,
 ) -> Retreat:
-    """:func:`retreat_trajectory` with the safety-net flag (see :class:`Retreat`)."""
+    """A collision-free timed free motion from ``q_start_rad`` to ``q_goal_rad`` (rad).
+
+    Checked against ``scene``'s collision world (robot inflated as in refinement), timed
+    at ``speed_fraction`` of the joint limits, kept inside ``workspace`` if given (it
+    must reach behind the base: :meth:`Workspace.around` with ``behind_base``). Its
+    trajectory is empty when the arm is already there, None when no motion is found
+    within the free motion's budget; the record also says whether a safety net cut it.
+    """
     limits = limits or JointLimits.ur5e_default()
     q0 = np.asarray(q_start_rad, dtype=np.float64)
     q1 = np.asarray(q_goal_rad, dtype=np.float64)

@@ -10,7 +10,7 @@ from desk_tamp.collision.allowed import NO_CONTACTS
 from desk_tamp.collision.world import CollisionWorld
 from desk_tamp.primitives.holder_place import holder_place_steps
 from desk_tamp.refine.plan import ROBOT_MARGIN_M
-from desk_tamp.refine.retreat import OBSERVE_Q_RAD, retreat_trajectory
+from desk_tamp.refine.retreat import OBSERVE_Q_RAD, retreat
 from desk_tamp.refine.sketch import path_checker
 from desk_tamp.robot.ik import ik_all_tcp
 from desk_tamp.robot.ur5e import fk_tcp
@@ -29,7 +29,7 @@ def test_the_arm_lifts_out_of_the_holders_solid_before_leaving():
     checker = path_checker(CollisionWorld.from_scene(after, robot_margin_m=ROBOT_MARGIN_M),
                            NO_CONTACTS)
     q_start = next(q for q in ik_all_tcp(withdraw) if not checker.is_valid(q))
-    trajectory = retreat_trajectory(after, q_start_rad=q_start, seed=0)
+    trajectory = retreat(after, q_start_rad=q_start, seed=0).trajectory
     assert trajectory is not None
     lift, leave = trajectory.segments
     assert lift.label == "lift out of the holder" and lift.kind == "cartesian"
@@ -43,6 +43,6 @@ def test_the_arm_lifts_out_of_the_holders_solid_before_leaving():
 def test_a_free_start_leaves_without_a_lift():
     scene = builtin_scene("C211")
     q_home = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])
-    trajectory = retreat_trajectory(scene, q_start_rad=q_home, seed=0)
+    trajectory = retreat(scene, q_start_rad=q_home, seed=0).trajectory
     assert trajectory is not None
     assert [s.label for s in trajectory.segments] == ["out of the camera's view"]
