@@ -21,6 +21,7 @@ import json
 import multiprocessing
 import os
 import sys
+import tempfile
 import time
 import traceback
 from collections.abc import Iterator, Sequence
@@ -204,12 +205,24 @@ def run_on_ray(specs: Sequence[TrialSpec], *, address: str, cpus: int) -> Iterat
         return
     local = address == "local"
     started = not ray.is_initialized()
+    # Ray puts the driver's working folder first on every worker's sys.path unless the job
+    # has a working_dir; from a checkout, its desk_tamp/ (which lacks sim/, perception/,
+    # hardware/: those are top-level folders installed into the package) would shadow the
+    # installed package. An empty working_dir makes workers import desk-tamp as installed;
+    # a trial needs no files (its spec carries the scene text).
+    empty_dir = tempfile.TemporaryDirectory(prefix="desk-tamp-ray-")
     if started:
+        runtime_env = {"working_dir": empty_dir.name}
         with QuietStdout():
             if local:
-                ray.init(num_cpus=cpus, include_dashboard=False, log_to_driver=False)
+                ray.init(
+                    num_cpus=cpus,
+                    include_dashboard=False,
+                    log_to_driver=False,
+                    runtime_env=runtime_env,
+                )
             else:
-                ray.init(address=address, log_to_driver=False)
+                ray.init(address=address, log_to_driver=False, runtime_env=runtime_env)
     try:
         task = ray.remote(num_cpus=1, max_retries=0)(_ray_trial)
         pending = [task.remote(spec) for spec in specs]
@@ -219,6 +232,7 @@ def run_on_ray(specs: Sequence[TrialSpec], *, address: str, cpus: int) -> Iterat
     finally:
         if started:
             ray.shutdown()
+        empty_dir.cleanup()
 
 
 def load_records(out_dir: str | Path, keys: Sequence[str] | None = None) -> list[dict[str, Any]]:
