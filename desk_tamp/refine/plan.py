@@ -28,6 +28,7 @@ from desk_tamp.primitives.registry import (
     PrimitiveParams,
     sketches_for,
 )
+from desk_tamp.refine.motion_memo import FreeMotionMemo
 from desk_tamp.refine.sketch import SketchTiming, refine_sketch
 from desk_tamp.robot import JointLimits
 from desk_tamp.safety.workspace import Workspace
@@ -123,14 +124,18 @@ def refine_plan(
     q_start_rad: NDArray[np.float64] = HOME_Q_RAD,
     params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
     workspace: Workspace | None = None,
+    memo: FreeMotionMemo | None = None,
 ) -> PlanRefinement:
     """Refine ``plan`` from ``scene`` with the arm at ``q_start_rad`` (rad); every
     primitive gets its parameters from ``params``.
 
     Free motions keep the hand inside ``workspace`` (default: the scene's default box,
-    :meth:`~desk_tamp.safety.workspace.Workspace.around`).
+    :meth:`~desk_tamp.safety.workspace.Workspace.around`). Free motions planned before
+    (by an earlier alternative, or an earlier call given the same ``memo``) are reused
+    (:mod:`desk_tamp.refine.motion_memo`).
     """
     start = time.perf_counter()
+    memo = FreeMotionMemo() if memo is None else memo
     limits = limits or JointLimits.ur5e_default()
     workspace = workspace or Workspace.around(scene)
     current = scene
@@ -153,7 +158,7 @@ def refine_plan(
             for tried, sketch in enumerate(sketches, start=1):
                 outcome = refine_sketch(sketch, world=world, q_start_rad=q, limits=limits,
                                         speed_fraction=speed_fraction, seed=seed,
-                                        workspace=workspace)
+                                        workspace=workspace, memo=memo)
                 cut = cut or outcome.timing.cut_by_time_limit
                 if outcome.ok:
                     assert outcome.trajectory is not None and outcome.q_end_rad is not None

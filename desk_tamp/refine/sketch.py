@@ -25,6 +25,7 @@ from desk_tamp.motion.free_motion import DEFAULT_TIME_LIMIT_S, plan_free_motion
 from desk_tamp.motion.timing import TimingResult, time_parameterize
 from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.primitives.base import Grip, MoveTo, Sketch
+from desk_tamp.refine.motion_memo import FreeMotionMemo
 from desk_tamp.refine.workspace_bound import PLANNING_MARGIN_M, bounded_checker, leaves_box
 from desk_tamp.robot import JointLimits, fk_tcp, ik_all_tcp
 from desk_tamp.safety.workspace import Workspace
@@ -142,6 +143,7 @@ def refine_sketch(
     speed_fraction: float,
     seed: int | None,
     workspace: Workspace | None = None,
+    memo: FreeMotionMemo | None = None,
 ) -> SketchOutcome:
     """Turn ``sketch`` into a timed trajectory starting at ``q_start_rad`` (rad).
 
@@ -150,7 +152,8 @@ def refine_sketch(
     motion's goal is tried on every IK branch, nearest first, together with the straight
     moves that follow it, until one branch carries the whole stretch. With a
     ``workspace``, a free motion that leaves it is planned again inside it
-    (:mod:`desk_tamp.refine.workspace_bound`).
+    (:mod:`desk_tamp.refine.workspace_bound`). ``memo`` answers free motions planned
+    before in the same refinement (:mod:`desk_tamp.refine.motion_memo`).
     """
     start = time.perf_counter()
     state = _Progress(world=world, q=np.asarray(q_start_rad, dtype=np.float64),
@@ -172,7 +175,8 @@ def refine_sketch(
         for q_goal in goals:
             trial = dataclasses.replace(state)
             reason = _run_chunk(chunk, first, q_goal, trial, sketch=sketch, limits=limits,
-                                speed_fraction=speed_fraction, seed=seed, workspace=workspace)
+                                speed_fraction=speed_fraction, seed=seed, workspace=workspace,
+                                memo=memo)
             state.ompl_s, state.toppra_s = trial.ompl_s, trial.toppra_s
             state.cut = trial.cut
             if not reason:
@@ -190,7 +194,8 @@ def refine_sketch(
 
 def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, state: _Progress,
                *, sketch: Sketch, limits: JointLimits, speed_fraction: float,
-               seed: int | None, workspace: Workspace | None) -> str:
+               seed: int | None, workspace: Workspace | None,
+               memo: FreeMotionMemo | None = None) -> str:
     """Refine one stretch of steps into ``state``; returns "" or why it failed."""
     state.ompl_s = list(state.ompl_s)
     state.toppra_s = list(state.toppra_s)
@@ -213,7 +218,7 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
             moved = plan_free_motion_in(state.world, allowed, state.q, q_goal, limits=limits,
                                         speed_fraction=speed_fraction * carry, seed=seed,
                                         workspace=workspace, ompl_s=state.ompl_s,
-                                        toppra_s=state.toppra_s, cuts=cuts)
+                                        toppra_s=state.toppra_s, cuts=cuts, memo=memo)
             state.cut = state.cut or any(cuts)
             if isinstance(moved, str):
                 return f"{where}: {moved}"
@@ -242,6 +247,7 @@ def plan_free_motion_in(world: CollisionWorld, allowed: AllowedContacts,
                         limits: JointLimits, speed_fraction: float, seed: int | None,
                         workspace: Workspace | None, ompl_s: list[float],
                         toppra_s: list[float], cuts: list[bool] | None = None,
+                        memo: FreeMotionMemo | None = None,
                         ) -> tuple[NDArray[np.float64], TimingResult] | str:
     """A timed free motion ``(path, timing)`` from ``q_start`` to ``q_goal`` (rad), or why not.
 
@@ -250,8 +256,39 @@ def plan_free_motion_in(world: CollisionWorld, allowed: AllowedContacts,
     itself, until a timed motion stays in the box. When none does it says so (the
     pre-flight check would refuse the motion; the caller tries the goal's next IK
     branch). Appends the OMPL and TOPP-RA times (s) to ``ompl_s``/``toppra_s`` and, per OMPL
-    call, whether its wall-clock safety net cut it to ``cuts``.
+    call, whether its wall-clock safety net cut it to ``cuts``. With a ``memo``, a query
+    planned before is answered from it (nothing appended) and a result no clock cut is
+    stored in it.
     """
+    if memo is None:
+        return _plan_free_motion_in(world, allowed, q_start, q_goal, limits=limits,
+                                    speed_fraction=speed_fraction, seed=seed,
+                                    workspace=workspace, ompl_s=ompl_s, toppra_s=toppra_s,
+                                    cuts=cuts)
+    key = memo.key(world, allowed, q_start, q_goal, limits=limits,
+                   speed_fraction=speed_fraction, seed=seed, workspace=workspace)
+    found = memo.get(key)
+    if found is not None:
+        return found
+    own_cuts: list[bool] = []
+    result = _plan_free_motion_in(world, allowed, q_start, q_goal, limits=limits,
+                                  speed_fraction=speed_fraction, seed=seed,
+                                  workspace=workspace, ompl_s=ompl_s, toppra_s=toppra_s,
+                                  cuts=own_cuts)
+    if cuts is not None:
+        cuts.extend(own_cuts)
+    if not any(own_cuts):
+        memo.put(key, result)
+    return result
+
+
+def _plan_free_motion_in(world: CollisionWorld, allowed: AllowedContacts,
+                         q_start: NDArray[np.float64], q_goal: NDArray[np.float64], *,
+                         limits: JointLimits, speed_fraction: float, seed: int | None,
+                         workspace: Workspace | None, ompl_s: list[float],
+                         toppra_s: list[float], cuts: list[bool] | None,
+                         ) -> tuple[NDArray[np.float64], TimingResult] | str:
+    """:func:`plan_free_motion_in` without the memo."""
 
     def plan(checker: CertifiedChecker, seed_offset: int = 0
              ) -> tuple[NDArray[np.float64], TimingResult] | str:

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
+from desk_tamp.refine.motion_memo import FreeMotionMemo
 from desk_tamp.refine.plan import (
     HOME_Q_RAD,
     ActionRefinement,
@@ -94,6 +95,7 @@ def plan_and_refine(
     failures: list[RefinementFailure] = []
     symbolic: list[PlanResult] = []
     cut = False
+    memo = FreeMotionMemo()
 
     def result(status: TampStatus, reason: str = "") -> TampResult:
         return TampResult(status=status, actions=tuple(actions), failures=tuple(failures),
@@ -116,7 +118,7 @@ def plan_and_refine(
             todo = todo[:max(0, horizon - len(actions))]
         refined = refine_plan(current, todo, limits=limits, speed_fraction=speed_fraction,
                               seed=seed, q_start_rad=q, params=params,
-                              workspace=workspace or Workspace.around(scene))
+                              workspace=workspace or Workspace.around(scene), memo=memo)
         cut = cut or refined.cut_by_time_limit
         offset = len(actions)
         actions.extend(

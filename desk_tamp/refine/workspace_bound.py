@@ -39,10 +39,13 @@ def bounded_checker(checker: CertifiedChecker, workspace: Workspace, *,
     """``checker`` with the workspace box added to validity and to the certificate."""
     reach_max = _reach_max_m(chain)
 
+    def box_clearance(frames: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+        points = tool_points_m(frames[None])[0]
+        return float(workspace.clearance_m(points).min()), points
+
     def box_row(q: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
         frames = chain.frames(q)
-        points = tool_points_m(frames[None])[0]
-        clearance = float(workspace.clearance_m(points).min())
+        clearance, points = box_clearance(frames)
         axes_origin, axes_z = frames[1:7, :3, 3], frames[1:7, :3, 2]
         v = points[:, None, :] - axes_origin[None]
         along = np.sum(v * axes_z[None], axis=-1, keepdims=True)
@@ -50,7 +53,7 @@ def bounded_checker(checker: CertifiedChecker, workspace: Workspace, *,
         return clearance, reach
 
     def is_valid(q: NDArray[np.float64]) -> bool:
-        return box_row(q)[0] > 0.0 and checker.is_valid(q)
+        return box_clearance(chain.frames(q))[0] > 0.0 and checker.is_valid(q)
 
     def clearance(q: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
         distance, reach, reach_bound = checker.clearance(q)
