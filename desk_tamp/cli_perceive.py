@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from desk_tamp.cli_args import bounded_float, seed
+from desk_tamp.d415 import D415_DESK_MOUNT_HEIGHT_M
 from desk_tamp.errors import InputError
 from desk_tamp.quiet_stdout import QuietStdout
 
@@ -30,7 +31,7 @@ def desk_camera(scene: Any, *, width_px: int = 640, height_px: int = 480,
     """The default D415 (``perception.camera``) over ``scene``'s table (its top_z_m)."""
     import numpy as np
 
-    from desk_tamp.perception.camera import D415_DESK_MOUNT_HEIGHT_M, d415_desk_camera
+    from desk_tamp.perception.camera import d415_desk_camera
 
     height = D415_DESK_MOUNT_HEIGHT_M if camera_height_m is None else camera_height_m
     if not 0.2 <= height <= 3.0:
@@ -113,7 +114,8 @@ def add_perceive_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --from-sim: write the rendered snapshot into DIR")
     parser.add_argument("--camera-height", type=bounded_float(0.2, 3.0, unit="m"), default=None,
                         metavar="M",
-                        help="with --from-sim: camera height above the table (default: 0.93)")
+                        help="with --from-sim: camera height above the table "
+                             f"(default: {D415_DESK_MOUNT_HEIGHT_M})")
     parser.add_argument("--json", action="store_true", help="print the scene JSON on stdout")
     parser.add_argument("--out", metavar="FILE", type=Path, default=None,
                         help="write the perceived scene file to FILE")

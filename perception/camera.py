@@ -11,10 +11,8 @@ perception does not import it because it imports pybullet; both use the core's
   ``u = fx x / z + cx``, ``v = fy y / z + cy``.
 * Depth: metres along the optical axis (the camera-frame ``z``), 0 where invalid.
 
-The Intel RealSense D415 (Intel D400 Series datasheet, doc. 337029): colour FOV
-69.4 x 42.5 deg at 16:9; the 4:3 modes crop the sensor horizontally and keep the
-vertical FOV, so at 640 x 480 square pixels give fx = fy = 617.1 px (54.8 x 42.5 deg)
-and at 1280 x 720 fx = fy = 925.7 px (69.4 x 42.5 deg). Depth is aligned to colour.
+The D415's datasheet facts and mount heights live in :mod:`desk_tamp.d415` (one source
+for perception, the simulated camera and the reports); they are re-exported here.
 
 Mount. The paper's D415 hangs 0.74 m above its desk. At 640 x 480 that sees only
 0.77 x 0.58 m of table, less than the built-in desk (0.6 m deep, 0.9 m wide), and at
@@ -34,26 +32,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from desk_tamp.d415 import (  # noqa: F401  (the camera facts perception works with)
+    D415_COLOR_VFOV_DEG,
+    D415_DESK_MOUNT_HEIGHT_M,
+    D415_MIN_DEPTH_M,
+    D415_PAPER_MOUNT_HEIGHT_M,
+    DESK_CENTRE_XY_M,
+    d415_intrinsics,
+)
 from desk_tamp.errors import InputError
 from desk_tamp.pinhole import Intrinsics
-
-D415_COLOR_VFOV_DEG = 42.5
-"""Vertical colour FOV of the D415 (datasheet; also the 4:3 modes' vertical FOV)."""
-D415_MIN_DEPTH_M = 0.16
-"""The D415's minimum depth at its default resolution (datasheet)."""
-D415_PAPER_MOUNT_HEIGHT_M = 0.74
-"""The paper's mount: the camera 0.74 m above the table."""
-D415_DESK_MOUNT_HEIGHT_M = 0.93
-"""This project's default mount height (m): the whole 0.6 x 0.9 m desk in a 640 x 480 view
-with >= 3 cm margins (see the module note)."""
-DESK_CENTRE_XY_M = (0.5, 0.0)
-"""Centre of the built-in desk in the base frame (m): the default point under the camera."""
-
-
-def d415_intrinsics(*, width_px: int = 640, height_px: int = 480) -> Intrinsics:
-    """The D415's colour (and aligned depth) intrinsics: square pixels, 42.5 deg vertical FOV."""
-    return Intrinsics.from_vfov(width_px=width_px, height_px=height_px,
-                                vfov_deg=D415_COLOR_VFOV_DEG)
 
 
 def _rigid(matrix: ArrayLike, field_name: str) -> NDArray[np.float64]:

@@ -37,6 +37,8 @@ import pybullet
 from numpy.typing import ArrayLike, NDArray
 from pybullet_utils.bullet_client import BulletClient
 
+from desk_tamp.d415 import D415_MIN_DEPTH_M, D415_PAPER_MOUNT_HEIGHT_M, DESK_CENTRE_XY_M
+from desk_tamp.d415 import d415_intrinsics as core_d415_intrinsics
 from desk_tamp.errors import InputError
 from desk_tamp.pinhole import Intrinsics
 
@@ -326,33 +328,18 @@ def render(
 
 # --- cameras of this project -------------------------------------------------------------
 
-# Intel RealSense D415 colour camera (OmniVision OV2740), Intel RealSense D400 Series
-# Product Family Datasheet (doc. 337029), table "Depth Camera SKU properties":
-# colour FOV H 69 x V 42 x D 77 deg (+-1; rev 003 lists 69.4 x 42.5 +-3/+-2) at 16:9
-# 1920x1080; depth FOV 65 x 40 deg at 16:9 HD, 50 x 40 deg at 4:3 VGA. The 4:3 modes
-# crop the sensor horizontally and keep the vertical FOV (Intel support, librealsense
-# issue #7170: HFOV about 55 deg at 640x480; a D435 user measured 54.7 x 42.4 deg at
-# 640x480 colour, librealsense issue #2141). Depth is assumed aligned to colour
-# (rs2::align), as perception will use it, so one pinhole serves both streams.
-D415_COLOR_VFOV_DEG = 42.5
-D415_MIN_DEPTH_M = 0.16  # D400 family spec table: D415 range 0.16 m to 10 m+; used as near_m
-D415_MOUNT_HEIGHT_M = 0.74  # issue 4: mounted 0.74 m above the table, looking down
-
-
 def d415_intrinsics(*, width_px: int = 640, height_px: int = 480) -> CameraIntrinsics:
-    """A RealSense D415 colour (and aligned depth) camera: square pixels, the datasheet's
-    vertical FOV of 42.5 deg, centred principal point. At 640x480 this gives
-    fx = fy = 617.1 px, i.e. 54.8 x 42.5 deg (sources in the module constants)."""
-    return CameraIntrinsics.from_fov(width_px=width_px, height_px=height_px,
-                                     vfov_deg=D415_COLOR_VFOV_DEG,
-                                     near_m=D415_MIN_DEPTH_M, far_m=3.0)
+    """The RealSense D415 (:func:`desk_tamp.d415.d415_intrinsics`, the pinhole perception
+    uses), rendered from its minimum depth to 3 m."""
+    return CameraIntrinsics.clipped(core_d415_intrinsics(width_px=width_px, height_px=height_px),
+                                    near_m=D415_MIN_DEPTH_M, far_m=3.0)
 
 
 def top_down_pose(
     *,
-    above_xy_m: tuple[float, float] = (0.5, 0.0),
+    above_xy_m: tuple[float, float] = DESK_CENTRE_XY_M,
     table_z_m: float = 0.0,
-    height_m: float = D415_MOUNT_HEIGHT_M,
+    height_m: float = D415_PAPER_MOUNT_HEIGHT_M,
 ) -> CameraPose:
     """A camera ``height_m`` above the table at ``above_xy_m``, optical axis straight down.
 

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from PIL import Image
 
+from desk_tamp.d415 import D415_DESK_MOUNT_HEIGHT_M
 from desk_tamp.errors import InputError
 from desk_tamp.robot import JointLimits
 from desk_tamp.sim.camera import Renderer, d415_intrinsics, render, top_down_pose
@@ -32,9 +33,9 @@ from desk_tamp.viz.plan_picture import PlannedAction, draw_plan
 REPORT_FIELD = "--report"
 SAMPLE_PERIOD_S = 1.0 / 60.0
 """Timeline sampling period (s of simulated time)."""
-OVERHEAD_HEIGHT_M = 0.93
-"""The overhead camera's height above the table (m): the desk camera's default mount
-(``desk_tamp.perception.camera.D415_DESK_MOUNT_HEIGHT_M``), which sees the whole desk."""
+OVERHEAD_HEIGHT_M = D415_DESK_MOUNT_HEIGHT_M
+"""The overhead camera's height above the table (m): the desk camera's default mount,
+which sees the whole desk."""
 OVERHEAD_SIZE_PX = (320, 240)
 GRIPPER_LEVEL = {"open": 0.0, "relax": 0.5, "close": 1.0}
 """Where each gripper command is drawn on the timeline's gripper axis."""
