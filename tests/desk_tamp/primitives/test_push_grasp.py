@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -127,10 +128,22 @@ def check_sketch(sketch: Sketch, scene: Scene, *, surface_id: str, surface_m: np
 
 
 def edge_of(sketch: Sketch, surface_m: np.ndarray) -> int:
-    """The surface edge the sketch's grasp point lies on."""
+    """The surface edge the sketch's grasp point lies on: the edge its variant names
+    ("edge k of ..."), checked to be, within 5 mm, the edge nearest the grasp point; else
+    the nearest edge.
+
+    A grasp point by a corner is as near two edges; the variant says which was pushed to.
+    """
     xy = sketch.steps[GRASP].T_base_tcp[:2, 3]
     n = len(surface_m)
     dist = [point_segment_distance(xy, surface_m[k], surface_m[(k + 1) % n]) for k in range(n)]
+    named = re.match(r"edge (\d+) of ", sketch.variant)
+    if named is not None:
+        k = int(named.group(1))
+        assert dist[k] <= min(dist) + 5e-3, (
+            f"{sketch.variant}: the grasp point is {dist[k]:.4f} m off edge {k}, "
+            f"{min(dist):.4f} m off edge {int(np.argmin(dist))}")
+        return k
     return int(np.argmin(dist))
 
 
