@@ -1,25 +1,38 @@
-"""Books as rigid bodies whose underside rises at both long edges: the pry's gap.
+"""Books as rigid bodies with a rounded spine whose bottom edge stands off the support.
 
-A used book does not lie flat along its long edges: the rounded spine and the cupped
-fore-edge leave a wedge-shaped gap under the cover (the paper measures 5 ± 2 mm at the
-spine). The scene does not say which long edge is the spine, and the pry primitive
-pries the long edge nearest the target book, so we model BOTH long edges the same way:
-over the outer :data:`EDGE_BAND_M` of each long edge the underside is raised to the
-book's gap height (a step, not a wedge: one box each). The gap is drawn per book from
-the world's seeded rng, uniform in [3, 7] mm, and capped so that at least
-:data:`MIN_COVER_M` of cover board remains above it (a 6.5 mm A5 book gets <= 5 mm).
+The paper's books are old: "the spine angle of these old books created a gap of 5 ± 2 mm
+between the spine and the table" (Fig. "Book initial state" (a)). We model the spine side
+only: the long edge named by the scene's ``spine`` field (``"+y"`` or ``"-y"`` of the
+book's frame; an unknown spine is built at :data:`DEFAULT_SPINE`). Its cross-section,
+in the book's (y, z) plane with z up from the support:
 
-The collision solid is one compound body: a full-length centre block of the book's full
-thickness and two edge strips of thickness ``height - gap``, top-aligned. Its mass is
-the material's density times the solid's volume.
+- the body of the book: a box of the book's thickness from the fore-edge to
+  :data:`SPINE_BAND_M` short of the spine edge;
+- the spine: over the last :data:`SPINE_BAND_M` the back cover rises in a straight line
+  from the support to the spine's bottom edge at the gap height ``gap_m``, and the
+  spine's outer face is a circular arc from there up to the top cover, bulging out to the
+  book's outer edge and meeting the rising cover tangentially (one convex solid). A book
+  thinner than :data:`MIN_SPINE_THICKNESS_M` above its gap keeps that much: the spine of
+  a thin booklet is lifted whole, its top rising over the band.
+
+The gap is drawn per book from the world's seeded rng, uniform in :data:`GAP_RANGE_M`.
+Mass is the material's density times the solid's volume.
+
+The book bends where a pry acts on it: the spine solid is a link on a hinge along the
+book's length at the inner side of the band, mid-height, whose elastic torque is the
+book's bending stiffness EI (covers plus pages, :func:`bending_stiffness_nm2`) over the
+band's width. A 12 mm book lifted at its spine by half its weight bends there by ~2°;
+squeezed by the fingers (~3 N at the band), a 2.5 mm booklet bends by ~6°.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import pybullet
+from numpy.typing import NDArray
 from pybullet_utils.bullet_client import BulletClient
 
 from desk_tamp.scene.model import Kind, SceneObject
@@ -27,75 +40,253 @@ from desk_tamp.sim.materials import apply_friction, material_of
 from desk_tamp.sim.objects import COLOUR_OF_KIND
 
 GAP_RANGE_M = (0.003, 0.007)
-"""Spine-side gap under a book's long edges (the paper: 5 ± 2 mm), drawn uniformly."""
-EDGE_BAND_M = 0.0175
-"""Width of each raised band along a long edge (a rounded spine / cupped fore-edge, 15-20 mm)."""
-MIN_COVER_M = 0.0015
-"""Thinnest cover left above the gap (board plus a few pages)."""
+"""Gap under a book's spine edge (the paper: 5 ± 2 mm), drawn uniformly."""
+SPINE_BAND_M = 0.0175
+"""Width over which the back cover rises to the spine's bottom edge (m): a rounded
+spine's shoulder and the cover's joint, 15-20 mm on a hardcover (estimate)."""
+MIN_SPINE_THICKNESS_M = 0.0025
+"""Thinnest spine above its gap (m): the thinnest book of the paper's study, 2.5 mm."""
+DEFAULT_SPINE = "+y"
+"""Where the simulator builds the spine of a book whose scene spine is unknown."""
+ARC_POINTS = 9
+"""Points on the spine's arc in the collision hull."""
+HULL_MARGIN_M = 0.001
+"""Bullet's collision margin of a convex hull created by pybullet (measured: 1.0 mm; it
+cannot be changed on a link with ``changeDynamics``)."""
+PAGE_THICKNESS_M = 1.0e-4
+"""One leaf of 80 g/m² office paper at 800 kg/m³ (``paper_thickness_m(80)``)."""
+PAPER_MODULUS_PA = 4.0e9
+"""Young's modulus of office paper, 3-5 GPa (Niskanen, *Paper Physics*, 2008)."""
+COVER_THICKNESS_M = 3.5e-4
+"""A cover of 300 g/m² card stock (~0.35 mm; paperback covers are 250-350 g/m²)."""
+COVER_MODULUS_PA = 4.0e9
+"""Young's modulus of the cover card: that of paper (same fibre network)."""
+HINGE_RANGE_RAD = (-0.05, 0.6)
+"""How far the spine may bend down (into a support) and up (rad): a book's spine bends
+open by tens of degrees before it creases; the small negative bound lets it lie flat."""
+HINGE_HOLD_NM = 0.002
+"""The hinge motor's force floor (N m): a hundredth of a stiff book's spring torque at a
+degree, so the hinge does not chatter about flat; it acts as a little static friction."""
+HINGE_POSITION_GAIN = 0.2
+"""The hinge motor's position gain (fraction of the error corrected per step)."""
 
 
 @dataclass(frozen=True)
 class BookGeometry:
-    """A book's collision layout (m): edge-band width and the gap under each long edge."""
+    """A book's cross-section on its spine side (m, book frame, z up from the support).
 
+    ``spine_sign`` is +1 for a spine at +y, -1 at -y; ``band_m`` the spine band's width;
+    ``gap_m`` the height of the spine's bottom edge; ``spine_top_m`` the top of the spine
+    (the book's thickness, or more for a thin book); ``profile_yz_m`` the spine solid's
+    convex cross-section for a spine at +y, counter-clockwise, y from the band's inner side.
+    """
+
+    spine_sign: float
     band_m: float
     gap_m: float
+    spine_top_m: float
+    profile_yz_m: tuple[tuple[float, float], ...]
+
+    @property
+    def bottom_edge_yz_m(self) -> tuple[float, float]:
+        """The spine's bottom edge (y, z) for a spine at +y (m): where the arc meets the cover."""
+        return self.profile_yz_m[1]
 
 
 def draw_gap_m(obj: SceneObject, rng: np.random.Generator) -> float:
-    """One book's gap height (m): uniform in GAP_RANGE_M, capped by MIN_COVER_M."""
-    gap = float(rng.uniform(*GAP_RANGE_M))
-    return min(gap, obj.size.height_m - MIN_COVER_M)
+    """One book's spine gap (m): uniform in GAP_RANGE_M (one draw per book, scene order)."""
+    del obj
+    return float(rng.uniform(*GAP_RANGE_M))
+
+
+def spine_sign(spine: str | None) -> float:
+    """+1.0 for a spine at the book's +y edge, -1.0 at -y (unknown: DEFAULT_SPINE)."""
+    return 1.0 if (spine or DEFAULT_SPINE) == "+y" else -1.0
 
 
 def book_geometry(obj: SceneObject, gap_m: float) -> BookGeometry:
-    """The band width (at most a quarter of the book's width) and the given gap."""
-    return BookGeometry(band_m=min(EDGE_BAND_M, obj.size.width_m / 4.0), gap_m=max(0.0, gap_m))
+    """The spine's cross-section of ``obj`` with the given gap (module docstring)."""
+    s = obj.size
+    band = min(SPINE_BAND_M, s.width_m / 4.0)
+    gap = max(0.0, gap_m)
+    top = max(s.height_m, gap + MIN_SPINE_THICKNESS_M)
+    y_in, y_out = s.width_m / 2.0 - band, s.width_m / 2.0
+    # Arc: from the bottom edge (tangent to the rising cover, angle delta above the
+    # horizontal) round the outer face to the top (tangent horizontal). Radius rho from
+    # the height it spans: top - gap = rho * (1 + cos(delta)); delta from the cover's
+    # slope gap / (y_bottom - y_in), with y_bottom = y_out - rho * (1 - sin(delta)).
+    delta = 0.0
+    for _ in range(50):
+        rho = (top - gap) / (1.0 + math.cos(delta))
+        y_bottom = y_out - rho * (1.0 - math.sin(delta))
+        delta = math.atan2(gap, max(1e-6, y_bottom - y_in))
+    rho = (top - gap) / (1.0 + math.cos(delta))
+    centre = (y_out - rho, top - rho)
+    start = -math.pi / 2.0 + delta
+    arc = [(centre[0] + rho * math.cos(a), centre[1] + rho * math.sin(a))
+           for a in np.linspace(start, math.pi / 2.0, ARC_POINTS)]
+    profile = ((y_in, 0.0), *arc, (y_in, s.height_m))
+    return BookGeometry(spine_sign=spine_sign(obj.spine), band_m=band, gap_m=gap,
+                        spine_top_m=top, profile_yz_m=tuple((float(y), float(z))
+                                                            for y, z in profile))
+
+
+def _polygon_area_centroid(points: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+    """Area (m²) and centroid of a simple counter-clockwise polygon."""
+    x, y = points[:, 0], points[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    area = 0.5 * float(cross.sum())
+    cx = float(((x + xn) * cross).sum()) / (6.0 * area)
+    cy = float(((y + yn) * cross).sum()) / (6.0 * area)
+    return area, np.array([cx, cy])
+
+
+def bending_stiffness_nm2(obj: SceneObject) -> float:
+    """Bending stiffness EI (N m²) of the book about an axis along its spine.
+
+    Two covers of :data:`COVER_THICKNESS_M` board and the pages between them, each sheet
+    :data:`PAGE_THICKNESS_M` thick; the sheets slide on one another, so their stiffnesses
+    add (``n E t³ / 12`` per metre of spine, not ``E (n t)³ / 12``).
+    """
+    length = obj.size.length_m
+    pages = max(0.0, obj.size.height_m - 2.0 * COVER_THICKNESS_M) / PAGE_THICKNESS_M
+    covers = 2.0 * COVER_MODULUS_PA * COVER_THICKNESS_M ** 3
+    return length / 12.0 * (covers + pages * PAPER_MODULUS_PA * PAGE_THICKNESS_M ** 3)
+
+
+def hinge_stiffness_nm_rad(obj: SceneObject, geo: BookGeometry) -> float:
+    """Stiffness of the spine's hinge (N m/rad): the book's EI bent over the spine band."""
+    return bending_stiffness_nm2(obj) / geo.band_m
+
+
+@dataclass(frozen=True)
+class BuiltBook:
+    """A book in pybullet: the body (base = the book's body, link 0 = its spine on the
+    hinge joint 0), the object frame's origin in the base's centre-of-mass frame (m), the
+    hinge's stiffness (N m/rad) and its geometry."""
+
+    body_id: int
+    origin_in_body_m: tuple[float, float, float]
+    hinge_stiffness_nm_rad: float
+    geometry: BookGeometry
+
+
+class BookHinges:
+    """Step hook: the spine hinges' elastic torques, as pybullet joint motors.
+
+    An explicit spring on the light spine link is unstable at 240 Hz (omega dt > 2), so
+    each hinge is a position motor aiming at the flat book whose force is capped at the
+    spring's torque ``K |angle|`` plus :data:`HINGE_HOLD_NM`: the motor is stiff while
+    the load is below that, and yields like the spring when it is above.
+    """
+
+    def __init__(self, bc: BulletClient, books: list[BuiltBook]) -> None:
+        self._bc = bc
+        self._books = list(books)
+
+    def apply(self) -> None:
+        """Set every hinge motor's force cap from its current angle."""
+        for book in self._books:
+            angle = self._bc.getJointState(book.body_id, 0)[0]
+            self._bc.setJointMotorControl2(
+                book.body_id, 0, pybullet.POSITION_CONTROL, targetPosition=0.0,
+                targetVelocity=0.0, force=book.hinge_stiffness_nm_rad * abs(angle)
+                + HINGE_HOLD_NM, positionGain=HINGE_POSITION_GAIN, velocityGain=1.0)
 
 
 def build_book(bc: BulletClient, obj: SceneObject, *, position_m: tuple[float, float, float],
                orientation: tuple[float, float, float, float], gap_m: float,
-               friction_scale: float) -> tuple[int, tuple[float, float, float]]:
+               friction_scale: float) -> BuiltBook:
     """Create a book with its object frame (footprint centre, mid-height) at ``position_m``.
 
-    ``orientation`` is the world quaternion (x, y, z, w); ``gap_m`` the raised height of
-    both long edges' undersides. Returns the body id and the object-frame origin in the
-    body (centre-of-mass) frame (m).
+    ``orientation`` is the world quaternion (x, y, z, w); ``gap_m`` the height of the
+    spine's bottom edge above the support. The base is the book's body (a box), link 0
+    its spine (a convex hull) on a revolute hinge along the book's length at the band's
+    inner side, mid-height; its motor is driven by :class:`BookHinges`.
     """
     if obj.kind is not Kind.BOOK:
         raise ValueError(f"{obj.id}: a {obj.kind} is not a book")
     s = obj.size
     geo = book_geometry(obj, gap_m)
+    sign = geo.spine_sign
     h = s.height_m
-    centre_w = s.width_m - 2.0 * geo.band_m
-    band_h = h - geo.gap_m
-    band_y = 0.5 * (s.width_m - geo.band_m)
-    band_z = 0.5 * h - 0.5 * band_h
-    boxes = [((s.length_m / 2, centre_w / 2, h / 2), (0.0, 0.0, 0.0))]
-    boxes += [((s.length_m / 2, geo.band_m / 2, band_h / 2), (0.0, sign * band_y, band_z))
-              for sign in (-1.0, 1.0)]
-    volumes = [8.0 * hx * hy * hz for (hx, hy, hz), _ in boxes]
-    com_z = sum(v * pos[2] for v, (_, pos) in zip(volumes, boxes, strict=True)) / sum(volumes)
-    col = bc.createCollisionShapeArray(
-        shapeTypes=[pybullet.GEOM_BOX] * 3,
-        halfExtents=[list(half) for half, _ in boxes],
-        collisionFramePositions=[[x, y, z - com_z] for _, (x, y, z) in boxes],
-    )
-    vis = bc.createVisualShapeArray(
-        shapeTypes=[pybullet.GEOM_BOX] * 3,
-        halfExtents=[list(half) for half, _ in boxes],
-        visualFramePositions=[[x, y, z - com_z] for _, (x, y, z) in boxes],
-        rgbaColors=[COLOUR_OF_KIND[Kind.BOOK]] * 3,
-    )
     material = material_of(obj)
-    com_world, _ = bc.multiplyTransforms(position_m, orientation, (0.0, 0.0, com_z),
-                                         (0.0, 0.0, 0.0, 1.0))
+    # Object frame: footprint centre, z = 0 at mid-height; profile z is up from the support.
+    body_w = s.width_m - geo.band_m
+    body_y = -sign * geo.band_m / 2.0
+    body_half = [s.length_m / 2.0, body_w / 2.0, h / 2.0]
+    body_mass = material.density_kg_m3 * s.length_m * body_w * h
+    profile = np.array(geo.profile_yz_m)
+    spine_area, centroid = _polygon_area_centroid(profile)
+    hinge_obj = np.array([0.0, sign * (s.width_m / 2.0 - geo.band_m), 0.0])
+    # Bullet rounds a convex hull out by its collision margin; the hull is built that much
+    # smaller so that the solid it collides as is the profile (corners rounded by it).
+    inner = _shrunk(profile, HULL_MARGIN_M)
+    half_len = s.length_m / 2.0 - HULL_MARGIN_M
+    vertices = [[x, sign * y - hinge_obj[1], z - h / 2.0]
+                for x in (-half_len, half_len) for y, z in inner]
+    spine_col = bc.createCollisionShape(pybullet.GEOM_MESH, vertices=vertices)
+    spine_vis = bc.createVisualShape(pybullet.GEOM_MESH, vertices=vertices,
+                                     indices=_hull_indices(len(profile)),
+                                     rgbaColor=COLOUR_OF_KIND[Kind.BOOK])
+    body_col = bc.createCollisionShape(pybullet.GEOM_BOX, halfExtents=body_half)
+    body_vis = bc.createVisualShape(pybullet.GEOM_BOX, halfExtents=body_half,
+                                    rgbaColor=COLOUR_OF_KIND[Kind.BOOK])
+    base_world, _ = bc.multiplyTransforms(position_m, orientation, (0.0, body_y, 0.0),
+                                          (0.0, 0.0, 0.0, 1.0))
+    spine_com = [0.0, sign * centroid[0] - hinge_obj[1], centroid[1] - h / 2.0]
     body = bc.createMultiBody(
-        baseMass=material.density_kg_m3 * sum(volumes),
-        baseCollisionShapeIndex=col,
-        baseVisualShapeIndex=vis,
-        basePosition=com_world,
+        baseMass=body_mass,
+        baseCollisionShapeIndex=body_col,
+        baseVisualShapeIndex=body_vis,
+        basePosition=base_world,
         baseOrientation=orientation,
+        linkMasses=[material.density_kg_m3 * s.length_m * spine_area],
+        linkCollisionShapeIndices=[spine_col],
+        linkVisualShapeIndices=[spine_vis],
+        linkPositions=[[0.0, hinge_obj[1] - body_y, 0.0]],
+        linkOrientations=[[0.0, 0.0, 0.0, 1.0]],
+        linkInertialFramePositions=[spine_com],
+        linkInertialFrameOrientations=[[0.0, 0.0, 0.0, 1.0]],
+        linkParentIndices=[0],
+        linkJointTypes=[pybullet.JOINT_REVOLUTE],
+        linkJointAxis=[[sign, 0.0, 0.0]],
     )
-    apply_friction(bc, body, -1, material, scale=friction_scale)
-    return body, (0.0, 0.0, -com_z)
+    bc.changeDynamics(body, 0, jointLowerLimit=HINGE_RANGE_RAD[0],
+                      jointUpperLimit=HINGE_RANGE_RAD[1])
+    for link in (-1, 0):
+        apply_friction(bc, body, link, material, scale=friction_scale)
+    return BuiltBook(body_id=body, origin_in_body_m=(0.0, float(-body_y), 0.0),
+                     hinge_stiffness_nm_rad=hinge_stiffness_nm_rad(obj, geo), geometry=geo)
+
+
+def _shrunk(polygon: NDArray[np.float64], offset_m: float) -> NDArray[np.float64]:
+    """A convex counter-clockwise polygon with every edge moved inward by ``offset_m``."""
+    p = np.asarray(polygon, dtype=np.float64)
+    d = np.roll(p, -1, axis=0) - p
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    normals = np.column_stack([-d[:, 1], d[:, 0]])  # inward for CCW
+    points = p + offset_m * normals
+    out = []
+    for k in range(len(p)):
+        # Intersect edge k-1 (through points[k-1], direction d[k-1]) with edge k.
+        a, da, b, db = points[k - 1], d[k - 1], points[k], d[k]
+        denom = da[0] * db[1] - da[1] * db[0]
+        if abs(denom) < 1e-12:
+            out.append(b)
+            continue
+        t = ((b[0] - a[0]) * db[1] - (b[1] - a[1]) * db[0]) / denom
+        out.append(a + t * da)
+    return np.array(out)
+
+
+def _hull_indices(n: int) -> list[int]:
+    """Triangles of a prism over an n-gon (front face at vertices 0..n-1, back at n..2n-1)."""
+    tris: list[int] = []
+    for k in range(1, n - 1):
+        tris += [0, k + 1, k, n, n + k, n + k + 1]
+    for k in range(n):
+        j = (k + 1) % n
+        tris += [k, j, n + j, k, n + j, n + k]
+    return tris

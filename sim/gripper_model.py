@@ -65,6 +65,12 @@ from pybullet_utils.bullet_client import BulletClient
 
 from desk_tamp.errors import InputError
 from desk_tamp.robot.gripper import FINGER_LENGTH_M
+from desk_tamp.robot.gripper import (
+    PAD_CURL_STOP_RAD,
+    PAD_LENGTH_M,
+    PAD_THICKNESS_M,
+    PAD_WIDTH_M,
+)
 from desk_tamp.robot.urdf import FINGER_CLOSED_BEND_RAD, FINGER_OPEN_BEND_RAD
 
 FINGERTIP_FORCE_N = 3.0
@@ -78,6 +84,12 @@ ARM_LINK_FRICTION = 0.5
 SLIDE_STIFFNESS_N_M = 300.0
 SLIDE_PRELOAD_M = 0.002
 SLIDE_DAMPING_N_S_M = 1.5
+SILICONE_MODULUS_PA = 1.5e6
+PAD_STIFFNESS_NM_RAD = (SILICONE_MODULUS_PA * PAD_WIDTH_M * PAD_THICKNESS_M ** 3 / 12.0
+                        / PAD_LENGTH_M)
+PAD_HOLD_NM = 0.001
+PAD_STOP_TORQUE_NM = 1.0
+PAD_POSITION_GAIN = 0.3
 
 GRIP_TARGETS_RAD: dict[str, float] = {
     "open": FINGER_OPEN_BEND_RAD,
@@ -91,12 +103,13 @@ class SoftGripperModel:
 
     def __init__(
         self, bc: BulletClient, *, body_id: int, bend_joints: tuple[int, ...],
-        slide_joints: tuple[int, ...], dt_s: float
+        slide_joints: tuple[int, ...], dt_s: float, pad_joints: tuple[int, ...] = ()
     ) -> None:
         self._bc = bc
         self._body = body_id
         self._bend = list(bend_joints)
         self._slide = list(slide_joints)
+        self._pad = list(pad_joints)
         self._dt_s = dt_s
         self.command = "relax"
         self._tau_target_nm = 0.0
@@ -134,6 +147,27 @@ class SoftGripperModel:
             self._body, self._bend + self._slide, self._bc.TORQUE_CONTROL,
             forces=tau.tolist() + force_n.tolist(),
         )
+        if self._pad:
+            self._drive_pads()
+
+    def _drive_pads(self) -> None:
+        """Pad curl: the pressure's moment (the root's, ``tau_p``) against the lip's own
+        elasticity, as a position motor toward the rest curl whose force is capped at the
+        net torque; a stiff stop outside [0, PAD_CURL_STOP_RAD]."""
+        rest = float(np.clip(self._tau_nm / PAD_STIFFNESS_NM_RAD, 0.0, PAD_CURL_STOP_RAD))
+        phi = np.array([s[0] for s in self._bc.getJointStates(self._body, self._pad)])
+        outside = (phi < 0.0) | (phi > PAD_CURL_STOP_RAD)
+        net = np.abs(self._tau_nm - PAD_STIFFNESS_NM_RAD * phi)
+        force = np.where(outside, PAD_STOP_TORQUE_NM, net + PAD_HOLD_NM)
+        self._bc.setJointMotorControlArray(
+            self._body, self._pad, self._bc.POSITION_CONTROL,
+            targetPositions=[rest] * len(self._pad), targetVelocities=[0.0] * len(self._pad),
+            forces=force.tolist(), positionGains=[PAD_POSITION_GAIN] * len(self._pad),
+            velocityGains=[1.0] * len(self._pad))
+
+    def pad_curl_rad(self) -> np.ndarray:
+        """Current pad curl angles (rad, positive = palm-ward), fingers 1..4."""
+        return np.array([s[0] for s in self._bc.getJointStates(self._body, self._pad)])
 
     def bend_rad(self) -> np.ndarray:
         """Current bend angles (rad, positive = closed) of fingers 1..4."""

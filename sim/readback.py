@@ -20,7 +20,8 @@ The tolerance is 3 mm: Bullet's contacts rest a body up to ~0.1 mm into its supp
 a paper's collision strips are 0.5 mm thick against the real 0.1 mm, and a book's
 cover or a lying pen may rest a millimetre high on a sheet's edge.
 
-The Scene is built from the model classes directly (``desk_tamp.scene.io`` would reject
+A book's spine is reported where the simulator built it (the ground truth a perfect
+perception would see). The Scene is built from the model classes directly (``desk_tamp.scene.io`` would reject
 a physical state: objects overlapping by a millimetre after a push, say); sizes, kinds
 and grammage come from the world's template scene, ``z_m`` is the measured underside.
 """
@@ -221,7 +222,8 @@ def read_state(world: SimWorld) -> SimState:
         scene_support = support if support is not None else (max(below)[1] if below else TABLE)
         scene_objects.append(SceneObject(id=oid, kind=t.kind, pose=m.pose, size=t.size,
                                          support=scene_support, z_m=m.bottom, gsm=t.gsm,
-                                         angle_deg=t.angle_deg))
+                                         angle_deg=t.angle_deg,
+                                         spine=world.book_spines.get(oid)))
     scene = Scene(name=template.name, table=table, holder=holder, objects=tuple(scene_objects),
                   goal=template.goal, description=template.description)
     return SimState(time_s=world.sim.time_s, objects=tuple(readouts), scene=scene,

@@ -30,7 +30,7 @@ from desk_tamp.robot.ur5e import (
     TCP_LINK_NAME,
     as_joint_vector,
 )
-from desk_tamp.robot.urdf import compliant_finger_joint_names, ur5e_urdf
+from desk_tamp.robot.urdf import compliant_finger_joint_names, pad_joint_name, ur5e_urdf
 from desk_tamp.sim.gripper_model import ARM_LINK_FRICTION, FINGERTIP_FRICTION, SoftGripperModel
 from desk_tamp.sim.simulation import Simulation
 
@@ -57,7 +57,8 @@ class SimRobot:
         self.tcp_link_index = links[TCP_LINK_NAME]
         #: Link indices of the fingertip-side links finger_1..finger_4.
         self.finger_link_indices: tuple[int, ...] = tuple(links[n] for n in FINGER_NAMES)
-        finger_links = {links[n] for f in FINGER_NAMES for n in (f, f"{f}_base")}
+        finger_links = {links[n] for f in FINGER_NAMES for n in (f, f"{f}_base", f"{f}_pad")
+                        if n in links}
         for link in range(-1, bc.getNumJoints(body_id)):
             friction = FINGERTIP_FRICTION if link in finger_links else ARM_LINK_FRICTION
             bc.changeDynamics(body_id, link, lateralFriction=friction, rollingFriction=0.0,
@@ -67,6 +68,8 @@ class SimRobot:
             bend_joints=tuple(joints[compliant_finger_joint_names(f)[0]] for f in FINGER_NAMES),
             slide_joints=tuple(joints[compliant_finger_joint_names(f)[1]] for f in FINGER_NAMES),
             dt_s=sim.dt_s,
+            pad_joints=tuple(joints[pad_joint_name(f)] for f in FINGER_NAMES
+                             if pad_joint_name(f) in joints),
         )
         sim.add_hook(self._gripper.apply_springs)
 
@@ -130,6 +133,10 @@ class SimRobot:
     def finger_slide_m(self) -> NDArray[np.float64]:
         """Slide positions of fingers 1..4 (m; 0 = extended, negative = tip pushed in)."""
         return self._gripper.slide_m()
+
+    def pad_curl_rad(self) -> NDArray[np.float64]:
+        """Curl of the fingertip pads 1..4 (rad, positive = palm-ward)."""
+        return self._gripper.pad_curl_rad()
 
     def link_pose(self, link_index: int) -> NDArray[np.float64]:
         """``T_world_link`` (4x4, m) of a link's URDF frame."""

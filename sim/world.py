@@ -27,7 +27,7 @@ import pybullet
 
 from desk_tamp.geometry import is_convex, signed_area
 from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene, SceneObject
-from desk_tamp.sim.book import build_book, draw_gap_m
+from desk_tamp.sim.book import DEFAULT_SPINE, BookHinges, BuiltBook, build_book, draw_gap_m
 from desk_tamp.sim.holder import build_holder, holder_floor_z_m, holder_inner_radius_m
 from desk_tamp.sim.materials import FLOOR_MATERIAL, TABLE_MATERIAL, apply_friction
 from desk_tamp.sim.objects import build_rigid, yaw_quaternion
@@ -66,7 +66,8 @@ class SimObject:
 @dataclass(frozen=True)
 class SimWorld:
     """A built desk: the simulation, fixture bodies, objects by id and the scene it came
-    from (its template: sizes, kinds, grammage), and each book's drawn gap (m)."""
+    from (its template: sizes, kinds, grammage), each book's drawn gap (m) and the long
+    edge its spine was built on ("+y" or "-y" of its frame)."""
 
     sim: Simulation
     table_body: int
@@ -75,6 +76,7 @@ class SimWorld:
     objects: Mapping[str, SimObject]
     scene: Scene
     book_gaps_m: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+    book_spines: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
 
 
 def sim_height_m(obj: SceneObject) -> float:
@@ -165,7 +167,8 @@ def _holder_slot(scene: Scene, obj: SceneObject, k: int, count: int
 def build_world(scene: Scene, *, sim: Simulation, seed: int) -> SimWorld:
     """Build ``scene`` into ``sim`` and let it settle for SETTLE_S seconds.
 
-    ``seed`` draws each book's edge gap (``desk_tamp.sim.book``) in scene order.
+    ``seed`` draws each book's spine gap (``desk_tamp.sim.book``) in scene order; a book
+    whose spine is unknown gets it at ``DEFAULT_SPINE``.
     Frictions of the desk objects are scaled by ``sim.config.object_friction_scale``.
     Returns the SimWorld; never moves a body by hand afterwards.
     """
@@ -183,6 +186,7 @@ def build_world(scene: Scene, *, sim: Simulation, seed: int) -> SimWorld:
     in_holder = [o for o in scene.objects if o.support == HOLDER]
     bottom: dict[str, float] = {}
     objects: dict[str, SimObject] = {}
+    books: list[BuiltBook] = []
     for obj in _build_order(scene):
         if obj.support == HOLDER:
             position, orientation = _holder_slot(scene, obj, in_holder.index(obj),
@@ -200,15 +204,22 @@ def build_world(scene: Scene, *, sim: Simulation, seed: int) -> SimWorld:
                                       friction_scale=scale)
             objects[obj.id] = SimObject(obj.id, obj.kind, body, links)
         elif obj.kind is Kind.BOOK:
-            body, origin = build_book(bc, obj, position_m=position, orientation=orientation,
-                                      gap_m=gaps[obj.id], friction_scale=scale)
-            objects[obj.id] = SimObject(obj.id, obj.kind, body, (-1,), origin)
+            book = build_book(bc, obj, position_m=position, orientation=orientation,
+                              gap_m=gaps[obj.id], friction_scale=scale)
+            books.append(book)
+            objects[obj.id] = SimObject(obj.id, obj.kind, book.body_id, (-1,),
+                                        book.origin_in_body_m)
         else:
             body, origin = build_rigid(bc, obj, position_m=position, orientation=orientation,
                                        friction_scale=scale)
             objects[obj.id] = SimObject(obj.id, obj.kind, body, (-1,), origin)
+    if books:
+        sim.add_hook(BookHinges(bc, books).apply)
     sim.settle(SETTLE_S)
     ordered = {o.id: objects[o.id] for o in scene.objects}
     return SimWorld(sim=sim, table_body=table, holder_body=holder, floor_body=floor,
                     objects=MappingProxyType(ordered), scene=scene,
-                    book_gaps_m=MappingProxyType(gaps))
+                    book_gaps_m=MappingProxyType(gaps),
+                    book_spines=MappingProxyType({o.id: o.spine or DEFAULT_SPINE
+                                                  for o in scene.objects
+                                                  if o.kind is Kind.BOOK}))

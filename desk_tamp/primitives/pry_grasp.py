@@ -2,21 +2,30 @@
 
 The paper's pry-grasping primitive (Section III-B, Fig. "Pry-grasping primitive"):
 
-1. *Contact*: the open gripper, tilted by the prying angle α about the book's edge,
-   sets one fingertip on the cover just inside the pried edge and the other at the
-   bottom of that edge, on the support just outside it; the gripper closes.
-2. *Prying*: the gripper rotates by α about the bottom of the edge, levelling itself;
-   the outer fingertip lifts the edge ("the angle at which the spine is pried up").
-3. *Pulling*: the gripper pulls the book horizontally toward the target book, through
-   the target's near long-edge midpoint 0.01 m above its top, then to 0.02 m above its
-   top; the book slides into a stable grasp on the way and rotates with the wrist until
-   its edges are parallel to the target's.
+1. *Contact*: the gripper, tilted by the prying angle α about the spine's edge, sets its
+   outer ("right") fingertip on the support at the spine's bottom edge and its inner
+   ("left") fingertip on the cover; the gripper closes.
+2. *Prying*: the gripper rotates by α about the outer fingertip, levelling itself; the
+   outer finger, pivoting on its tip, levers the spine up ("the angle at which the spine
+   is pried up").
+3. *Pulling*: the gripper pulls the book outward over the spine toward the target book,
+   through the target's near long-edge midpoint 0.01 m above its top, then to 0.02 m
+   above its top; the inner fingers slide along the cover and the book slides into the
+   outer fingers until both grasp the spine; the book turns with the wrist until its
+   edges are parallel to the target's.
 4. *Stacking*: the gripper opens, the book lies on the target, the gripper withdraws.
+
+The fingertips' positions at contact follow from the fingers' state then
+(:attr:`PryParams.contact_grip`): the paper's gripper is open, its fingertips
+W0 + 2·Hmax ≈ 0.095 m apart, whence α = asin(t / 0.095 m) puts one tip on the support
+and the other on a cover t higher. At another angle the wrist goes as low as puts one
+tip on its surface (:attr:`PryParams.press_m` in) and the other above its own.
+
+The spine: a book's scene ``spine`` names its long edge, and only that edge is pried.
+When the spine is unknown (None) both long edges are tried, the nearest the target first.
 
 Modelling choices, stated because the original leaves them open:
 
-- The spine is modelled as the book's long edge nearest the target book (the scene
-  model has no spine); that edge is pried and leads during the pull.
 - The original ends the pull at the target's far long-edge midpoint. Here the last pull
   waypoint is where the held edge lies when the book is *centred* on the target (its
   far long-edge midpoint moved in by half the width difference of the two books); for
@@ -37,7 +46,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.allowed import AllowedContacts
-from desk_tamp.errors import DeskTampError
+from desk_tamp.errors import DeskTampError, InputError
 from desk_tamp.geometry import Pose2D, wrap_angle
 from desk_tamp.primitives.base import (
     Grip,
@@ -48,6 +57,13 @@ from desk_tamp.primitives.base import (
     moved_object,
     object_named,
     wrist_turn_rad,
+)
+from desk_tamp.robot.gripper import (
+    FINGER_LENGTH_M,
+    FINGER_OPEN_DEFORMATION_M,
+    FINGER_RADIUS_M,
+    FINGER_SPACING_M,
+    PAD_THICKNESS_M,
 )
 from desk_tamp.scene.model import Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
@@ -60,14 +76,47 @@ Its meaning: the span between the two open fingertips (W0 + 2·Hmax = 0.030 + 2�
 ≈ 0.096 m). Tilting the open gripper by α = asin(t / span) about the book's edge puts
 one fingertip on the cover, t above the support, while the other rests on the support.
 """
-PULL_NEAR_CLEARANCE_M = 0.01
-"""TCP height above the target's top at its near long-edge midpoint (the original's)."""
-PULL_FAR_CLEARANCE_M = 0.02
-"""TCP height above the target's top at the end of the pull (the original's)."""
-APPROACH_HEIGHT_M = 0.10
-"""Approach and withdraw distance above the contact and release poses (the original's 0.10 m)."""
-PRY_WAYPOINTS = 3
-"""Straight segments approximating the prying rotation about the edge."""
+CONTACT_GRIPS = ("open", "relax")
+"""Finger states the contact may start from."""
+
+
+@dataclass(frozen=True)
+class PryParams:
+    """The pry's parameters (defaults: the paper's, or derived as noted).
+
+    ``angle_rad``: the prying angle; None means asin(thickness / ``fingertip_span_m``).
+    ``contact_grip``: the fingers' state at contact, "open" (the paper's) or "relax".
+    ``press_m``: how far the resting fingertip is set into its surface (m); the fingers'
+    axial give turns it into a contact force.
+    ``edge_clearance_m``: gap between the outer finger's palm side and the spine's outer
+    edge at contact (m).
+    ``pull_near_clearance_m`` / ``pull_far_clearance_m``: TCP height above the target's
+    top at its near long-edge midpoint and at the end of the pull (the original's).
+    ``approach_height_m``: approach and withdraw distance above the contact and release
+    poses (the original's 0.10 m). ``pry_waypoints``: straight segments of the rotation.
+    """
+
+    fingertip_span_m: float = PRY_FINGERTIP_SPAN_M
+    angle_rad: float | None = None
+    contact_grip: str = "open"
+    press_m: float = 0.002
+    edge_clearance_m: float = 0.001
+    pull_near_clearance_m: float = 0.01
+    pull_far_clearance_m: float = 0.02
+    approach_height_m: float = 0.10
+    pry_waypoints: int = 3
+    pry_sense: float = -1.0
+
+    def __post_init__(self) -> None:
+        if self.contact_grip not in CONTACT_GRIPS:
+            raise InputError("contact_grip", f"{self.contact_grip!r}; valid: "
+                             + ", ".join(CONTACT_GRIPS))
+        if self.angle_rad is not None and not 0.0 <= self.angle_rad < math.pi / 4.0:
+            raise InputError("angle_rad", f"{self.angle_rad}; valid: 0 to pi/4 rad")
+
+
+DEFAULT_PARAMS = PryParams()
+"""The paper's pry."""
 
 
 class PryGraspError(DeskTampError):
@@ -88,15 +137,18 @@ class PryGeometry:
     target_far_normal_xy: NDArray[np.float64]
 
 
-def prying_angle_rad(thickness_m: float) -> float:
-    """The prying angle α = asin(thickness / 0.095 m) (rad); 9.08° for a 15 mm book.
+def prying_angle_rad(thickness_m: float, params: PryParams = DEFAULT_PARAMS) -> float:
+    """The prying angle (rad): ``params.angle_rad``, or α = asin(thickness / 0.095 m)
+    (9.08° for a 15 mm book).
 
     Raises PryGraspError when the book is at least as thick as the fingertip span.
     """
-    if not 0.0 < thickness_m < PRY_FINGERTIP_SPAN_M:
+    if not 0.0 < thickness_m < params.fingertip_span_m:
         raise PryGraspError(f"a book {thickness_m * 1000:.1f} mm thick cannot be pried: the "
-                            f"open fingertips span {PRY_FINGERTIP_SPAN_M * 1000:.0f} mm")
-    return math.asin(thickness_m / PRY_FINGERTIP_SPAN_M)
+                            f"open fingertips span {params.fingertip_span_m * 1000:.0f} mm")
+    if params.angle_rad is not None:
+        return params.angle_rad
+    return math.asin(thickness_m / params.fingertip_span_m)
 
 
 def long_edge_normals(obj: SceneObject) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -111,11 +163,24 @@ def long_edge_midpoint(obj: SceneObject, normal_xy: NDArray[np.float64]) -> NDAr
     return obj.pose.xy + 0.5 * obj.size.width_m * np.asarray(normal_xy, dtype=np.float64)
 
 
-def pry_geometries(book: SceneObject, target: SceneObject) -> list[PryGeometry]:
-    """Both ways to pry ``book`` toward ``target``: its long edge nearest the target first."""
-    angle = prying_angle_rad(book.size.height_m)
+def spine_normals(book: SceneObject) -> tuple[NDArray[np.float64], ...]:
+    """Outward unit normals of the long edges that may be the spine: the scene's spine
+    edge alone, or both long edges when the spine is unknown."""
+    plus, minus = long_edge_normals(book)
+    if book.spine == "+y":
+        return (plus,)
+    if book.spine == "-y":
+        return (minus,)
+    return plus, minus
+
+
+def pry_geometries(book: SceneObject, target: SceneObject,
+                   params: PryParams = DEFAULT_PARAMS) -> list[PryGeometry]:
+    """The ways to pry ``book`` toward ``target``: its spine, or (spine unknown) both long
+    edges, the one nearest the target first."""
+    angle = prying_angle_rad(book.size.height_m, params)
     out: list[PryGeometry] = []
-    for normal in long_edge_normals(book):
+    for normal in spine_normals(book):
         edge = long_edge_midpoint(book, normal)
         near = min(long_edge_normals(target),
                    key=lambda n: float(np.linalg.norm(long_edge_midpoint(target, n) - edge)))
@@ -124,11 +189,13 @@ def pry_geometries(book: SceneObject, target: SceneObject) -> list[PryGeometry]:
     return out
 
 
-def pry_and_stack(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+def pry_and_stack(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                  params: PryParams = DEFAULT_PARAMS) -> Iterator[Sketch]:
     """Sketches for ``pry-and-stack ?b ?from ?to ?n ?m``: pry book ?b, pull it onto book ?to.
 
-    Alternatives, best first: the long edge nearest the target (then the other), each
-    with the wrist as built and turned 180° about the TCP axis (less wrist turn first).
+    Alternatives, best first: the spine (unknown: the long edge nearest the target, then
+    the other), each with the wrist as built and turned 180° about the TCP axis (less
+    wrist turn first).
     """
     del grounding  # the geometry is all in the scene
     book = object_named(scene, step.args[0])
@@ -139,18 +206,19 @@ def pry_and_stack(step: PlanStep, scene: Scene, grounding: Grounding) -> Iterato
     result = moved_object(scene, book.id, pose=Pose2D(target.pose.x_m, target.pose.y_m,
                                                       target.pose.yaw_rad),
                           support=target.id, z_m=target.top_z_m)
-    for rank, geometry in enumerate(pry_geometries(book, target)):
+    for rank, geometry in enumerate(pry_geometries(book, target, params)):
         yaw = math.atan2(geometry.edge_normal_xy[1], geometry.edge_normal_xy[0])
         wrists = sorted((1.0, -1.0), key=lambda w: wrist_turn_rad(
             geometry.edge_midpoint_xy_m, yaw if w > 0 else yaw + math.pi))
+        edge = ("the spine" if book.spine is not None else
+                f"the long edge {'nearest' if rank == 0 else 'farther from'} the target "
+                "(spine unknown)")
         for wrist in wrists:
             yield Sketch(
                 action=step,
-                variant=(f"pry the long edge {'nearest' if rank == 0 else 'farther from'} "
-                         "the target "
-                         f"(α = {math.degrees(geometry.angle_rad):.2f}°), "
+                variant=(f"pry {edge} (α = {math.degrees(geometry.angle_rad):.2f}°), "
                          f"wrist {'as built' if wrist > 0 else 'turned 180°'}"),
-                steps=_pry_steps(book, target, geometry, wrist=wrist),
+                steps=_pry_steps(book, target, geometry, wrist=wrist, params=params),
                 result_scene=result,
                 carried=book.id,
             )
@@ -180,26 +248,57 @@ def _rotation(axis: NDArray[np.float64], angle_rad: float) -> NDArray[np.float64
     return np.eye(3) + math.sin(angle_rad) * K + (1.0 - math.cos(angle_rad)) * (K @ K)
 
 
-def _pry_steps(book: SceneObject, target: SceneObject, g: PryGeometry, *,
-               wrist: float) -> tuple[SketchStep, ...]:
-    """Contact, close, pry, pull, release and withdraw, as sketch steps."""
-    support_z = book.z_m
+def fingertip_offsets_tcp_m(grip: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Centres of the +y and the -y round fingertips' end faces in the TCP frame (m), for
+    fingers relaxed (straight) or open (bent out by asin(Hmax / L))."""
+    bend = 0.0 if grip == "relax" else math.asin(FINGER_OPEN_DEFORMATION_M / FINGER_LENGTH_M)
+    lateral = FINGER_SPACING_M / 2.0 + FINGER_LENGTH_M * math.sin(bend)
+    along = FINGER_LENGTH_M * (math.cos(bend) - 1.0)
+    return np.array([0.0, lateral, along]), np.array([0.0, -lateral, along])
+
+
+def contact_pose(book: SceneObject, g: PryGeometry, *, wrist: float,
+                 params: PryParams = DEFAULT_PARAMS) -> tuple[NDArray[np.float64],
+                                                             NDArray[np.float64]]:
+    """``(T_base_tcp, outer fingertip centre)`` at contact (module docstring, step 1).
+
+    The outer fingertip's palm side stands ``edge_clearance_m`` outside the spine's outer
+    edge; the wrist is as low as puts the outer round tip on the support or the inner one
+    on the cover (whichever is higher), each with its curled pad under it pressed
+    ``press_m`` in; the other tip is above its surface by what the angle leaves. Until
+    the fingers close their pads stand straight, and the fingers' axial give takes them.
+    """
     n3 = np.array([g.edge_normal_xy[0], g.edge_normal_xy[1], 0.0])
-    edge_bottom = np.array([g.edge_midpoint_xy_m[0], g.edge_midpoint_xy_m[1], support_z])
-    # Fingertips: outer one on the support just outside the edge, inner one on the cover.
-    contact_m = edge_bottom + np.array([0.0, 0.0, 0.5 * book.size.height_m])
-    T_contact = tilted_pose(position_m=contact_m, normal_xy=g.edge_normal_xy,
-                            tilt_rad=g.angle_rad, wrist=wrist)
+    T = tilted_pose(position_m=np.zeros(3), normal_xy=g.edge_normal_xy, tilt_rad=g.angle_rad,
+                    wrist=wrist)
+    plus, minus = fingertip_offsets_tcp_m(params.contact_grip)
+    outer_tcp, inner_tcp = (plus, minus) if wrist > 0 else (minus, plus)
+    outer, inner = T[:3, :3] @ outer_tcp, T[:3, :3] @ inner_tcp
+    # A round tip's end face is tilted with the gripper (its lowest rim point r·sin(tilt)
+    # down); the curled pad lies under it.
+    lift = FINGER_RADIUS_M * math.sin(g.angle_rad) + PAD_THICKNESS_M - params.press_m
+    tcp_z = max(book.z_m + lift - outer[2], book.top_z_m + lift - inner[2])
+    edge = np.array([*g.edge_midpoint_xy_m, 0.0])
+    outer_xy = edge + (FINGER_RADIUS_M + params.edge_clearance_m) * n3
+    T[:3, 3] = [outer_xy[0] - outer[0], outer_xy[1] - outer[1], tcp_z]
+    return T, T[:3, 3] + outer
+
+
+def _pry_steps(book: SceneObject, target: SceneObject, g: PryGeometry, *,
+               wrist: float, params: PryParams = DEFAULT_PARAMS) -> tuple[SketchStep, ...]:
+    """Contact, close, pry, pull, release and withdraw, as sketch steps."""
+    n3 = np.array([g.edge_normal_xy[0], g.edge_normal_xy[1], 0.0])
+    T_contact, pivot = contact_pose(book, g, wrist=wrist, params=params)
     T_above = T_contact.copy()
-    T_above[2, 3] += APPROACH_HEIGHT_M
-    # Prying: rotate about the bottom of the edge (axis n × z) by α, levelling the gripper.
+    T_above[2, 3] += params.approach_height_m
+    # Prying: rotate about the outer fingertip (axis along the edge) by α, levelling.
     axis = np.cross(n3, [0.0, 0.0, 1.0])
     pry_poses = []
-    for k in range(1, PRY_WAYPOINTS + 1):
-        R = _rotation(axis, g.angle_rad * k / PRY_WAYPOINTS)
+    for k in range(1, params.pry_waypoints + 1):
+        R = _rotation(axis, params.pry_sense * g.angle_rad * k / params.pry_waypoints)
         T = np.eye(4)
         T[:3, :3] = R @ T_contact[:3, :3]
-        T[:3, 3] = edge_bottom + R @ (T_contact[:3, 3] - edge_bottom)
+        T[:3, 3] = pivot + R @ (T_contact[:3, 3] - pivot)
         pry_poses.append(T)
     T_pried = pry_poses[-1]
     # Pulling: the wrist turns by dyaw so the held edge ends parallel to the target's.
@@ -210,23 +309,24 @@ def _pry_steps(book: SceneObject, target: SceneObject, g: PryGeometry, *,
     end_xy = target.pose.xy + (Rz @ grip_offset)[:2]
     T_near = np.eye(4)
     T_near[:3, :3] = Rz @ T_pried[:3, :3]
-    T_near[:3, 3] = (*g.target_near_midpoint_xy_m, target.top_z_m + PULL_NEAR_CLEARANCE_M)
+    T_near[:3, 3] = (*g.target_near_midpoint_xy_m,
+                     target.top_z_m + params.pull_near_clearance_m)
     T_end = T_near.copy()
-    T_end[:3, 3] = (*end_xy, target.top_z_m + PULL_FAR_CLEARANCE_M)
+    T_end[:3, 3] = (*end_xy, target.top_z_m + params.pull_far_clearance_m)
     T_up = T_end.copy()
-    T_up[2, 3] += APPROACH_HEIGHT_M
+    T_up[2, 3] += params.approach_height_m
 
     fingers = "finger_*"
     on_support = AllowedContacts.of((fingers, book.id), (fingers, book.support))
     pulling = AllowedContacts.of((fingers, book.id), (fingers, target.id))
     steps: list[SketchStep] = [
-        Grip("open", label="open for the pry contact"),
-        MoveTo(T_above, label="above the pried edge, tilted by the prying angle"),
-        MoveLinear(T_contact, label="contact: a fingertip on the cover and one at the "
-                                    "bottom of the edge", allowed=on_support),
-        Grip("close", label="close on the book's edge"),
+        Grip(params.contact_grip, label=f"{params.contact_grip} for the pry contact"),
+        MoveTo(T_above, label="above the spine, tilted by the prying angle"),
+        MoveLinear(T_contact, label="contact: the outer fingertip at the spine's bottom "
+                                    "edge, the inner one on the cover", allowed=on_support),
+        Grip("close", label="close on the spine"),
     ]
-    steps += [MoveLinear(T, label=f"pry the edge up ({k + 1}/{PRY_WAYPOINTS})",
+    steps += [MoveLinear(T, label=f"pry the spine up ({k + 1}/{params.pry_waypoints})",
                          allowed=on_support) for k, T in enumerate(pry_poses)]
     steps += [
         MoveLinear(T_near, label="pull to the target's near long edge",

@@ -41,6 +41,13 @@ GRIPPER_BODY_RADIUS_M = 0.04
 GRIPPER_BODY_MASS_KG = 0.5  # adapter + hub, estimated
 FINGER_MASS_KG = 0.02  # each, estimated
 
+PAD_LENGTH_M = 0.012  # fingertip pad, beyond the round tip when straight
+PAD_THICKNESS_M = 0.0015
+PAD_WIDTH_M = 0.0055
+PAD_OFFSET_M = 0.00325  # along the bend axis: opposing pads interleave
+PAD_MASS_KG = 0.005
+PAD_CURL_STOP_RAD = 1.5708  # the pad's stop: at most square to the finger
+
 GRIPPER_BODY_LINK_NAME = "gripper_body"
 # (link name, x, y) of each finger root in tool0's frame (m): fingers 1, 2 at +y.
 FINGER_ROOTS_XY_TOOL0_M: tuple[tuple[str, float, float], ...] = (

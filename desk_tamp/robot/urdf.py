@@ -48,6 +48,12 @@ from desk_tamp.robot.gripper import (
     FINGER_ROOT_Z_M,
     FINGER_ROOTS_XY_TOOL0_M,
     GRIPPER_BODY_LINK_NAME,
+    PAD_CURL_STOP_RAD,
+    PAD_LENGTH_M,
+    PAD_MASS_KG,
+    PAD_OFFSET_M,
+    PAD_THICKNESS_M,
+    PAD_WIDTH_M,
     FixedJoint,
     gripper_fixed_joints,
     gripper_link_bodies,
@@ -149,6 +155,43 @@ def compliant_finger_joint_names(finger: str) -> tuple[str, str]:
     return f"{finger}_bend_joint", f"{finger}_slide_joint"
 
 
+def pad_joint_name(finger: str) -> str:
+    """The curl joint of ``finger``'s fingertip pad."""
+    return f"{finger}_pad_joint"
+
+
+def _pad(robot: ET.Element, finger: str, y_m: float) -> None:
+    """The fingertip pad: a thin plate hinged at the palm-side edge of the round tip's end,
+    continuing the finger when straight, curling palm-ward about the bend axis."""
+    half = FINGER_LENGTH_M / 2
+    palm = -1.0 if y_m > 0.0 else 1.0
+    side = PAD_OFFSET_M * (1.0 if y_m > 0.0 else -1.0)  # along the bend axis
+    link = ET.SubElement(robot, "link", name=f"{finger}_pad")
+    inertial = ET.SubElement(link, "inertial")
+    _origin(inertial, (0.0, 0.0, PAD_LENGTH_M / 2), (0.0, 0.0, 0.0))
+    ET.SubElement(inertial, "mass", value=_num(PAD_MASS_KG))
+    ixx = PAD_MASS_KG * (PAD_LENGTH_M ** 2 + PAD_THICKNESS_M ** 2) / 12.0
+    iyy = PAD_MASS_KG * (PAD_LENGTH_M ** 2 + PAD_WIDTH_M ** 2) / 12.0
+    izz = PAD_MASS_KG * (PAD_WIDTH_M ** 2 + PAD_THICKNESS_M ** 2) / 12.0
+    ET.SubElement(inertial, "inertia", ixx=_num(ixx), ixy="0", ixz="0", iyy=_num(iyy),
+                  iyz="0", izz=_num(izz))
+    for tag in ("visual", "collision"):
+        element = ET.SubElement(link, tag)
+        _origin(element, (0.0, 0.0, PAD_LENGTH_M / 2), (0.0, 0.0, 0.0))
+        geometry = ET.SubElement(element, "geometry")
+        ET.SubElement(geometry, "box", size=_vec((PAD_WIDTH_M, PAD_THICKNESS_M, PAD_LENGTH_M)))
+        if tag == "visual":
+            ET.SubElement(element, "material", name=_FINGER_COLOR[0])
+    joint = ET.SubElement(robot, "joint", name=pad_joint_name(finger), type="revolute")
+    _origin(joint, (side, palm * (FINGER_RADIUS_M - PAD_THICKNESS_M / 2), half),
+            (0.0, 0.0, 0.0))
+    ET.SubElement(joint, "parent", link=finger)
+    ET.SubElement(joint, "child", link=f"{finger}_pad")
+    ET.SubElement(joint, "axis", xyz="1 0 0" if y_m > 0.0 else "-1 0 0")
+    ET.SubElement(joint, "limit", lower="0", upper=_num(PAD_CURL_STOP_RAD),
+                  effort=_num(_FINGER_BEND_EFFORT_NM), velocity=_num(_FINGER_BEND_VELOCITY_RAD_S))
+
+
 def _compliant_finger(robot: ET.Element, finger: str, x_m: float, y_m: float) -> None:
     """Links and joints of one movable finger (see the module docstring)."""
     half = FINGER_LENGTH_M / 2
@@ -187,6 +230,7 @@ def _compliant_finger(robot: ET.Element, finger: str, x_m: float, y_m: float) ->
         effort=_num(_FINGER_SLIDE_EFFORT_N),
         velocity=_num(_FINGER_SLIDE_VELOCITY_M_S),
     )
+    _pad(robot, finger, y_m)
 
 
 def _material_name(link_name: str) -> str:

@@ -132,6 +132,14 @@ def _size_of(index: int, raw: dict[str, Any]) -> Size:
     return Size(length_m=length, width_m=float(width), height_m=float(height))
 
 
+def _spine_of(index: int, raw: dict[str, Any]) -> str | None:
+    """A book's spine side ("+y", "-y") or None (absent: unknown); only books have one."""
+    spine = raw.get("spine")
+    if spine is not None and raw["kind"] != Kind.BOOK.value:
+        raise SceneError(f"objects[{index}].spine", "only a book has a spine")
+    return spine
+
+
 def _resolve_supports(
     raws: list[dict[str, Any]], sizes: list[Size], table_z: float
 ) -> tuple[list[str], list[float]]:
@@ -309,6 +317,7 @@ def _scene_from_dict(data: Any) -> Scene:
             z_m=zs[i],
             gsm=float(raw["gsm"]) if raw.get("gsm") is not None else None,
             angle_deg=float(raw["angle_deg"]) if raw.get("angle_deg") is not None else None,
+            spine=_spine_of(i, raw),
         )
         for i, raw in enumerate(raws)
     )
@@ -335,6 +344,8 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
             raw["gsm"] = o.gsm
         if o.angle_deg is not None:
             raw["angle_deg"] = o.angle_deg
+        if o.spine is not None:
+            raw["spine"] = o.spine
         objects.append(raw)
     data: dict[str, Any] = {
         "format": FORMAT,

@@ -33,6 +33,8 @@ BASE_KEEPOUT_M = 0.15
 """Nothing may rest closer than this to the base axis: the arm's own base is there."""
 PAPER_DENSITY_KG_M3 = 800.0
 """Office paper density; thickness = grammage / density (80 GSM -> 0.1 mm)."""
+SPINE_SIDES = ("+y", "-y")
+"""Which long edge of a book is its spine: the edge at +y or at -y of the book's own frame."""
 
 
 class Kind(StrEnum):
@@ -88,7 +90,10 @@ class SceneObject:
 
     ``pose`` is the footprint's bounding-box centre and yaw in the base frame;
     ``support`` is ``"table"``, ``"holder"`` or the id of the object it rests on;
-    ``z_m`` is the height of its underside in the base frame.
+    ``z_m`` is the height of its underside in the base frame. ``spine`` (books only) is
+    the long edge that is the book's spine, ``"+y"`` or ``"-y"`` of its own frame
+    (:data:`SPINE_SIDES`); None when it is unknown (perception need not tell), and then a
+    pry tries both long edges.
     """
 
     id: str
@@ -99,6 +104,7 @@ class SceneObject:
     z_m: float
     gsm: float | None = None
     angle_deg: float | None = None
+    spine: str | None = None
 
     @property
     def category(self) -> Category:

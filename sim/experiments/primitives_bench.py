@@ -97,9 +97,10 @@ def paper_scene(gsm: float) -> dict[str, Any]:
 
 
 def pry_scene(thickness_m: float) -> dict[str, Any]:
-    """Two books ``thickness_m`` (m) thick, apart, the target squared with the desk."""
+    """Two books ``thickness_m`` (m) thick, apart, the target squared with the desk; the
+    pried book's spine faces the target, as the paper lays them out."""
     return _scene(f"pry-{thickness_m * 1000:.1f}mm", [
-        _obj("book1", 0.45, -0.22, 0.20, kind="book",
+        _obj("book1", 0.45, -0.22, 0.20, kind="book", spine="+y",
              size={"length_m": 0.21, "width_m": 0.148, "height_m": thickness_m}),
         _obj("book2", 0.52, 0.15, 0.0, kind="book",
              size={"length_m": 0.24, "width_m": 0.17, "height_m": thickness_m})])

@@ -136,8 +136,8 @@ def primitive_overrides(overrides: Overrides) -> Iterator[None]:
         if overrides.pry_angle_deg is not None:
             angle_rad = math.radians(float(overrides.pry_angle_deg))
 
-            def fixed_angle_rad(thickness_m: float) -> float:
-                del thickness_m
+            def fixed_angle_rad(thickness_m: float, params: Any = None) -> float:
+                del thickness_m, params
                 return angle_rad
 
             stack.enter_context(_patched(pry_grasp, "prying_angle_rad", fixed_angle_rad))
