@@ -49,6 +49,7 @@ from desk_tamp.collision.allowed import AllowedContacts
 from desk_tamp.errors import DeskTampError, InputError
 from desk_tamp.geometry import Pose2D, wrap_angle
 from desk_tamp.primitives.base import (
+    PAPER_APPROACH_HEIGHT_M,
     Grip,
     MoveLinear,
     MoveTo,
@@ -58,13 +59,7 @@ from desk_tamp.primitives.base import (
     object_named,
     wrist_turn_rad,
 )
-from desk_tamp.robot.gripper import (
-    FINGER_LENGTH_M,
-    FINGER_OPEN_DEFORMATION_M,
-    FINGER_RADIUS_M,
-    FINGER_SPACING_M,
-    PAD_THICKNESS_M,
-)
+from desk_tamp.robot.gripper import SOFT_GRIPPER, SoftGripper
 from desk_tamp.scene.model import Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
@@ -82,40 +77,59 @@ CONTACT_GRIPS = ("open", "relax")
 
 @dataclass(frozen=True)
 class PryParams:
-    """The pry's parameters (defaults: the paper's, or derived as noted).
+    """Parameters of the pry-and-stack (m, rad), defaults the original's or derived.
 
-    ``angle_rad``: the prying angle; None means asin(thickness / ``fingertip_span_m``).
-    ``contact_grip``: the fingers' state at contact, "open" (the paper's) or "relax".
-    ``press_m``: how far the resting fingertip is set into its surface (m); the fingers'
-    axial give turns it into a contact force.
-    ``edge_clearance_m``: gap between the outer finger's palm side and the spine's outer
-    edge at contact (m).
+    ``fingertip_span_m``: the prying-angle constant, α = asin(thickness / span) (0.095 m);
+    ``prying_angle_rad``: a fixed prying angle instead of that formula (None: the formula;
+    the pry study sets it); ``contact_grip``: the fingers' state at contact, "open" (the
+    paper's: "the gripper, in its open state, contacts the book") or "relax";
+    ``press_m``: how far the resting fingertip's curled pad is set into its surface
+    (2 mm: with the fingers' axial give, ~0.6 N beyond the preload); ``edge_clearance_m``:
+    gap between the outer finger and the spine's outer edge at contact (1 mm);
+    ``pry_sense``: +1 rotates the gripper about the outer fingertip toward level, -1 away
+    from it (the outer finger's curled pad, under the spine, then rises with the turn: the
+    spine "pried up" by the angle); ``pry_waypoints``: straight segments of the turn (3);
     ``pull_near_clearance_m`` / ``pull_far_clearance_m``: TCP height above the target's
-    top at its near long-edge midpoint and at the end of the pull (the original's).
+    top at its near long-edge midpoint (0.01 m) and at the end of the pull (0.02 m);
     ``approach_height_m``: approach and withdraw distance above the contact and release
-    poses (the original's 0.10 m). ``pry_waypoints``: straight segments of the rotation.
+    poses (0.10 m); ``gripper``: the gripper whose fingertips the contact places.
     """
 
     fingertip_span_m: float = PRY_FINGERTIP_SPAN_M
-    angle_rad: float | None = None
+    prying_angle_rad: float | None = None
     contact_grip: str = "open"
     press_m: float = 0.002
     edge_clearance_m: float = 0.001
+    pry_sense: float = -1.0
+    pry_waypoints: int = 3
     pull_near_clearance_m: float = 0.01
     pull_far_clearance_m: float = 0.02
-    approach_height_m: float = 0.10
-    pry_waypoints: int = 3
-    pry_sense: float = -1.0
+    approach_height_m: float = PAPER_APPROACH_HEIGHT_M
+    gripper: SoftGripper = SOFT_GRIPPER
 
     def __post_init__(self) -> None:
+        if self.prying_angle_rad is not None and not 0.0 <= self.prying_angle_rad < math.pi / 4:
+            raise InputError("PryParams.prying_angle_rad",
+                             f"{self.prying_angle_rad}; valid: None or 0 to pi/4 rad")
+        for name in ("fingertip_span_m", "approach_height_m"):
+            if not getattr(self, name) > 0.0:
+                raise InputError(f"PryParams.{name}", f"{getattr(self, name)}; valid: > 0")
         if self.contact_grip not in CONTACT_GRIPS:
-            raise InputError("contact_grip", f"{self.contact_grip!r}; valid: "
+            raise InputError("PryParams.contact_grip", f"{self.contact_grip!r}; valid: "
                              + ", ".join(CONTACT_GRIPS))
-        if self.angle_rad is not None and not 0.0 <= self.angle_rad < math.pi / 4.0:
-            raise InputError("angle_rad", f"{self.angle_rad}; valid: 0 to pi/4 rad")
+        if self.pry_sense not in (-1.0, 1.0):
+            raise InputError("PryParams.pry_sense", f"{self.pry_sense}; valid: 1 or -1")
+        if self.pry_waypoints < 1:
+            raise InputError("PryParams.pry_waypoints", f"{self.pry_waypoints}; valid: >= 1")
+
+    def angle_rad(self, thickness_m: float) -> float:
+        """The prying angle (rad) for a book ``thickness_m`` thick."""
+        if self.prying_angle_rad is not None:
+            return self.prying_angle_rad
+        return prying_angle_rad(thickness_m, span_m=self.fingertip_span_m)
 
 
-DEFAULT_PARAMS = PryParams()
+DEFAULT_PRY_PARAMS = PryParams()
 """The paper's pry."""
 
 
@@ -137,18 +151,15 @@ class PryGeometry:
     target_far_normal_xy: NDArray[np.float64]
 
 
-def prying_angle_rad(thickness_m: float, params: PryParams = DEFAULT_PARAMS) -> float:
-    """The prying angle (rad): ``params.angle_rad``, or α = asin(thickness / 0.095 m)
-    (9.08° for a 15 mm book).
+def prying_angle_rad(thickness_m: float, *, span_m: float = PRY_FINGERTIP_SPAN_M) -> float:
+    """The prying angle α = asin(thickness / 0.095 m) (rad); 9.08° for a 15 mm book.
 
     Raises PryGraspError when the book is at least as thick as the fingertip span.
     """
-    if not 0.0 < thickness_m < params.fingertip_span_m:
+    if not 0.0 < thickness_m < span_m:
         raise PryGraspError(f"a book {thickness_m * 1000:.1f} mm thick cannot be pried: the "
-                            f"open fingertips span {params.fingertip_span_m * 1000:.0f} mm")
-    if params.angle_rad is not None:
-        return params.angle_rad
-    return math.asin(thickness_m / params.fingertip_span_m)
+                            f"open fingertips span {span_m * 1000:.0f} mm")
+    return math.asin(thickness_m / span_m)
 
 
 def long_edge_normals(obj: SceneObject) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -174,11 +185,11 @@ def spine_normals(book: SceneObject) -> tuple[NDArray[np.float64], ...]:
     return plus, minus
 
 
-def pry_geometries(book: SceneObject, target: SceneObject,
-                   params: PryParams = DEFAULT_PARAMS) -> list[PryGeometry]:
+def pry_geometries(book: SceneObject, target: SceneObject, *,
+                   params: PryParams = DEFAULT_PRY_PARAMS) -> list[PryGeometry]:
     """The ways to pry ``book`` toward ``target``: its spine, or (spine unknown) both long
     edges, the one nearest the target first."""
-    angle = prying_angle_rad(book.size.height_m, params)
+    angle = params.angle_rad(book.size.height_m)
     out: list[PryGeometry] = []
     for normal in spine_normals(book):
         edge = long_edge_midpoint(book, normal)
@@ -190,7 +201,7 @@ def pry_geometries(book: SceneObject, target: SceneObject,
 
 
 def pry_and_stack(step: PlanStep, scene: Scene, grounding: Grounding, *,
-                  params: PryParams = DEFAULT_PARAMS) -> Iterator[Sketch]:
+                  params: PryParams = DEFAULT_PRY_PARAMS) -> Iterator[Sketch]:
     """Sketches for ``pry-and-stack ?b ?from ?to ?n ?m``: pry book ?b, pull it onto book ?to.
 
     Alternatives, best first: the spine (unknown: the long edge nearest the target, then
@@ -206,7 +217,7 @@ def pry_and_stack(step: PlanStep, scene: Scene, grounding: Grounding, *,
     result = moved_object(scene, book.id, pose=Pose2D(target.pose.x_m, target.pose.y_m,
                                                       target.pose.yaw_rad),
                           support=target.id, z_m=target.top_z_m)
-    for rank, geometry in enumerate(pry_geometries(book, target, params)):
+    for rank, geometry in enumerate(pry_geometries(book, target, params=params)):
         yaw = math.atan2(geometry.edge_normal_xy[1], geometry.edge_normal_xy[0])
         wrists = sorted((1.0, -1.0), key=lambda w: wrist_turn_rad(
             geometry.edge_midpoint_xy_m, yaw if w > 0 else yaw + math.pi))
@@ -248,18 +259,20 @@ def _rotation(axis: NDArray[np.float64], angle_rad: float) -> NDArray[np.float64
     return np.eye(3) + math.sin(angle_rad) * K + (1.0 - math.cos(angle_rad)) * (K @ K)
 
 
-def fingertip_offsets_tcp_m(grip: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def fingertip_offsets_tcp_m(grip: str, gripper: SoftGripper = SOFT_GRIPPER,
+                            ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Centres of the +y and the -y round fingertips' end faces in the TCP frame (m), for
     fingers relaxed (straight) or open (bent out by asin(Hmax / L))."""
-    bend = 0.0 if grip == "relax" else math.asin(FINGER_OPEN_DEFORMATION_M / FINGER_LENGTH_M)
-    lateral = FINGER_SPACING_M / 2.0 + FINGER_LENGTH_M * math.sin(bend)
-    along = FINGER_LENGTH_M * (math.cos(bend) - 1.0)
+    bend = 0.0 if grip == "relax" else -gripper.open_bend_rad
+    length = gripper.finger_length_m
+    lateral = gripper.finger_spacing_m / 2.0 + length * math.sin(bend)
+    along = length * (math.cos(bend) - 1.0)
     return np.array([0.0, lateral, along]), np.array([0.0, -lateral, along])
 
 
 def contact_pose(book: SceneObject, g: PryGeometry, *, wrist: float,
-                 params: PryParams = DEFAULT_PARAMS) -> tuple[NDArray[np.float64],
-                                                             NDArray[np.float64]]:
+                 params: PryParams = DEFAULT_PRY_PARAMS) -> tuple[NDArray[np.float64],
+                                                                 NDArray[np.float64]]:
     """``(T_base_tcp, outer fingertip centre)`` at contact (module docstring, step 1).
 
     The outer fingertip's palm side stands ``edge_clearance_m`` outside the spine's outer
@@ -271,21 +284,23 @@ def contact_pose(book: SceneObject, g: PryGeometry, *, wrist: float,
     n3 = np.array([g.edge_normal_xy[0], g.edge_normal_xy[1], 0.0])
     T = tilted_pose(position_m=np.zeros(3), normal_xy=g.edge_normal_xy, tilt_rad=g.angle_rad,
                     wrist=wrist)
-    plus, minus = fingertip_offsets_tcp_m(params.contact_grip)
+    gripper = params.gripper
+    plus, minus = fingertip_offsets_tcp_m(params.contact_grip, gripper)
     outer_tcp, inner_tcp = (plus, minus) if wrist > 0 else (minus, plus)
     outer, inner = T[:3, :3] @ outer_tcp, T[:3, :3] @ inner_tcp
     # A round tip's end face is tilted with the gripper (its lowest rim point r·sin(tilt)
     # down); the curled pad lies under it.
-    lift = FINGER_RADIUS_M * math.sin(g.angle_rad) + PAD_THICKNESS_M - params.press_m
+    lift = gripper.finger_radius_m * math.sin(g.angle_rad) + gripper.pad_under_tip_m \
+        - params.press_m
     tcp_z = max(book.z_m + lift - outer[2], book.top_z_m + lift - inner[2])
     edge = np.array([*g.edge_midpoint_xy_m, 0.0])
-    outer_xy = edge + (FINGER_RADIUS_M + params.edge_clearance_m) * n3
+    outer_xy = edge + (gripper.finger_radius_m + params.edge_clearance_m) * n3
     T[:3, 3] = [outer_xy[0] - outer[0], outer_xy[1] - outer[1], tcp_z]
     return T, T[:3, 3] + outer
 
 
 def _pry_steps(book: SceneObject, target: SceneObject, g: PryGeometry, *,
-               wrist: float, params: PryParams = DEFAULT_PARAMS) -> tuple[SketchStep, ...]:
+               wrist: float, params: PryParams) -> tuple[SketchStep, ...]:
     """Contact, close, pry, pull, release and withdraw, as sketch steps."""
     n3 = np.array([g.edge_normal_xy[0], g.edge_normal_xy[1], 0.0])
     T_contact, pivot = contact_pose(book, g, wrist=wrist, params=params)

@@ -20,9 +20,9 @@ on an actuated revolute *bend* joint at its root, turning about tool0's x axis (
 = closing: fingers 1, 2 at +y tip towards -y, fingers 3, 4 at -y towards +y), and a
 distal link ``finger_k`` on a passive prismatic *slide* joint at mid-finger along the
 finger's axis, which lets a fingertip pressed against a surface retract up to
-``FINGER_SLIDE_TRAVEL_M`` (a simulator holds it out with a spring). The bend limits are
-the Rochu tip deformations as rigid-finger angles: open ``-asin(Hmax / L)`` =
--asin(33 / 83), closed ``asin(Hmin / L)`` = asin(39 / 83). Both halves are cylinders of
+``SoftGripper.slide_travel_m`` (a simulator holds it out with a spring). The bend limits
+are the Rochu tip deformations as rigid-finger angles (``SoftGripper.open_bend_rad`` =
+-asin(Hmax / L) = -asin(33 / 83), ``closed_bend_rad`` = asin(39 / 83)). Both halves are cylinders of
 the finger's radius; the distal one's flat end is the straight finger's tip (the tcp
 plane), so a fingertip squeezing a thin object on the table touches it with its side,
 at the object's own height, with a horizontal contact normal.
@@ -30,7 +30,6 @@ at the object's own height, with a horizontal contact normal.
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -40,21 +39,10 @@ from scipy.spatial.transform import Rotation
 
 from desk_tamp.robot.bodies import Cylinder, LinkBody, ur5e_link_bodies
 from desk_tamp.robot.gripper import (
-    FINGER_CLOSED_DEFORMATION_M,
-    FINGER_LENGTH_M,
-    FINGER_MASS_KG,
-    FINGER_OPEN_DEFORMATION_M,
-    FINGER_RADIUS_M,
-    FINGER_ROOT_Z_M,
-    FINGER_ROOTS_XY_TOOL0_M,
     GRIPPER_BODY_LINK_NAME,
-    PAD_CURL_STOP_RAD,
-    PAD_LENGTH_M,
-    PAD_MASS_KG,
-    PAD_OFFSET_M,
-    PAD_THICKNESS_M,
-    PAD_WIDTH_M,
+    SOFT_GRIPPER,
     FixedJoint,
+    SoftGripper,
     gripper_fixed_joints,
     gripper_link_bodies,
 )
@@ -71,11 +59,6 @@ _ARM_COLOR = ("ur_grey", "0.7 0.7 0.7 1")
 _GRIPPER_COLOR = ("gripper_black", "0.15 0.15 0.15 1")
 _FINGER_COLOR = ("finger_white", "0.95 0.95 0.92 1")
 
-# Compliant fingers: bend range (rad) of a rigid finger of length L whose tip moves by
-# the datasheet deformation, and the passive slide's travel (m, into the finger).
-FINGER_OPEN_BEND_RAD = -math.asin(FINGER_OPEN_DEFORMATION_M / FINGER_LENGTH_M)
-FINGER_CLOSED_BEND_RAD = math.asin(FINGER_CLOSED_DEFORMATION_M / FINGER_LENGTH_M)
-FINGER_SLIDE_TRAVEL_M = 0.015
 # Nominal limits written into the URDF; a simulator applies its own force model.
 _FINGER_BEND_EFFORT_NM = 1.0
 _FINGER_BEND_VELOCITY_RAD_S = 10.0
@@ -155,65 +138,30 @@ def compliant_finger_joint_names(finger: str) -> tuple[str, str]:
     return f"{finger}_bend_joint", f"{finger}_slide_joint"
 
 
-def pad_joint_name(finger: str) -> str:
-    """The curl joint of ``finger``'s fingertip pad."""
-    return f"{finger}_pad_joint"
-
-
-def _pad(robot: ET.Element, finger: str, y_m: float) -> None:
-    """The fingertip pad: a thin plate hinged at the palm-side edge of the round tip's end,
-    continuing the finger when straight, curling palm-ward about the bend axis."""
-    half = FINGER_LENGTH_M / 2
-    palm = -1.0 if y_m > 0.0 else 1.0
-    side = PAD_OFFSET_M * (1.0 if y_m > 0.0 else -1.0)  # along the bend axis
-    link = ET.SubElement(robot, "link", name=f"{finger}_pad")
-    inertial = ET.SubElement(link, "inertial")
-    _origin(inertial, (0.0, 0.0, PAD_LENGTH_M / 2), (0.0, 0.0, 0.0))
-    ET.SubElement(inertial, "mass", value=_num(PAD_MASS_KG))
-    ixx = PAD_MASS_KG * (PAD_LENGTH_M ** 2 + PAD_THICKNESS_M ** 2) / 12.0
-    iyy = PAD_MASS_KG * (PAD_LENGTH_M ** 2 + PAD_WIDTH_M ** 2) / 12.0
-    izz = PAD_MASS_KG * (PAD_WIDTH_M ** 2 + PAD_THICKNESS_M ** 2) / 12.0
-    ET.SubElement(inertial, "inertia", ixx=_num(ixx), ixy="0", ixz="0", iyy=_num(iyy),
-                  iyz="0", izz=_num(izz))
-    for tag in ("visual", "collision"):
-        element = ET.SubElement(link, tag)
-        _origin(element, (0.0, 0.0, PAD_LENGTH_M / 2), (0.0, 0.0, 0.0))
-        geometry = ET.SubElement(element, "geometry")
-        ET.SubElement(geometry, "box", size=_vec((PAD_WIDTH_M, PAD_THICKNESS_M, PAD_LENGTH_M)))
-        if tag == "visual":
-            ET.SubElement(element, "material", name=_FINGER_COLOR[0])
-    joint = ET.SubElement(robot, "joint", name=pad_joint_name(finger), type="revolute")
-    _origin(joint, (side, palm * (FINGER_RADIUS_M - PAD_THICKNESS_M / 2), half),
-            (0.0, 0.0, 0.0))
-    ET.SubElement(joint, "parent", link=finger)
-    ET.SubElement(joint, "child", link=f"{finger}_pad")
-    ET.SubElement(joint, "axis", xyz="1 0 0" if y_m > 0.0 else "-1 0 0")
-    ET.SubElement(joint, "limit", lower="0", upper=_num(PAD_CURL_STOP_RAD),
-                  effort=_num(_FINGER_BEND_EFFORT_NM), velocity=_num(_FINGER_BEND_VELOCITY_RAD_S))
-
-
-def _compliant_finger(robot: ET.Element, finger: str, x_m: float, y_m: float) -> None:
+def _compliant_finger(robot: ET.Element, finger: str, x_m: float, y_m: float, *,
+                      gripper: SoftGripper) -> None:
     """Links and joints of one movable finger (see the module docstring)."""
-    half = FINGER_LENGTH_M / 2
-    r = FINGER_RADIUS_M
+    half = gripper.finger_length_m / 2
+    r = gripper.finger_radius_m
     proximal = (Cylinder((0.0, 0.0, half / 2), r, half),)
-    base = LinkBody(f"{finger}_base", FINGER_MASS_KG / 2, proximal)
+    base = LinkBody(f"{finger}_base", gripper.finger_mass_kg / 2, proximal)
     _link(robot, base, _FINGER_COLOR[0])
     # Distal half: a cylinder from mid-finger to the flat tip (the straight finger's tcp).
-    tip = LinkBody(finger, FINGER_MASS_KG / 2, (Cylinder((0.0, 0.0, half / 2), r, half),))
+    tip = LinkBody(finger, gripper.finger_mass_kg / 2,
+                   (Cylinder((0.0, 0.0, half / 2), r, half),))
     _link(robot, tip, _FINGER_COLOR[0])
     bend_name, slide_name = compliant_finger_joint_names(finger)
     # Positive bend closes: +y fingers turn about +x (tip to -y), -y fingers about -x.
     bend = ET.SubElement(robot, "joint", name=bend_name, type="revolute")
-    _origin(bend, (x_m, y_m, FINGER_ROOT_Z_M), (0.0, 0.0, 0.0))
+    _origin(bend, (x_m, y_m, gripper.root_z_m), (0.0, 0.0, 0.0))
     ET.SubElement(bend, "parent", link=GRIPPER_BODY_LINK_NAME)
     ET.SubElement(bend, "child", link=base.link_name)
     ET.SubElement(bend, "axis", xyz="1 0 0" if y_m > 0.0 else "-1 0 0")
     ET.SubElement(
         bend,
         "limit",
-        lower=_num(FINGER_OPEN_BEND_RAD),
-        upper=_num(FINGER_CLOSED_BEND_RAD),
+        lower=_num(gripper.open_bend_rad),
+        upper=_num(gripper.closed_bend_rad),
         effort=_num(_FINGER_BEND_EFFORT_NM),
         velocity=_num(_FINGER_BEND_VELOCITY_RAD_S),
     )
@@ -225,12 +173,48 @@ def _compliant_finger(robot: ET.Element, finger: str, x_m: float, y_m: float) ->
     ET.SubElement(
         slide,
         "limit",
-        lower=_num(-FINGER_SLIDE_TRAVEL_M),
+        lower=_num(-gripper.slide_travel_m),
         upper=_num(0.0),
         effort=_num(_FINGER_SLIDE_EFFORT_N),
         velocity=_num(_FINGER_SLIDE_VELOCITY_M_S),
     )
-    _pad(robot, finger, y_m)
+
+
+def pad_joint_name(finger: str) -> str:
+    """The curl joint of ``finger``'s fingertip pad."""
+    return f"{finger}_pad_joint"
+
+
+def _pad(robot: ET.Element, finger: str, y_m: float, *, gripper: SoftGripper) -> None:
+    """The fingertip pad (``SoftGripper``): a thin plate on the distal link, hinged at the
+    palm-side edge of the round tip's end, straight along the finger at zero curl, curling
+    palm-ward about the bend axis up to its stop."""
+    g = gripper
+    palm = -1.0 if y_m > 0.0 else 1.0
+    axis = 1.0 if y_m > 0.0 else -1.0
+    link = ET.SubElement(robot, "link", name=f"{finger}_pad")
+    inertial = ET.SubElement(link, "inertial")
+    _origin(inertial, (0.0, 0.0, g.pad_length_m / 2), (0.0, 0.0, 0.0))
+    ET.SubElement(inertial, "mass", value=_num(g.pad_mass_kg))
+    w, t, length = g.pad_width_m, g.pad_thickness_m, g.pad_length_m
+    ET.SubElement(inertial, "inertia", ixx=_num(g.pad_mass_kg * (length ** 2 + t ** 2) / 12),
+                  ixy="0", ixz="0", iyy=_num(g.pad_mass_kg * (length ** 2 + w ** 2) / 12),
+                  iyz="0", izz=_num(g.pad_mass_kg * (w ** 2 + t ** 2) / 12))
+    for tag in ("visual", "collision"):
+        element = ET.SubElement(link, tag)
+        _origin(element, (0.0, 0.0, length / 2), (0.0, 0.0, 0.0))
+        geometry = ET.SubElement(element, "geometry")
+        ET.SubElement(geometry, "box", size=_vec((w, t, length)))
+        if tag == "visual":
+            ET.SubElement(element, "material", name=_FINGER_COLOR[0])
+    joint = ET.SubElement(robot, "joint", name=pad_joint_name(finger), type="revolute")
+    _origin(joint, (axis * g.pad_offset_m, palm * (g.finger_radius_m - t / 2),
+                    g.finger_length_m / 2), (0.0, 0.0, 0.0))
+    ET.SubElement(joint, "parent", link=finger)
+    ET.SubElement(joint, "child", link=f"{finger}_pad")
+    ET.SubElement(joint, "axis", xyz=_vec((axis, 0.0, 0.0)))
+    ET.SubElement(joint, "limit", lower="0", upper=_num(g.pad_curl_stop_rad),
+                  effort=_num(g.pad_stop_torque_nm), velocity=_num(_FINGER_BEND_VELOCITY_RAD_S))
 
 
 def _material_name(link_name: str) -> str:
@@ -247,6 +231,7 @@ def ur5e_urdf(
     limits: JointLimits | None = None,
     robot_name: str = "ur5e",
     compliant_fingers: bool = False,
+    gripper: SoftGripper = SOFT_GRIPPER,
 ) -> str:
     """URDF text of the UR5e built from its DH parameters, optionally with the gripper.
 
@@ -256,16 +241,18 @@ def ur5e_urdf(
     ``limits`` (default :meth:`JointLimits.ur5e_default`); lengths in m, angles in rad.
     ``compliant_fingers`` (with the gripper only) replaces each fixed finger by a bend
     joint, a proximal link ``finger_k_base``, a slide joint and the distal ``finger_k``
-    (module docstring); the default output is unchanged.
+    (module docstring); the default output is unchanged. ``gripper`` is the gripper's
+    one description (:class:`desk_tamp.robot.gripper.SoftGripper`).
     """
     lim = JointLimits.ur5e_default() if limits is None else limits
     compliant = with_gripper and compliant_fingers
-    movable = {name for name, _, _ in FINGER_ROOTS_XY_TOOL0_M} if compliant else set()
+    movable = {name for name, _, _ in gripper.finger_roots_xy_tool0_m} if compliant else set()
     robot = ET.Element("robot", name=robot_name)
     colors = [_ARM_COLOR] + ([_GRIPPER_COLOR, _FINGER_COLOR] if with_gripper else [])
     for name, rgba in colors:
         ET.SubElement(ET.SubElement(robot, "material", name=name), "color", rgba=rgba)
-    bodies = list(ur5e_link_bodies()) + (list(gripper_link_bodies()) if with_gripper else [])
+    bodies = list(ur5e_link_bodies()) + (list(gripper_link_bodies(gripper)) if with_gripper
+                                         else [])
     for body in bodies:
         if body.link_name not in movable:
             _link(robot, body, _material_name(body.link_name))
@@ -287,12 +274,14 @@ def ur5e_urdf(
     xyz, rpy = dh_fixed_origin(N_JOINTS - 1)
     _fixed_joint(robot, FixedJoint("tool0_joint", ARM_LINK_NAMES[-2], ARM_LINK_NAMES[-1], xyz, rpy))
     if with_gripper:
-        for fixed in gripper_fixed_joints():
+        for fixed in gripper_fixed_joints(gripper):
             if fixed.child not in movable:
                 _fixed_joint(robot, fixed)
     if compliant:
-        for name, x, y in FINGER_ROOTS_XY_TOOL0_M:
-            _compliant_finger(robot, name, x, y)
+        for name, x, y in gripper.finger_roots_xy_tool0_m:
+            _compliant_finger(robot, name, x, y, gripper=gripper)
+            if gripper.has_pads:
+                _pad(robot, name, y, gripper=gripper)
     ET.indent(robot)
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"
 

@@ -31,13 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.refine.plan import HOME_Q_RAD
-from desk_tamp.robot.gripper import (
-    FINGER_LENGTH_M,
-    FINGER_RADIUS_M,
-    PAD_LENGTH_M,
-    PAD_THICKNESS_M,
-    PAD_WIDTH_M,
-)
+from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.refine.tamp import TampStatus, plan_and_refine
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
@@ -46,7 +40,7 @@ from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.executor import PybulletExecutor
 from desk_tamp.sim.experiments.perturb import perturb_scene
 from desk_tamp.sim.experiments.primitives_bench import pry_scene
-from desk_tamp.sim.experiments.trial import Overrides, primitive_overrides
+from desk_tamp.sim.experiments.trial import Overrides
 from desk_tamp.sim.judge import check_action
 from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.robot import SimRobot
@@ -55,8 +49,6 @@ from desk_tamp.sim.world import SimWorld, build_world
 
 SAMPLE_PERIOD_S = 0.02
 """Simulated time between trace samples (s)."""
-PAD_REACH_M = PAD_LENGTH_M
-"""How far a fingertip pad's far end lies along its link's +z (m)."""
 PRIED, TARGET = "book1", "book2"
 """The pry study desk's pried and target books."""
 
@@ -291,13 +283,12 @@ class _Tracer:
 
 def _finger_link_corners(name: str) -> NDArray[np.float64]:
     """Bounding-box corners of a finger link's solid in its URDF frame (m)."""
-    half = FINGER_LENGTH_M / 2.0
+    g = SOFT_GRIPPER
     if name.endswith("_pad"):
-        hx, hy, z0, z1 = PAD_WIDTH_M / 2, PAD_THICKNESS_M / 2, 0.0, PAD_LENGTH_M
-        return np.array([[x, y, z] for x in (-hx, hx) for y in (-hy, hy) for z in (z0, z1)])
+        hx, hy, z0, z1 = g.pad_width_m / 2, g.pad_thickness_m / 2, 0.0, g.pad_length_m
     else:
-        hx = hy = FINGER_RADIUS_M
-        z0, z1 = 0.0, half
+        hx = hy = g.finger_radius_m
+        z0, z1 = 0.0, g.finger_length_m / 2.0
     return np.array([[x, y, z] for x in (-hx, hx) for y in (-hy, hy) for z in (z0, z1)])
 
 
@@ -333,8 +324,8 @@ def distal_link(finger: str, links: dict[str, int]) -> tuple[str, float]:
     """The finger's most distal link and how far its far end lies along its +z (m)."""
     pad = f"{finger}_pad"
     if pad in links:
-        return pad, PAD_REACH_M
-    return finger, FINGER_LENGTH_M / 2.0
+        return pad, SOFT_GRIPPER.pad_length_m
+    return finger, SOFT_GRIPPER.finger_length_m / 2.0
 
 
 def run_rig(*, thickness_m: float, angle_deg: float | None = None, seed: int = 0,
@@ -351,9 +342,8 @@ def run_rig(*, thickness_m: float, angle_deg: float | None = None, seed: int = 0
         world = build_world(scene, sim=sim, seed=seed)
         robot = SimRobot.load(sim, q_rad=HOME_Q_RAD)
         observed = read_state(world).scene
-        with primitive_overrides(Overrides(pry_angle_deg=angle_deg)):
-            tamp = plan_and_refine(observed, seed=seed, q_start_rad=robot.arm_q_rad(),
-                                   horizon=1)
+        tamp = plan_and_refine(observed, seed=seed, q_start_rad=robot.arm_q_rad(), horizon=1,
+                               params=Overrides(pry_angle_deg=angle_deg).primitive_params())
         if tamp.status is not TampStatus.SOLVED or not tamp.actions:
             return RigResult(thickness_m, angle_deg, seed, world.book_gaps_m[PRIED], "",
                              (), (), (f"no plan: {tamp.reason}",), time.perf_counter() - start)

@@ -9,8 +9,9 @@ import pybullet
 import pytest
 
 from desk_tamp.scene.builtin import builtin_scene
+from desk_tamp.scene.io import scene_from_dict, scene_to_dict
 from desk_tamp.scene.model import Kind
-from desk_tamp.sim.book import GAP_RANGE_M, MIN_COVER_M
+from desk_tamp.sim.book import GAP_RANGE_M, book_geometry, hinge_stiffness_nm_rad
 from desk_tamp.sim.compound import PrimitiveShape, collision_shape_count, create_compound_body
 from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.holder import WALL_THICKNESS_M, holder_shapes
@@ -58,37 +59,74 @@ def test_frictions_follow_the_materials_and_the_scale():
 
 
 def test_book_gaps_are_seeded_and_in_range():
-    scene = builtin_scene("demo")
     a, b, c = (_build("demo", seed=s) for s in (1, 1, 2))
     assert dict(a.book_gaps_m) == dict(b.book_gaps_m)
     assert dict(a.book_gaps_m) != dict(c.book_gaps_m)
     for world in (a, b, c):
-        for oid, gap in world.book_gaps_m.items():
+        for gap in world.book_gaps_m.values():
             assert GAP_RANGE_M[0] <= gap <= GAP_RANGE_M[1]
-            assert gap <= scene.get(oid).size.height_m - MIN_COVER_M + 1e-12
         world.sim.close()
 
 
-def test_book_underside_is_raised_along_both_long_edges():
+def _up_ray_z(bc, body: int, book, offset_y_m: float) -> float | None:
+    """Height (m) where a ray up from just above the table, ``offset_y_m`` across the book
+    (its +y), first meets the book; None if it misses."""
+    c, s = math.cos(book.pose.yaw_rad), math.sin(book.pose.yaw_rad)
+    x, y = book.pose.x_m - s * offset_y_m, book.pose.y_m + c * offset_y_m
+    hit = bc.rayTest([x, y, 0.0004], [x, y, 0.05])[0]
+    return hit[3][2] if hit[0] == body else None
+
+
+@pytest.mark.parametrize("spine", ["+y", "-y"])
+def test_book_spine_stands_off_the_table_on_its_side_only(spine):
+    scene = builtin_scene("C221")
+    book = next(o for o in scene.objects if o.kind is Kind.BOOK)
+    raw = scene_to_dict(scene)
+    for o in raw["objects"]:
+        if o["id"] == book.id:
+            o["spine"] = spine
+    scene = scene_from_dict(raw)
+    book = scene.get(book.id)
+    world = build_world(scene, sim=Simulation(connect(), SimConfig()), seed=3)
+    bc = world.sim.bc
+    body = world.objects[book.id].body_id
+    gap = world.book_gaps_m[book.id]
+    assert world.book_spines[book.id] == spine
+    sign = 1.0 if spine == "+y" else -1.0
+    geo = book_geometry(book, gap)
+    half = book.size.width_m / 2.0
+    # Just inside the spine's bottom edge the underside is at the gap height, and it
+    # falls toward the table over the spine band; the fore-edge lies on the table.
+    edge_y = geo.bottom_edge_yz_m[0]
+    assert _up_ray_z(bc, body, book, sign * (edge_y - 0.0005)) == pytest.approx(gap, abs=4e-4)
+    mid_band = _up_ray_z(bc, body, book, sign * (half - geo.band_m / 2.0))
+    assert 0.2 * gap < mid_band < 0.8 * gap
+    fore = _up_ray_z(bc, body, book, -sign * (half - 0.005))
+    assert fore == pytest.approx(0.0004, abs=1e-4)  # the ray starts inside: on the table
+    # It rests on the table with its body and the spine band's inner edge only.
+    for contact in bc.getContactPoints(body, world.table_body):
+        c, s = math.cos(book.pose.yaw_rad), math.sin(book.pose.yaw_rad)
+        dx, dy = contact[6][0] - book.pose.x_m, contact[6][1] - book.pose.y_m
+        assert sign * (-s * dx + c * dy) <= half - geo.band_m + 1e-3
+    world.sim.close()
+
+
+def test_book_spine_hinge_is_the_books_bending_stiffness():
     world = _build("C221", seed=3)
     bc = world.sim.bc
-    book = builtin_scene("C221").get("book1")
-    body = world.objects["book1"].body_id
-    gap = world.book_gaps_m["book1"]
-    c, s = math.cos(book.pose.yaw_rad), math.sin(book.pose.yaw_rad)
-    for side in (-1.0, 1.0):
-        # A ray up from the table, 5 mm inside each long edge, first hits the book at the gap.
-        off = side * (book.size.width_m / 2.0 - 0.005)
-        x, y = book.pose.x_m - s * off, book.pose.y_m + c * off
-        hit = bc.rayTest([x, y, 0.0005], [x, y, 0.05])[0]
-        assert hit[0] == body
-        assert hit[3][2] == pytest.approx(gap, abs=3e-4)
-    # It rests on the table only between the raised bands.
-    contacts = bc.getContactPoints(body, world.table_body)
-    assert contacts
-    for contact in contacts:
-        dx, dy = contact[6][0] - book.pose.x_m, contact[6][1] - book.pose.y_m
-        assert abs(-s * dx + c * dy) <= book.size.width_m / 2.0 - 0.015
+    scene = builtin_scene("C221")
+    for oid, so in world.objects.items():
+        if so.kind is not Kind.BOOK:
+            continue
+        book = scene.get(oid)
+        assert bc.getNumJoints(so.body_id) == 1
+        assert abs(bc.getJointState(so.body_id, 0)[0]) < 1e-3  # lies flat after settling
+        k = hinge_stiffness_nm_rad(book, book_geometry(book, world.book_gaps_m[oid]))
+        # Covers of card and ~100 leaves per 10 mm: 0.1-10 N m/rad over a ~17 mm band.
+        assert 0.1 < k < 10.0
+        mass = bc.getDynamicsInfo(so.body_id, -1)[0] + bc.getDynamicsInfo(so.body_id, 0)[0]
+        volume = book.size.length_m * book.size.width_m * book.size.height_m
+        assert 0.8 * 700.0 * volume < mass < 1.05 * 700.0 * volume
     world.sim.close()
 
 
@@ -142,7 +180,7 @@ def test_every_compound_body_holds_every_shape_it_was_built_with():
     assert collision_shape_count(bc, world.holder_body) == len(holder_shapes(world.scene.holder))
     for so in world.objects.values():
         obj = world.scene.get(so.id)
-        expected = {Kind.BOOK: 3, Kind.PAPER: len(so.link_indices)}.get(obj.kind, 1)
+        expected = {Kind.BOOK: 2, Kind.PAPER: len(so.link_indices)}.get(obj.kind, 1)
         assert collision_shape_count(bc, so.body_id) == expected, so.id
     world.sim.close()
 
