@@ -141,6 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
                          help="tries per ground action, as run --attempts (default: 3)")
     from desk_tamp.cli_experiments import (
         add_bench_primitives_arguments,
+        add_bench_pry_rig_arguments,
         add_bench_scenes_arguments,
     )
 
@@ -148,6 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
         "scenes", help="the 36 paper scenes x seeds, perturbed, beside the paper's table"))
     add_bench_primitives_arguments(bench_sub.add_parser(
         "primitives", help="the paper's primitive studies in physics, beside its numbers"))
+    add_bench_pry_rig_arguments(bench_sub.add_parser(
+        "pry-rig", help="one book pry on a minimal desk, traced phase by phase"))
     bench_perception = bench_sub.add_parser("perception",
                                             help="perception time and per-class accuracy")
     add_bench_perception_arguments(bench_perception)
@@ -336,6 +339,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from desk_tamp.cli_experiments import cmd_bench_primitives, cmd_bench_scenes
 
         return cmd_bench_scenes(args) if args.bench == "scenes" else cmd_bench_primitives(args)
+    if args.bench == "pry-rig":
+        from desk_tamp.cli_experiments import cmd_bench_pry_rig
+
+        return cmd_bench_pry_rig(args)
     if args.bench == "perception":
         from desk_tamp.cli_perceive import cmd_bench_perception
 

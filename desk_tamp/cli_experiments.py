@@ -134,3 +134,49 @@ def _sweep_and_report(specs: Sequence[Any], args: argparse.Namespace, *,
         print(markdown_table(table))
     print(f"report: {report}", file=sys.stderr)
     return 0
+
+
+def add_bench_pry_rig_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``desk-tamp bench pry-rig``."""
+    parser.add_argument("--thickness-mm", type=float, default=9.0, metavar="MM",
+                        help="the pried book's thickness (default: 9 mm)")
+    parser.add_argument("--angle-deg", type=float, default=None, metavar="DEG",
+                        help="prying angle (default: asin(thickness / 0.095 m))")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="perturbs the desk and draws the spine gap, as a study trial "
+                             "(default: 0)")
+    parser.add_argument("--png", type=Path, default=None, metavar="FILE",
+                        help="write a side view of the contact, close and pry phases")
+    parser.add_argument("--json", action="store_true",
+                        help="print every sample as JSON instead of the per-phase trace")
+
+
+def cmd_bench_pry_rig(args: argparse.Namespace) -> int:
+    """Run one pry on the rig; print its trace; exit 0 if the book ends on the target."""
+    from desk_tamp.primitives.pry_grasp import PRY_FINGERTIP_SPAN_M
+    from desk_tamp.quiet_stdout import QuietStdout
+
+    if not (math.isfinite(args.thickness_mm) and 0.0 < args.thickness_mm
+            < PRY_FINGERTIP_SPAN_M * 1000.0):
+        raise InputError("--thickness-mm", f"{args.thickness_mm}; valid: above 0 and below "
+                                           f"{PRY_FINGERTIP_SPAN_M * 1000:.0f} mm")
+    if args.angle_deg is not None and not (math.isfinite(args.angle_deg)
+                                           and 0.0 <= args.angle_deg < 45.0):
+        raise InputError("--angle-deg", f"{args.angle_deg}; valid: 0 to below 45 degrees")
+    if args.png is not None and args.png.suffix.lower() != ".png":
+        raise InputError("--png", f"{str(args.png)!r}; valid: a file name ending in .png")
+    with QuietStdout():
+        from desk_tamp.sim.experiments.pry_rig import (
+            format_trace,
+            run_rig,
+            trace_json,
+            write_side_view,
+        )
+    with QuietStdout():
+        result = run_rig(thickness_m=args.thickness_mm / 1000.0, angle_deg=args.angle_deg,
+                         seed=args.seed)
+    print(trace_json(result) if args.json else format_trace(result))
+    if args.png is not None:
+        write_side_view(result, args.png)
+        print(f"side view: {args.png}", file=sys.stderr)
+    return 0 if result.stacked else 1

@@ -124,11 +124,12 @@ class SoftGripperModel:
         """Pad motors: toward the rest curl, force capped at the net torque; the stops."""
         g = self.gripper
         k = g.pad_stiffness_nm_rad
-        rest = float(np.clip(self._tau_nm / k, 0.0, g.pad_curl_stop_rad))
+        moment = max(self._tau_nm, 0.0)
+        rest = float(np.clip(moment / k, 0.0, g.pad_curl_stop_rad))
         curl = self.pad_curl_rad()
         outside = (curl < 0.0) | (curl > g.pad_curl_stop_rad)
         force = np.where(outside, g.pad_stop_torque_nm,
-                         np.abs(self._tau_nm - k * curl) + PAD_HOLD_NM)
+                         np.abs(moment - k * curl) + PAD_HOLD_NM)
         n = len(self._pad)
         self._bc.setJointMotorControlArray(
             self._body, self._pad, self._bc.POSITION_CONTROL, targetPositions=[rest] * n,

@@ -21,9 +21,10 @@ a paper's collision strips are 0.5 mm thick against the real 0.1 mm, and a book'
 cover or a lying pen may rest a millimetre high on a sheet's edge.
 
 A book's spine is reported where the simulator built it (the ground truth a perfect
-perception would see). The Scene is built from the model classes directly (``desk_tamp.scene.io`` would reject
-a physical state: objects overlapping by a millimetre after a push, say); sizes, kinds
-and grammage come from the world's template scene, ``z_m`` is the measured underside.
+perception would see). The Scene is built from the model classes directly
+(``desk_tamp.scene.io`` would reject a physical state: objects overlapping by a
+millimetre after a push, say); sizes, kinds and grammage come from the world's template
+scene, ``z_m`` is the measured underside.
 """
 
 from __future__ import annotations

@@ -84,7 +84,9 @@ class PryParams:
     the pry study sets it); ``contact_grip``: the fingers' state at contact, "open" (the
     paper's: "the gripper, in its open state, contacts the book") or "relax";
     ``press_m``: how far the resting fingertip's curled pad is set into its surface
-    (2 mm: with the fingers' axial give, ~0.6 N beyond the preload); ``edge_clearance_m``:
+    (2 mm: with the fingers' axial give, ~0.6 N beyond the preload); ``max_press_m``: the
+    most a finger's axial give is asked to take at contact (13 mm of its 15 mm travel:
+    the outer tip's straight pad takes l_p - t_p + press = 12.5 mm); ``edge_clearance_m``:
     gap between the outer finger and the spine's outer edge at contact (1 mm);
     ``pry_sense``: +1 rotates the gripper about the outer fingertip toward level, -1 away
     from it (the outer finger's curled pad, under the spine, then rises with the turn: the
@@ -97,10 +99,11 @@ class PryParams:
 
     fingertip_span_m: float = PRY_FINGERTIP_SPAN_M
     prying_angle_rad: float | None = None
-    contact_grip: str = "open"
+    contact_grip: str = "relax"
     press_m: float = 0.002
+    max_press_m: float = 0.013
     edge_clearance_m: float = 0.001
-    pry_sense: float = -1.0
+    pry_sense: float = 1.0
     pry_waypoints: int = 3
     pull_near_clearance_m: float = 0.01
     pull_far_clearance_m: float = 0.02
@@ -270,32 +273,50 @@ def fingertip_offsets_tcp_m(grip: str, gripper: SoftGripper = SOFT_GRIPPER,
     return np.array([0.0, lateral, along]), np.array([0.0, -lateral, along])
 
 
+def leading_corner_tcp_m(grip: str, side: float,
+                         gripper: SoftGripper = SOFT_GRIPPER) -> NDArray[np.float64]:
+    """The palm-side corner of a finger's far end in the TCP frame (m): of its straight
+    pad's end (with pads) or of its round tip's end face; ``side`` +1 for the +y fingers,
+    -1 for the -y ones."""
+    bend = 0.0 if grip == "relax" else -gripper.open_bend_rad
+    tip = fingertip_offsets_tcp_m(grip, gripper)[0 if side > 0 else 1]
+    axis = np.array([0.0, side * math.sin(bend), math.cos(bend)])
+    palm = np.array([0.0, -side * math.cos(bend), math.sin(bend)])
+    reach = gripper.pad_length_m if gripper.has_pads else 0.0
+    return tip + reach * axis + gripper.finger_radius_m * palm
+
+
 def contact_pose(book: SceneObject, g: PryGeometry, *, wrist: float,
                  params: PryParams = DEFAULT_PRY_PARAMS) -> tuple[NDArray[np.float64],
                                                                  NDArray[np.float64]]:
     """``(T_base_tcp, outer fingertip centre)`` at contact (module docstring, step 1).
 
-    The outer fingertip's palm side stands ``edge_clearance_m`` outside the spine's outer
-    edge; the wrist is as low as puts the outer round tip on the support or the inner one
-    on the cover (whichever is higher), each with its curled pad under it pressed
-    ``press_m`` in; the other tip is above its surface by what the angle leaves. Until
-    the fingers close their pads stand straight, and the fingers' axial give takes them.
+    The outer finger's leading corner (its straight pad's end, palm side) stands
+    ``edge_clearance_m`` outside the spine's outer edge; the wrist is as low as puts the
+    outer round tip on the support with its pad, curled, under it pressed ``press_m`` in,
+    unless that would press the inner finger into the cover beyond ``max_press_m`` (then
+    it is that much higher). Until the fingers close their pads stand straight and the
+    fingers' axial give takes them; the inner tip meets the cover where the angle puts it.
     """
     n3 = np.array([g.edge_normal_xy[0], g.edge_normal_xy[1], 0.0])
     T = tilted_pose(position_m=np.zeros(3), normal_xy=g.edge_normal_xy, tilt_rad=g.angle_rad,
                     wrist=wrist)
     gripper = params.gripper
     plus, minus = fingertip_offsets_tcp_m(params.contact_grip, gripper)
-    outer_tcp, inner_tcp = (plus, minus) if wrist > 0 else (minus, plus)
-    outer, inner = T[:3, :3] @ outer_tcp, T[:3, :3] @ inner_tcp
+    outer = T[:3, :3] @ (plus if wrist > 0 else minus)
+    inner = T[:3, :3] @ (minus if wrist > 0 else plus)
+    corner = T[:3, :3] @ leading_corner_tcp_m(params.contact_grip, wrist, gripper)
     # A round tip's end face is tilted with the gripper (its lowest rim point r·sin(tilt)
     # down); the curled pad lies under it.
     lift = gripper.finger_radius_m * math.sin(g.angle_rad) + gripper.pad_under_tip_m \
         - params.press_m
-    tcp_z = max(book.z_m + lift - outer[2], book.top_z_m + lift - inner[2])
     edge = np.array([*g.edge_midpoint_xy_m, 0.0])
-    outer_xy = edge + (gripper.finger_radius_m + params.edge_clearance_m) * n3
-    T[:3, 3] = [outer_xy[0] - outer[0], outer_xy[1] - outer[1], tcp_z]
+    corner_xy = edge + params.edge_clearance_m * n3
+    # No finger's straight pad may be pressed into its surface beyond max_press_m.
+    reach = gripper.pad_length_m if gripper.has_pads else 0.0
+    tcp_z = max(book.z_m + lift - outer[2],
+                book.top_z_m + reach - params.max_press_m - inner[2])
+    T[:3, 3] = [corner_xy[0] - corner[0], corner_xy[1] - corner[1], tcp_z]
     return T, T[:3, 3] + outer
 
 

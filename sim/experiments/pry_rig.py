@@ -31,8 +31,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.refine.plan import HOME_Q_RAD
-from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.refine.tamp import TampStatus, plan_and_refine
+from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
 from desk_tamp.sim.book import book_geometry, spine_sign
@@ -387,10 +387,10 @@ def format_trace(result: RigResult) -> str:
              f"  {result.variant}; outer fingers {', '.join(result.outer_fingers)}"]
     for phase, first, last in phase_summaries(result):
         lines.append(f"[{first.t_s:5.2f}-{last.t_s:5.2f} s] {phase}")
+        top = max(s.tilt_rad for s in _between(result, first, last))
         lines.append(f"    book: tilt {math.degrees(last.tilt_rad):+5.1f}° (max "
-                     f"{math.degrees(max(s.tilt_rad for s in _between(result, first, last))):+5.1f}°)"
-                     f", spine edge z {last.spine_edge_z_m * 1000:5.1f} mm, rise "
-                     f"{last.rise_m * 1000:5.1f} mm")
+                     f"{math.degrees(top):+5.1f}°), spine edge z "
+                     f"{last.spine_edge_z_m * 1000:5.1f} mm, rise {last.rise_m * 1000:5.1f} mm")
         depth = ", ".join(f"{d * 1000:+5.1f}" for d in last.tip_depth_m)
         tipz = ", ".join(f"{z * 1000:4.1f}" for z in last.tip_z_m)
         lines.append(f"    outer tips: depth under the spine edge {depth} mm, z {tipz} mm")
@@ -401,15 +401,19 @@ def format_trace(result: RigResult) -> str:
                                                   for v in last.pad_curl_rad) + "°")
         for c in last.contacts:
             ratio = c.friction_n / (c.mu * c.normal_n) if c.normal_n > 1e-9 else float("nan")
+            y_mm, z_mm = (v * 1000 for v in c.point_yz_m)
+            fy, fz = c.force_yz_n
             lines.append(
-                f"    {c.link:>14} on {c.other:<6} at (y {c.point_yz_m[0] * 1000:+6.1f}, z "
-                f"{c.point_yz_m[1] * 1000:5.1f}) mm: N {c.normal_n:5.2f} N, F ({c.force_yz_n[0]:+5.2f}, "
-                f"{c.force_yz_n[1]:+5.2f}) N, |T|/μN {ratio:4.2f}"
+                f"    {c.link:>14} on {c.other:<6} at (y {y_mm:+6.1f}, z {z_mm:5.1f}) mm: "
+                f"N {c.normal_n:5.2f} N, F ({fy:+5.2f}, {fz:+5.2f}) N, |T|/μN {ratio:4.2f}"
                 + (" slips" if c.sliding else " sticks"))
-    lines.append("result: " + ("succeeded" if result.succeeded else
-                               "failed: " + "; ".join(result.problems))
-                 + f"; the book rests on {result.resting_on or 'nothing (held or in the air)'}"
-                 + f" ({result.wall_s:.1f} s wall)")
+    if result.stacked:
+        verdict = (f"stacked: {PRIED} rests on {TARGET}"
+                   + ("" if result.succeeded else f", but {'; '.join(result.problems)}"))
+    else:
+        rest = result.resting_on or "nothing (held or in the air)"
+        verdict = f"not stacked: {PRIED} rests on {rest}"
+    lines.append(f"result: {verdict} ({result.wall_s:.1f} s wall)")
     return "\n".join(lines)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -9,14 +10,21 @@ import pytest
 
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
 from desk_tamp.primitives.pry_grasp import (
+    DEFAULT_PRY_PARAMS,
     PRY_FINGERTIP_SPAN_M,
     PryGraspError,
+    PryParams,
+    contact_pose,
+    fingertip_offsets_tcp_m,
+    leading_corner_tcp_m,
     long_edge_midpoint,
     long_edge_normals,
     pry_and_stack,
+    pry_geometries,
     prying_angle_rad,
 )
 from desk_tamp.primitives.registry import primitive_for
+from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.scene import Scene
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.symbolic.grounding import ground, is_neat
@@ -45,6 +53,10 @@ def _sketches(scene: Scene) -> list[Sketch]:
     return list(pry_and_stack(STEP, scene, ground(scene)))
 
 
+def _sketches_with(scene: Scene, params: PryParams) -> list[Sketch]:
+    return list(pry_and_stack(STEP, scene, ground(scene), params=params))
+
+
 def _labelled(sketch: Sketch, text: str) -> list[MoveTo | MoveLinear]:
     return [s for s in sketch.steps if isinstance(s, MoveTo | MoveLinear) and text in s.label]
 
@@ -61,7 +73,7 @@ def test_registry_maps_the_action_here() -> None:
     assert primitive_for("pry-and-stack") is pry_and_stack
 
 
-def test_contact_at_the_long_edge_nearest_the_target_tilted_by_the_prying_angle(
+def test_contact_puts_the_outer_tip_at_the_spine_bottom_edge_tilted_by_the_angle(
         scene: Scene) -> None:
     book, target = scene.get("book2"), scene.get("Book1")
     first = _sketches(scene)[0]
@@ -69,33 +81,68 @@ def test_contact_at_the_long_edge_nearest_the_target_tilted_by_the_prying_angle(
     T = contact.T_base_tcp
     midpoints = [long_edge_midpoint(book, n) for n in long_edge_normals(book)]
     nearest = min(midpoints, key=lambda m: float(np.linalg.norm(m - target.pose.xy)))
-    np.testing.assert_allclose(T[:2, 3], nearest, atol=1e-9)
-    # TCP halfway between a fingertip on the cover and one on the table.
-    assert T[2, 3] == pytest.approx(book.z_m + 0.5 * book.size.height_m)
+    normal = (nearest - book.pose.xy) / np.linalg.norm(nearest - book.pose.xy)
     alpha = prying_angle_rad(book.size.height_m)
     y_axis = T[:3, 1]
     assert abs(y_axis[2]) == pytest.approx(math.sin(alpha))
-    normal = (nearest - book.pose.xy) / np.linalg.norm(nearest - book.pose.xy)
     # The lower fingertip is the outer one: moving along y downward goes outward.
     lower = -np.sign(y_axis[2]) * y_axis
     assert float(lower[:2] @ normal) > 0.0
-    for tip_sign in (1.0, -1.0):
-        tip = T[:3, 3] + tip_sign * 0.5 * PRY_FINGERTIP_SPAN_M * y_axis
-        outer = float((tip[:2] - nearest) @ normal) > 0.0
-        expected = book.z_m if outer else book.top_z_m
-        assert tip[2] == pytest.approx(expected, abs=1e-9)
     # Fingers close across the edge: the horizontal part of y is along the edge normal.
     assert abs(float(y_axis[:2] @ normal)) == pytest.approx(math.cos(alpha))
+    # The outer finger's leading corner (its straight pad's end) just outside the edge,
+    # centred on the edge's midpoint along it.
+    params = DEFAULT_PRY_PARAMS
+    wrist = 1.0 if float(y_axis[:2] @ normal) > 0 else -1.0
+    corner = T[:3, :3] @ leading_corner_tcp_m(params.contact_grip, wrist) + T[:3, 3]
+    assert float((corner[:2] - nearest) @ normal) == pytest.approx(params.edge_clearance_m)
+    along = np.array([-normal[1], normal[0]])
+    assert float((T[:2, 3] - nearest) @ along) == pytest.approx(0.0, abs=1e-9)
+    # The outer round tip stands a curled pad's thickness (less the press) above the
+    # support, its end face's lowest rim point counted, unless the inner one holds it up.
+    tip = T[:3, :3] @ fingertip_offsets_tcp_m(params.contact_grip)[0 if wrist > 0 else 1] \
+        + T[:3, 3]
+    lowest = tip[2] - SOFT_GRIPPER.finger_radius_m * math.sin(alpha)
+    assert lowest >= book.z_m + SOFT_GRIPPER.pad_under_tip_m - params.press_m - 1e-9
 
 
-def test_prying_levels_the_gripper_about_the_edge(scene: Scene) -> None:
+def test_the_spine_field_picks_the_pried_edge() -> None:
+    base = [_book("book2", 0.58, 0.16, -0.3, (0.24, 0.17, 0.015))]
+    for spine, sign in (("+y", 1.0), ("-y", -1.0)):
+        mover = {**_book("Book1", 0.45, -0.20, 0.2, (0.26, 0.185, 0.012)), "spine": spine}
+        desk = make_desk(mover, *base)
+        book = desk.get("Book1")
+        step = PlanStep("pry-and-stack", ("book1", "table", "book2", "many", "many"))
+        sketches = list(pry_and_stack(step, desk, ground(desk)))
+        assert len(sketches) == 2  # the spine only, both wrists
+        assert all("the spine" in s.variant for s in sketches)
+        plus, minus = long_edge_normals(book)
+        spine_normal = plus if sign > 0 else minus
+        for sketch in sketches:
+            (contact,) = _labelled(sketch, "contact")
+            offset = contact.T_base_tcp[:2, 3] - book.pose.xy
+            assert float(offset @ spine_normal) > 0.5 * book.size.width_m - 0.05
+
+
+def test_prying_levels_the_gripper_about_the_outer_fingertip(scene: Scene) -> None:
     first = _sketches(scene)[0]
-    pry = _labelled(first, "pry the edge up")
-    assert len(pry) >= 1
+    pry = _labelled(first, "pry the spine up")
+    assert len(pry) == DEFAULT_PRY_PARAMS.pry_waypoints
     np.testing.assert_allclose(pry[-1].T_base_tcp[:3, 2], [0.0, 0.0, -1.0], atol=1e-9)
     (contact,) = _labelled(first, "contact")
-    # The rotation is about the bottom of the edge, so the TCP barely moves.
-    assert np.linalg.norm(pry[-1].T_base_tcp[:3, 3] - contact.T_base_tcp[:3, 3]) < 0.002
+    book = scene.get("book2")
+    g = pry_geometries(book, scene.get("Book1"))[0]
+    wrist = 1.0 if float(contact.T_base_tcp[:2, 1] @ g.edge_normal_xy) > 0 else -1.0
+    _, pivot = contact_pose(book, g, wrist=wrist)
+    # A rotation about the outer fingertip keeps the TCP's distance to it.
+    for step in pry:
+        assert np.linalg.norm(step.T_base_tcp[:3, 3] - pivot) == pytest.approx(
+            np.linalg.norm(contact.T_base_tcp[:3, 3] - pivot))
+    other = _sketches_with(scene, dataclasses.replace(DEFAULT_PRY_PARAMS, pry_sense=-1.0))[0]
+    tilted = _labelled(other, "pry the spine up")[-1].T_base_tcp
+    # Turned away from level instead: the tilt doubles.
+    assert math.degrees(math.acos(-tilted[2, 2])) == pytest.approx(
+        2.0 * math.degrees(g.angle_rad))
 
 
 def test_pull_through_the_target_near_edge_then_centred_above_its_top(scene: Scene) -> None:
@@ -113,7 +160,10 @@ def test_pull_through_the_target_near_edge_then_centred_above_its_top(scene: Sce
     # (less the TCP's inset from the edge after the pry rotation, (t/2)·sin α).
     out = far.T_base_tcp[:2, 3] - target.pose.xy
     far_dir = (far_mid - target.pose.xy) / np.linalg.norm(far_mid - target.pose.xy)
-    inset = 0.5 * book.size.height_m * math.sin(prying_angle_rad(book.size.height_m))
+    g = pry_geometries(book, target)[0]
+    pried = _labelled(first, "pry the spine up")[-1].T_base_tcp
+    # The TCP keeps its inset from the held edge, turned onto the target's far edge.
+    inset = float((g.edge_midpoint_xy_m - pried[:2, 3]) @ g.edge_normal_xy)
     assert float(out @ far_dir) == pytest.approx(0.5 * book.size.width_m - inset)
     assert abs(float(out @ np.array([-far_dir[1], far_dir[0]]))) < 1e-6
     # Pulling is level; the closing axis ends across the target's long edges.
@@ -124,7 +174,7 @@ def test_pull_through_the_target_near_edge_then_centred_above_its_top(scene: Sce
 def test_allowed_contacts_and_gripper_order(scene: Scene) -> None:
     first = _sketches(scene)[0]
     grips = [s.command for s in first.steps if isinstance(s, Grip)]
-    assert grips == ["open", "close", "open"]
+    assert grips == [DEFAULT_PRY_PARAMS.contact_grip, "close", "open"]
     (contact,) = _labelled(first, "contact")
     assert contact.allowed.allows("finger_1", "table")
     assert contact.allowed.allows("finger_3", "book2")

@@ -34,6 +34,16 @@ def test_round_trip_through_json(scene_dict, tmp_path):
     assert scene_from_dict(scene_to_dict(scene)) == scene
 
 
+def test_a_book_spine_is_optional_and_round_trips(scene_dict):
+    assert scene_from_dict(scene_dict).get("book1").spine is None  # absent: unknown
+    objs = _objects(scene_dict)
+    objs["book1"]["spine"] = "-y"
+    scene = scene_from_dict(scene_dict)
+    assert scene.get("book1").spine == "-y"
+    assert scene_to_dict(scene)["objects"][0]["spine"] == "-y"
+    assert scene_from_dict(scene_to_dict(scene)) == scene
+
+
 def test_z_m_picks_the_support(scene_dict):
     objs = _objects(scene_dict)
     objs["eraser1"]["pose"] = {"x_m": 0.62, "y_m": 0.15, "yaw_rad": 0.0}
@@ -97,8 +107,16 @@ def _mutations():
                              "pose": {"x_m": 0.4, "y_m": 0.2, "yaw_rad": 0.0},
                              "size": {"length_m": 0.15, "height_m": 0.002}})
 
+    def bad_spine(d):
+        d["objects"][0]["spine"] = "north"
+
+    def spine_on_a_pen(d):
+        d["objects"][2]["spine"] = "+y"
+
     return [
         (malformed, "json", "not valid JSON"),
+        (bad_spine, "objects[0].spine", "valid: +y, -y"),
+        (spine_on_a_pen, "objects[2].spine", "only a book has a spine"),
         (unknown_kind, "objects[2].kind", "valid: pen, eraser, lead_case"),
         (missing_size, "objects[2].size.height_m", "is required"),
         (zero_size, "objects[2].size.length_m", "positive"),
