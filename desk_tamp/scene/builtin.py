@@ -186,6 +186,15 @@ _LAYOUTS: tuple[tuple[str, str, tuple[Row, ...]], ...] = (
         ("pen2", "pen_l", 0.315, 0.03, 1.45))),
 )
 
+_SPINES: MappingProxyType[tuple[str, str], str] = MappingProxyType({
+    ("C221", "book2"): "-y", ("C222", "book2"): "-y", ("C223", "book1"): "+y",
+    ("C341", "book1"): "+y", ("C342", "book1"): "+y", ("C343", "book2"): "+y",
+    ("demo", "book1"): "+y",
+})
+"""(scene, book) -> spine side of the book the plan pries in the two-book desks: its
+spine faces the book it is pulled onto (in C342, end to end, neither long edge does; +y).
+Every other book's spine is left unknown."""
+
 BUILTIN_NAMES: tuple[str, ...] = tuple(name for name, _, _ in _LAYOUTS)
 """Built-in scene names: C211 … C513 in the paper's order, then "demo"."""
 DEFAULT_SCENE = "demo"
@@ -203,6 +212,10 @@ def _object_dict(row: Row) -> dict[str, Any]:
             "size": size, "on": support, **dict(extra)}
 
 
+def _with_spine(obj: dict[str, Any], spine: str | None) -> dict[str, Any]:
+    return obj if spine is None else {**obj, "spine": spine}
+
+
 def builtin_scene_dict(name: str) -> dict[str, Any]:
     """The scene-file form (a fresh JSON-style dict) of the built-in scene ``name``.
 
@@ -217,7 +230,8 @@ def builtin_scene_dict(name: str) -> dict[str, Any]:
                 "description": description,
                 "table": {"top_z_m": 0.0, "outline_m": [list(p) for p in TABLE_OUTLINE_M]},
                 "pen_holder": dict(PEN_HOLDER),
-                "objects": [_object_dict(row) for row in rows],
+                "objects": [_with_spine(_object_dict(row), _SPINES.get((name, row[0])))
+                            for row in rows],
             }
     raise SceneError("scene", f"unknown built-in {name!r}; valid: {', '.join(BUILTIN_NAMES)} "
                               "(see 'desk-tamp scenes'), or give a scene file")
