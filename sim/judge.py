@@ -51,18 +51,28 @@ def _support_atoms(atoms: Iterable[Atom], name: str) -> frozenset[Atom]:
     return frozenset(a for a in atoms if a[0] in ("on", "in-holder") and a[1] == name)
 
 
+def without_unsupported(atoms: Iterable[Atom], unsupported: Iterable[str]) -> frozenset[Atom]:
+    """``atoms`` less those about an object that rests on nothing (held, in the air): the
+    read-back Scene gives such an object a stand-in support, which proves nothing."""
+    names = {pddl_name(o) for o in unsupported}
+    return frozenset(a for a in atoms if len(a) < 2 or a[1] not in names)
+
+
 def check_action(
-    step: PlanStep, *, before: Scene, after: Scene, off_table: Iterable[str] = ()
+    step: PlanStep, *, before: Scene, after: Scene, off_table: Iterable[str] = (),
+    unsupported: Iterable[str] = (),
 ) -> tuple[str, ...]:
     """What went wrong with ``step``, judged from the states before and after it.
 
     Empty when the physical add effects hold, the delete effects are gone, nothing
-    fell off the table, and no object outside the action changed what it rests on.
-    Each mismatch is one readable line.
+    fell off the table or rests on nothing (``unsupported``: held, in the air), and no
+    object outside the action changed what it rests on. Each mismatch is one readable
+    line.
     """
     fallen = sorted(off_table)
     problems = [f"{oid} fell off the table" for oid in fallen]
-    observed = observed_atoms(after)
+    problems += [f"{oid} rests on nothing (held or in the air)" for oid in sorted(unsupported)]
+    observed = without_unsupported(observed_atoms(after), unsupported)
     must_hold, must_not_hold = expected_effects(step)
     problems += [f"expected {atom_text(a)}, not observed" for a in sorted(must_hold)
                  if a not in observed]
@@ -136,16 +146,19 @@ def _placement(scene: Scene, object_id: str, stacked: frozenset[str]) -> Placeme
     return Placement.ON_TABLE if obj.support == TABLE else Placement.ON_OBJECT
 
 
-def judge(original: Scene, final: Scene, *, off_table: Iterable[str] = ()) -> Verdict:
+def judge(original: Scene, final: Scene, *, off_table: Iterable[str] = (),
+          unsupported: Iterable[str] = ()) -> Verdict:
     """Judge the final simulated state ``final`` against ``original``'s goal.
 
     The goal is the one grounding gives the original scene (its explicit goal, or the
     default: items in the holder, sheets stacked and square). It is evaluated on the
     grounding of ``final``; objects in ``off_table`` are missing from ``final`` and
-    fail every goal atom that names them.
+    fail every goal atom that names them, and so do objects that rest on nothing
+    (``unsupported``: held by the gripper, in the air).
     """
     goal = ground(original).goal
     state = ground(final).init if final.objects else frozenset()
+    state = without_unsupported(state, unsupported)
     missing_atoms = sorted(a for a in goal if a not in state)
     stack = plan_stack(final)
     stacked = frozenset(stack.stacked) if len(stack.stacked) > 1 else frozenset()

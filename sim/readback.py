@@ -82,12 +82,14 @@ class ObjectReadout:
 @dataclass(frozen=True)
 class SimState:
     """The read-back desk: every object's readout, the Scene of those still on the table
-    (or in the holder), and the ids of objects that fell off."""
+    (or in the holder), the ids of objects that fell off, and of those resting on nothing
+    (held by the gripper, in the air, leaning): their Scene support is only a stand-in."""
 
     time_s: float
     objects: tuple[ObjectReadout, ...]
     scene: Scene
     off_table: tuple[str, ...]
+    unsupported: tuple[str, ...] = ()
 
     def get(self, object_id: str) -> ObjectReadout:
         """The readout of one object (KeyError if absent)."""
@@ -228,4 +230,6 @@ def read_state(world: SimWorld) -> SimState:
     scene = Scene(name=template.name, table=table, holder=holder, objects=tuple(scene_objects),
                   goal=template.goal, description=template.description)
     return SimState(time_s=world.sim.time_s, objects=tuple(readouts), scene=scene,
-                    off_table=tuple(off))
+                    off_table=tuple(off),
+                    unsupported=tuple(r.id for r in readouts
+                                      if r.placement is Placement.UNSUPPORTED))

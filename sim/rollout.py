@@ -226,7 +226,8 @@ def rollout(
                    max_attempts=max_attempts, on_event=on_event, params=params)
         reason = run.execute(open_loop=feedback is Feedback.OPEN_LOOP)
         state = run.state
-        verdict = judge(scene, state.scene, off_table=state.off_table)
+        verdict = judge(scene, state.scene, off_table=state.off_table,
+                        unsupported=state.unsupported)
         if run.no_plan:
             status = RolloutStatus.NO_PLAN
         elif reason:
@@ -326,7 +327,8 @@ class _Run:
             return ""
         budget = None
         while True:
-            if judge(self.scene, self.state.scene, off_table=self.state.off_table).tidy:
+            if judge(self.scene, self.state.scene, off_table=self.state.off_table,
+                     unsupported=self.state.unsupported).tidy:
                 return ""
             tamp = self._plan(horizon=1)
             if tamp is None:
@@ -378,7 +380,8 @@ class _Run:
         before = self.state.scene
         self.state = read_state(self.world)
         problems = list(check_action(action.step, before=before, after=self.state.scene,
-                                     off_table=self.state.off_table))
+                                     off_table=self.state.off_table,
+                                     unsupported=self.state.unsupported))
         if report.status is not ExecutionStatus.COMPLETED:
             problems.append(f"execution stopped: {report.detail}")
         elif report.max_tracking_error_rad > MAX_TRACKING_ERROR_RAD:

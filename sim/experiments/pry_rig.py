@@ -356,7 +356,8 @@ def run_rig(*, thickness_m: float, angle_deg: float | None = None, seed: int = 0
         report = PybulletExecutor(sim, robot).execute(action.trajectory)
         after = read_state(world)
         problems = list(check_action(action.step, before=observed, after=after.scene,
-                                     off_table=after.off_table))
+                                     off_table=after.off_table,
+                                     unsupported=after.unsupported))
         if report.status.value != "completed":
             problems.append(f"execution stopped: {report.detail}")
         readout = after.get(PRIED)

@@ -88,3 +88,19 @@ def test_check_action_reports_collateral_disturbance_and_falls():
     assert any(p.startswith("pen1 was disturbed") for p in problems)
     problems = check_action(step, before=before, after=before, off_table=["pen1"])
     assert "pen1 fell off the table" in problems
+
+
+def test_an_object_resting_on_nothing_meets_no_goal():
+    """A book held in the gripper above its target reads back 'on' it as a stand-in; the
+    judge and the action check must not count that."""
+    data = _tidy_c221()
+    assert judge(builtin_scene("C221"), scene_from_dict(data)).tidy
+    verdict = judge(builtin_scene("C221"), scene_from_dict(data), unsupported=["book2"])
+    assert not verdict.tidy
+    assert any("book2" in m for m in verdict.missing_goal)
+    step = PlanStep("pry-and-stack", ("book2", "table", "book1", "many", "many"))
+    before = builtin_scene("C221")
+    after = scene_from_dict(data)
+    problems = check_action(step, before=before, after=after, unsupported=["book2"])
+    assert any("book2 rests on nothing" in p for p in problems)
+    assert any("(on book2 book1), not observed" in p for p in problems)

@@ -16,6 +16,7 @@ from desk_tamp.sim.compound import PrimitiveShape, collision_shape_count, create
 from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.holder import WALL_THICKNESS_M, holder_shapes
 from desk_tamp.sim.materials import MATERIAL_OF_KIND, TABLE_MATERIAL
+from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.simulation import Simulation, connect
 from desk_tamp.sim.world import FLOOR_DROP_M, build_world
 
@@ -92,6 +93,7 @@ def test_book_spine_stands_off_the_table_on_its_side_only(spine):
     body = world.objects[book.id].body_id
     gap = world.book_gaps_m[book.id]
     assert world.book_spines[book.id] == spine
+    assert read_state(world).scene.get(book.id).spine == spine  # ground truth sees it
     sign = 1.0 if spine == "+y" else -1.0
     geo = book_geometry(book, gap)
     half = book.size.width_m / 2.0
