@@ -231,26 +231,8 @@ def gripper_link_bodies(gripper: SoftGripper = SOFT_GRIPPER) -> tuple[LinkBody, 
     )
     length = gripper.finger_length_m
     finger = (Cylinder((0.0, 0.0, length / 2), gripper.finger_radius_m, length),)
-    fingers = tuple(LinkBody(name, gripper.finger_mass_kg, finger + pad_sweep_cylinders(
-        gripper, side=1.0 if y > 0.0 else -1.0)) for name, _, y in
-        gripper.finger_roots_xy_tool0_m)
+    fingers = tuple(LinkBody(name, gripper.finger_mass_kg, finger) for name in FINGER_NAMES)
     return (body, *fingers, LinkBody(TCP_LINK_NAME, FRAME_LINK_MASS_KG))
-
-
-def pad_sweep_cylinders(gripper: SoftGripper, *, side: float) -> tuple[Cylinder, ...]:
-    """The planning model of a finger's pad (none without pads), in the finger's frame (m):
-    the pad curled square under the round tip, protruding palm-ward, as a cylinder along
-    the palm direction; ``side`` +1 for the +y fingers, -1 for -y.
-
-    A straight pad is not modelled: unpressurised it yields to any touch (the pressure
-    curls it only when the fingers close), as the fingers' axial give does."""
-    if not gripper.has_pads:
-        return ()
-    t = gripper.pad_thickness_m
-    centre = (side * gripper.pad_offset_m,
-              -side * (gripper.finger_radius_m - t / 2 + gripper.pad_length_m / 2),
-              gripper.finger_length_m)
-    return (Cylinder(centre, t / 2, gripper.pad_length_m, axis="y"),)
 
 
 def gripper_link_frames(T_base_tool0: ArrayLike, gripper: SoftGripper = SOFT_GRIPPER,

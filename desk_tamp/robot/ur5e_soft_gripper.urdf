@@ -204,9 +204,9 @@
   </link>
   <link name="finger_1">
     <inertial>
-      <origin xyz="4.124559341950646e-06 -1.681551116333725e-05 0.04155266745005875" rpy="-1.569513409677887 1.797782968337991e-05 0.22651570641883145" />
+      <origin xyz="0.0 0.0 0.0415" rpy="0.0 0.0 0.0" />
       <mass value="0.02" />
-      <inertia ixx="1.1835357992221792e-05" ixy="0" ixz="0" iyy="6.441957279064779e-07" iyz="0" izz="1.1830389394061485e-05" />
+      <inertia ixx="1.180166666666667e-05" ixy="0" ixz="0" iyy="1.180166666666667e-05" iyz="0" izz="6.4e-07" />
     </inertial>
     <visual>
       <origin xyz="0.0 0.0 0.0415" rpy="0.0 0.0 0.0" />
@@ -215,31 +215,18 @@
       </geometry>
       <material name="finger_white" />
     </visual>
-    <visual>
-      <origin xyz="0.00325 -0.013250000000000001 0.083" rpy="1.5707963267948966 0.0 0.0" />
-      <geometry>
-        <cylinder radius="0.00075" length="0.012" />
-      </geometry>
-      <material name="finger_white" />
-    </visual>
     <collision>
       <origin xyz="0.0 0.0 0.0415" rpy="0.0 0.0 0.0" />
       <geometry>
         <cylinder radius="0.008" length="0.083" />
-      </geometry>
-    </collision>
-    <collision>
-      <origin xyz="0.00325 -0.013250000000000001 0.083" rpy="1.5707963267948966 0.0 0.0" />
-      <geometry>
-        <cylinder radius="0.00075" length="0.012" />
       </geometry>
     </collision>
   </link>
   <link name="finger_2">
     <inertial>
-      <origin xyz="4.124559341950646e-06 -1.681551116333725e-05 0.04155266745005875" rpy="-1.569513409677887 1.797782968337991e-05 0.22651570641883145" />
+      <origin xyz="0.0 0.0 0.0415" rpy="0.0 0.0 0.0" />
       <mass value="0.02" />
-      <inertia ixx="1.1835357992221792e-05" ixy="0" ixz="0" iyy="6.441957279064779e-07" iyz="0" izz="1.1830389394061485e-05" />
+      <inertia ixx="1.180166666666667e-05" ixy="0" ixz="0" iyy="1.180166666666667e-05" iyz="0" izz="6.4e-07" />
     </inertial>
     <visual>
       <origin xyz="0.0 0.0 0.0415" rpy="0.0 0.0 0.0" />
@@ -248,31 +235,18 @@
       </geometry>
       <material name="finger_white" />
     </visual>
-    <visual>
-      <origin xyz="0.00325 -0.013250000000000001 0.083" rpy="1.5707963267948966 0.0 0.0" />
-      <geometry>
-        <cylinder radius="0.00075" length="0.012" />
-      </geometry>
-      <material name="finger_white" />
-    </visual>
     <collision>
       <origin xyz="0.0 0.0 0.0415" rpy="0.0 0.0 0.0" />
       <geometry>
         <cylinder radius="0.008" length="0.083" />
-      </geometry>
-    </collision>
-    <collision>
-      <origin xyz="0.00325 -0.013250000000000001 0.083" rpy="1.5707963267948966 0.0 0.0" />
-      <geometry>
-        <cylinder radius="0.00075" length="0.012" />
       </geometry>
     </collision>
   </link>
   <link name="finger_3">
     <inertial>
-      <origin xyz="-4.124559341950646e-06 1.681551116333725e-05 0.04155266745005875" rpy="1.569513409677887 -1.797782968337991e-05 0.22651570641883145" />
+      <origin xyz="0.0 0.0 0.0415" rpy="0.0 0.0 0.0" />
       <mass value="0.02" />
-      <inertia ixx="1.1835357992221792e-05" ixy="0" ixz="0" iyy="6.441957279064779e-07" iyz="0" izz="1.1830389394061485e-05" />
+      <inertia ixx="1.180166666666667e-05" ixy="0" ixz="0" iyy="1.180166666666667e-05" iyz="0" izz="6.4e-07" />
     </inertial>
     <visual>
       <origin xyz="0.0 0.0 0.0415" rpy="0.0 0.0 0.0" />
@@ -281,31 +255,18 @@
       </geometry>
       <material name="finger_white" />
     </visual>
-    <visual>
-      <origin xyz="-0.00325 0.013250000000000001 0.083" rpy="1.5707963267948966 0.0 0.0" />
-      <geometry>
-        <cylinder radius="0.00075" length="0.012" />
-      </geometry>
-      <material name="finger_white" />
-    </visual>
     <collision>
       <origin xyz="0.0 0.0 0.0415" rpy="0.0 0.0 0.0" />
       <geometry>
         <cylinder radius="0.008" length="0.083" />
-      </geometry>
-    </collision>
-    <collision>
-      <origin xyz="-0.00325 0.013250000000000001 0.083" rpy="1.5707963267948966 0.0 0.0" />
-      <geometry>
-        <cylinder radius="0.00075" length="0.012" />
       </geometry>
     </collision>
   </link>
   <link name="finger_4">
     <inertial>
-      <origin xyz="-4.124559341950646e-06 1.681551116333725e-05 0.04155266745005875" rpy="1.569513409677887 -1.797782968337991e-05 0.22651570641883145" />
+      <origin xyz="0.0 0.0 0.0415" rpy="0.0 0.0 0.0" />
       <mass value="0.02" />
-      <inertia ixx="1.1835357992221792e-05" ixy="0" ixz="0" iyy="6.441957279064779e-07" iyz="0" izz="1.1830389394061485e-05" />
+      <inertia ixx="1.180166666666667e-05" ixy="0" ixz="0" iyy="1.180166666666667e-05" iyz="0" izz="6.4e-07" />
     </inertial>
     <visual>
       <origin xyz="0.0 0.0 0.0415" rpy="0.0 0.0 0.0" />
@@ -314,23 +275,10 @@
       </geometry>
       <material name="finger_white" />
     </visual>
-    <visual>
-      <origin xyz="-0.00325 0.013250000000000001 0.083" rpy="1.5707963267948966 0.0 0.0" />
-      <geometry>
-        <cylinder radius="0.00075" length="0.012" />
-      </geometry>
-      <material name="finger_white" />
-    </visual>
     <collision>
       <origin xyz="0.0 0.0 0.0415" rpy="0.0 0.0 0.0" />
       <geometry>
         <cylinder radius="0.008" length="0.083" />
-      </geometry>
-    </collision>
-    <collision>
-      <origin xyz="-0.00325 0.013250000000000001 0.083" rpy="1.5707963267948966 0.0 0.0" />
-      <geometry>
-        <cylinder radius="0.00075" length="0.012" />
       </geometry>
     </collision>
   </link>

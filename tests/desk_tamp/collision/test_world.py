@@ -31,7 +31,6 @@ from desk_tamp.collision.robot_geometry import (
 from desk_tamp.errors import DeskTampError, InputError
 from desk_tamp.geometry import Pose2D
 from desk_tamp.robot import JointLimits, ik_closest_tcp, link_frames
-from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.scene import Scene
 
 FINGERS = ("finger_1", "finger_2", "finger_3", "finger_4")
@@ -70,9 +69,7 @@ def test_tool_driven_into_the_table_collides_and_names_the_fingers(desk: Scene) 
     distance = world.min_distance(q)
     assert distance.environment_pair is not None
     assert distance.environment_pair[1] == "table"
-    # The pads' planning disc reaches a pad length beyond the round tips.
-    reach = SOFT_GRIPPER.pad_length_m if SOFT_GRIPPER.has_pads else 0.0
-    assert distance.environment_distance_m == pytest.approx(-0.01 - reach, abs=1e-6)
+    assert distance.environment_distance_m == pytest.approx(-0.01, abs=1e-6)
 
 
 def test_fingertip_table_contact_allowed_is_clean_only_for_fingertip_contacts(
@@ -108,9 +105,7 @@ def test_adjacent_links_overlap_but_never_count(desk: Scene) -> None:
     excluded = excluded_self_pairs()
     # The exclusion matters: these adjacent bodies overlap in every configuration.
     cylinders = robot_cylinders()
-    index: dict[str, int] = {}
-    for i, c in enumerate(cylinders):
-        index.setdefault(c.link_name, i)  # a link's first (main) cylinder
+    index = {c.link_name: i for i, c in enumerate(cylinders)}
     T = cylinder_poses(
         ChainKinematics.ur5e(),
         Q_UPRIGHT,
@@ -183,9 +178,7 @@ def test_in_collision_agrees_with_the_sign_of_min_distance(desk: Scene) -> None:
 def test_robot_margin_inflates_environment_checks_only(desk: Scene) -> None:
     plain = CollisionWorld.from_scene(desk)
     padded = CollisionWorld.from_scene(desk, robot_margin_m=0.01)
-    # The lowest planning geometry (the pads' disc) 5 mm above the table:
-    reach = SOFT_GRIPPER.pad_length_m if SOFT_GRIPPER.has_pads else 0.0
-    hovering = tool_down_q(*FREE_SPOT_XY_M, 0.005 + reach)
+    hovering = tool_down_q(*FREE_SPOT_XY_M, 0.005)  # fingertips 5 mm above the table
     assert not plain.in_collision(hovering).collides
     assert set(padded.in_collision(hovering).pairs) == {(f, "table") for f in FINGERS}
     assert padded.min_distance(hovering).environment_distance_m == pytest.approx(-0.005, abs=1e-6)
@@ -244,8 +237,7 @@ def test_non_rectangular_table_is_a_prism(desk: Scene) -> None:
 
 def test_moving_an_object_returns_a_new_world(desk: Scene) -> None:
     world = CollisionWorld.from_scene(desk)
-    reach = SOFT_GRIPPER.pad_length_m if SOFT_GRIPPER.has_pads else 0.0
-    q = tool_down_q(*FREE_SPOT_XY_M, 0.005 + reach)
+    q = tool_down_q(*FREE_SPOT_XY_M, 0.005)
     assert not world.in_collision(q).collides
     moved = world.with_object_pose("eraser1", Pose2D(*FREE_SPOT_XY_M, 0.0))
     assert set(moved.in_collision(q).pairs) == {(f, "eraser1") for f in FINGERS}
