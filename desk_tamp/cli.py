@@ -139,6 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
                          help="plan from the rendered desk camera, as run --perception")
     rollout.add_argument("--attempts", type=_positive_int, default=3, metavar="N",
                          help="tries per ground action, as run --attempts (default: 3)")
+    rollout.add_argument("--pads", action="store_true",
+                         help="simulate the gripper with fingertip pads (the pry's)")
     from desk_tamp.cli_experiments import (
         add_bench_primitives_arguments,
         add_bench_pry_rig_arguments,
@@ -359,7 +361,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
             from desk_tamp.sim.bench import run_rollout_bench
         return run_rollout_bench(names=tuple(args.scenes) or None, seed=args.seed,
                                  as_json=args.json, perception=args.perception,
-                                 max_attempts=args.attempts)
+                                 max_attempts=args.attempts, pads=args.pads)
     if args.bench == "refinement":
         from desk_tamp.bench.refinement import run_refinement_bench
 

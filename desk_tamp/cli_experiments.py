@@ -95,6 +95,9 @@ def add_bench_primitives_arguments(parser: argparse.ArgumentParser) -> None:
                         help="pry study book thicknesses (default: 2.5 6.5 9 12 24)")
     parser.add_argument("--angles-deg", type=float, nargs="+", metavar="DEG",
                         help="pry study prying angles (default: 0 3 6 9 12 15)")
+    parser.add_argument("--pads", action="store_true",
+                        help="simulate the gripper with fingertip pads (the pry's; "
+                             "default: without)")
     _add_sweep_arguments(parser, out="bench-results/primitives")
 
 
@@ -116,7 +119,7 @@ def cmd_bench_primitives(args: argparse.Namespace) -> int:
         if arg:
             grid[name] = tuple(v * scale for v in arg)
     specs = primitive_trials(studies=tuple(args.studies), trials=args.trials,
-                             base_seed=args.seed, **grid)
+                             base_seed=args.seed, pads=args.pads, **grid)
     return _sweep_and_report(specs, args, write_report=write_primitive_report,
                              tables=primitive_tables)
 
@@ -149,6 +152,9 @@ def add_bench_pry_rig_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write a side view of the contact, close and pry phases")
     parser.add_argument("--json", action="store_true",
                         help="print every sample as JSON instead of the per-phase trace")
+    parser.add_argument("--no-pads", action="store_true",
+                        help="the gripper without fingertip pads (default: with, the "
+                             "pry's PADDED_GRIPPER)")
 
 
 def cmd_bench_pry_rig(args: argparse.Namespace) -> int:
@@ -174,7 +180,7 @@ def cmd_bench_pry_rig(args: argparse.Namespace) -> int:
         )
     with QuietStdout():
         result = run_rig(thickness_m=args.thickness_mm / 1000.0, angle_deg=args.angle_deg,
-                         seed=args.seed)
+                         seed=args.seed, pads=not args.no_pads)
     print(trace_json(result) if args.json else format_trace(result))
     if args.png is not None:
         write_side_view(result, args.png)

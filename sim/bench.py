@@ -15,6 +15,7 @@ from typing import TextIO
 
 from desk_tamp.quiet_stdout import QuietStdout
 from desk_tamp.scene.builtin import builtin_scene
+from desk_tamp.sim.experiments.trial import Overrides
 from desk_tamp.sim.report import rollout_record
 from desk_tamp.sim.rollout import DEFAULT_MAX_ATTEMPTS, RolloutResult, rollout
 
@@ -25,13 +26,14 @@ DEFAULT_SCENES = ("C211", "C221", "C331", "C351", "demo")
 def run_rollout_bench(
     *, names: tuple[str, ...] | None = None, seed: int = 0, as_json: bool = False,
     perception: bool = False, max_attempts: int = DEFAULT_MAX_ATTEMPTS,
-    stream: TextIO | None = None,
+    stream: TextIO | None = None, pads: bool = False,
 ) -> int:
     """Roll out each scene in ``names`` (default :data:`DEFAULT_SCENES`); print figures.
 
     With ``perception`` the planner sees the rendered desk camera through the default
     detector (as ``desk-tamp run --perception``) instead of the simulated state.
-    ``max_attempts`` is the tries per ground action (see :func:`rollout`).
+    ``max_attempts`` is the tries per ground action (see :func:`rollout`); ``pads``
+    simulates the gripper with fingertip pads (``PADDED_GRIPPER``).
     Returns 0 (a benchmark reports; it does not judge).
     """
     stream = stream or sys.stdout
@@ -52,8 +54,10 @@ def run_rollout_bench(
             observe = perception_observer(scene, seed=seed)
             observation = PERCEPTION_OBSERVATION
         with QuietStdout():  # pybullet prints on every connect
+            overrides = Overrides(pads=pads)
             result = rollout(scene, seed=seed, observe=observe, clear_view=perception,
-                             observation=observation, max_attempts=max_attempts)
+                             observation=observation, max_attempts=max_attempts,
+                             params=overrides.primitive_params(), gripper=overrides.gripper())
         results.append(result)
         if not as_json:
             ok = sum(a.status.value == "succeeded" for a in result.actions)

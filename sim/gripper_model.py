@@ -17,16 +17,15 @@ module drives them:
   (applied by a step hook) holds the tip out against its upper limit; a tip pressed
   against the table retracts into the finger instead of jamming the arm.
 - The *pad* joint at the round tip (when the gripper has pads) curls the fingertip pad:
-  the same pressure moment ``tau_p`` against the silicone lip's elasticity. An explicit
-  spring on the light pad is unstable at 240 Hz, so a pressurised pad is a position
-  motor aiming at its rest curl (``tau_p / K_pad`` within its stops) whose force is
-  capped at the net elastic torque ``|tau_p - K_pad * curl|``: it pushes as the pressure
-  does when something holds the pad back. Unpressurised (relaxed or open: a vacuum does
-  not act on the lip) the pad is floppy: only joint friction, so it hangs under its own
-  weight and yields to any touch (a pad driven back to straight swept into a released
-  object and trapped it against the palm). Outside its range [0, stop] the motor is
-  the stop, with ``pad_stop_torque_nm`` (pybullet's joint limit alone lets contacts
-  push a light link through it).
+  the pressure moment ``tau_p`` (positive pressure only: a vacuum does not act on the
+  lip) against the silicone lip's elasticity. An explicit spring on the light pad is
+  unstable at 240 Hz, so each pad is a position motor aiming at the pad's rest curl
+  (``tau_p / K_pad`` within its stops, 0 unpressurised) whose force is capped at the net
+  elastic torque ``|tau_p - K_pad * curl|`` plus :data:`PAD_HOLD_NM`: pressurised it
+  pushes as the pressure does when something holds the pad back; unpressurised the lip's
+  own elasticity returns it to straight, yielding to any touch. Outside its range
+  [0, stop] the motor is the stop, with ``pad_stop_torque_nm`` (pybullet's joint limit
+  alone lets contacts push a light link through it).
 
 The fingers collide with each other (the robot is loaded with self-collision, parent
 links excluded): closing on nothing, the opposing tips meet after half the 14 mm gap
@@ -52,9 +51,10 @@ from desk_tamp.errors import InputError
 from desk_tamp.robot.gripper import SOFT_GRIPPER, SoftGripper
 
 ARM_LINK_FRICTION = 0.5
-PAD_HOLD_NM = 0.0001
-"""The pad's joint friction (N m): an unpressurised pad yields to a 0.01 N push at its end
-and hangs under its own weight; it keeps a pressurised pad's motor from chattering."""
+PAD_HOLD_NM = 0.001
+"""The pad motor's force floor (N m): a relaxed pad holds against a touch this light (a
+thousandth of a newton-metre, a 0.1 N push at its end), so it does not chatter, and its
+own weight (5 g, 3e-4 N m) does not swing it."""
 PAD_POSITION_GAIN = 0.3
 """The pad motor's position gain (fraction of the curl error corrected per step)."""
 GRIP_COMMANDS = ("open", "close", "relax")
@@ -124,25 +124,18 @@ class SoftGripperModel:
             self._drive_pads()
 
     def _drive_pads(self) -> None:
-        """Pad motors: pressurised, toward the rest curl with the force capped at the net
-        torque; unpressurised, a floppy lip (only PAD_HOLD_NM of friction); the stops."""
+        """Pad motors: toward the rest curl, force capped at the net torque; the stops."""
         g = self.gripper
-        curl = self.pad_curl_rad()
-        n = len(self._pad)
-        outside = (curl < 0.0) | (curl > g.pad_curl_stop_rad)
-        moment = self._tau_nm
-        if moment <= 0.0 and not outside.any():
-            self._bc.setJointMotorControlArray(
-                self._body, self._pad, self._bc.VELOCITY_CONTROL,
-                targetVelocities=[0.0] * n, forces=[PAD_HOLD_NM] * n)
-            return
         k = g.pad_stiffness_nm_rad
-        rest = float(np.clip(max(moment, 0.0) / k, 0.0, g.pad_curl_stop_rad))
-        targets = np.where(outside, np.clip(curl, 0.0, g.pad_curl_stop_rad), rest)
+        moment = max(self._tau_nm, 0.0)
+        rest = float(np.clip(moment / k, 0.0, g.pad_curl_stop_rad))
+        curl = self.pad_curl_rad()
+        outside = (curl < 0.0) | (curl > g.pad_curl_stop_rad)
         force = np.where(outside, g.pad_stop_torque_nm,
-                         np.abs(max(moment, 0.0) - k * curl) + PAD_HOLD_NM)
+                         np.abs(moment - k * curl) + PAD_HOLD_NM)
+        n = len(self._pad)
         self._bc.setJointMotorControlArray(
-            self._body, self._pad, self._bc.POSITION_CONTROL, targetPositions=targets.tolist(),
+            self._body, self._pad, self._bc.POSITION_CONTROL, targetPositions=[rest] * n,
             targetVelocities=[0.0] * n, forces=force.tolist(),
             positionGains=[PAD_POSITION_GAIN] * n, velocityGains=[1.0] * n)
 

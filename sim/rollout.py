@@ -31,6 +31,7 @@ from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitivePar
 from desk_tamp.refine.plan import HOME_Q_RAD, ActionRefinement
 from desk_tamp.refine.retreat import retreat_trajectory
 from desk_tamp.refine.tamp import TampResult, TampStatus, plan_and_refine
+from desk_tamp.robot.gripper import SOFT_GRIPPER, SoftGripper
 from desk_tamp.scene.model import Kind, Scene
 from desk_tamp.sim.camera import select_renderer
 from desk_tamp.sim.config import SimConfig
@@ -190,6 +191,7 @@ def rollout(
     max_attempts: int = DEFAULT_MAX_ATTEMPTS,
     on_event: ProgressCallback = _noop,
     params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
+    gripper: SoftGripper = SOFT_GRIPPER,
 ) -> RolloutResult:
     """Plan, refine and execute ``scene`` in pybullet; judge the final state.
 
@@ -205,7 +207,8 @@ def rollout(
     as the paper's experiments count).
     ``seed`` seeds the motion planner and the world's random parts (e.g. each book's
     spine gap); the same seed repeats the rollout. ``video_path`` (``.mp4`` or ``.gif``)
-    records the rollout from an overview camera. ``params`` are the primitives'
+    records the rollout from an overview camera. ``gripper`` is the simulated gripper
+    (the pry plans with ``params.pry.gripper``: pass the same). ``params`` are the primitives'
     parameters (the paper's by default).
     """
     if isinstance(max_attempts, bool) or not isinstance(max_attempts, int) or max_attempts < 1:
@@ -218,7 +221,7 @@ def rollout(
             recorder = _recorder(sim, video_path)  # checks the path before anything runs
         on_event(RolloutEvent("building", text="building the pybullet world"))
         world = build_world(scene, sim=sim, seed=seed)
-        robot = SimRobot.load(sim, q_rad=HOME_Q_RAD)
+        robot = SimRobot.load(sim, q_rad=HOME_Q_RAD, gripper=gripper)
         install_precision_hook(sim, robot_body=robot.body_id, paper_bodies=[
             o.body_id for o in world.objects.values() if o.kind is Kind.PAPER])
         run = _Run(scene=scene, world=world, robot=robot, seed=seed, planner=planner,

@@ -75,7 +75,8 @@ class SoftGripper:
     3 N, the finger's own actuation force, as a soft finger buckles rather than standing
     stiff.
 
-    The fingertip pad (:attr:`has_pads`; the pry's "curling distal pad"): a thin silicone
+    The fingertip pad (:attr:`has_pads`, off in :data:`SOFT_GRIPPER`, on in
+    :data:`PADDED_GRIPPER`; the pry's "curling distal pad"): a thin silicone
     lip extending the round tip, ``pad_length_m`` 12 mm beyond it when straight,
     ``pad_thickness_m`` 1.5 mm (it must enter the paper's 3-7 mm spine gap),
     ``pad_width_m`` 5.5 mm on one side of the finger's width, ``pad_offset_m`` 3.25 mm
@@ -112,7 +113,7 @@ class SoftGripper:
     slide_stiffness_n_m: float = 300.0
     slide_preload_m: float = 0.002
     slide_damping_n_s_m: float = 1.5
-    has_pads: bool = True
+    has_pads: bool = False
     pad_length_m: float = 0.012
     pad_thickness_m: float = 0.0015
     pad_width_m: float = 0.0055
@@ -197,6 +198,9 @@ class SoftGripper:
 
 SOFT_GRIPPER = SoftGripper()
 """The paper's gripper (Rochu GC-4FMA6V5/LS1 as the fields' defaults document)."""
+PADDED_GRIPPER = SoftGripper(has_pads=True)
+"""The same gripper with the fingertip pads the pry needs (see ``has_pads``): it pries
+books in physics, and costs the rulers their holder placement (``docs/pry.md``)."""
 
 
 @dataclass(frozen=True)

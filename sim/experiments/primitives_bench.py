@@ -137,11 +137,12 @@ def primitive_trials(*, studies: Sequence[str] = STUDIES, trials: int = 10, base
                      thicknesses_m: Sequence[float] = ref.PRY_THICKNESSES_M,
                      angles_deg: Sequence[float] = ref.PRY_ANGLES_DEG,
                      rulers: Sequence[str] = tuple(name for name, _ in RULERS),
-                     surfaces: Sequence[str] = SURFACES) -> list[TrialSpec]:
+                     surfaces: Sequence[str] = SURFACES, pads: bool = False) -> list[TrialSpec]:
     """The trial specs of ``studies``, ``trials`` seeds (``base_seed`` + k) per condition.
 
     The other arguments restrict each study's grid (m, g/m², deg; ruler names of
-    :data:`RULERS`, surfaces of :data:`SURFACES`).
+    :data:`RULERS`, surfaces of :data:`SURFACES`); ``pads`` simulates the gripper with
+    fingertip pads (:data:`desk_tamp.robot.gripper.PADDED_GRIPPER`) in every trial.
     """
     unknown = [s for s in studies if s not in STUDIES]
     if unknown:
@@ -161,7 +162,7 @@ def primitive_trials(*, studies: Sequence[str] = STUDIES, trials: int = 10, base
                         specs.append(_spec(
                             "contact", f"h{h * 1000:.0f}-{depth_name}-{_tag(off_name)}",
                             block_scene(h), seed, target="eraser1", offset_m=offset,
-                            overrides=Overrides(grasp_depth_factor=depth),
+                            overrides=Overrides(grasp_depth_factor=depth, pads=pads),
                             labels=(("height_mm", round(h * 1000, 1)), ("grasp", depth_name),
                                     ("offset", off_name))))
     if "paper" in studies:
@@ -170,14 +171,15 @@ def primitive_trials(*, studies: Sequence[str] = STUDIES, trials: int = 10, base
                 for seed in seeds:
                     specs.append(_spec("paper", f"x{x * 1000:.0f}-g{gsm:.0f}", paper_scene(gsm),
                                        seed, target="paper1",
-                                       overrides=Overrides(paper_grasp_position_m=x),
+                                       overrides=Overrides(paper_grasp_position_m=x,
+                                                           pads=pads),
                                        labels=(("position_mm", round(x * 1000)), ("gsm", gsm))))
     if "pry" in studies:
         for t in thicknesses_m:
             for a in angles_deg:
                 for seed in seeds:
                     specs.append(_spec("pry", f"t{t * 10000:.0f}-a{a:.0f}", pry_scene(t), seed,
-                                       overrides=Overrides(pry_angle_deg=a),
+                                       overrides=Overrides(pry_angle_deg=a, pads=pads),
                                        labels=(("thickness_mm", round(t * 1000, 1)),
                                                ("angle_deg", a))))
     if "rulers" in studies:
@@ -188,6 +190,7 @@ def primitive_trials(*, studies: Sequence[str] = STUDIES, trials: int = 10, base
                 for seed in seeds:
                     specs.append(_spec("rulers", f"{_tag(name)}-{surface}",
                                        ruler_scene(ruler, surface), seed, target="ruler1",
+                                       overrides=Overrides(pads=pads),
                                        labels=(("ruler", name), ("surface", surface))))
     return specs
 
@@ -333,7 +336,16 @@ def pry_table(records: Sequence[Record]) -> Table:
                  f"Trials per cell: {', '.join(map(str, sorted(n)))}. "
                  "Success = the pried book ends on the target book in physics (stacked and "
                  f"also square: {len(strict)}/{len(of_study(records, 'pry'))} trials). Paper: "
-                 "spine gap 5 ± 2 mm (the simulated books draw a 3-7 mm gap per seed).")
+                 "spine gap 5 ± 2 mm (the simulated books draw a 3-7 mm gap per seed). "
+                 f"Gripper: {gripper_label(of_study(records, 'pry'))}.")
+
+
+def gripper_label(records: Sequence[Record]) -> str:
+    """Which gripper the records simulated: with or without fingertip pads (or mixed)."""
+    pads = {bool(r["spec"]["overrides"].get("pads", False)) for r in records}
+    if pads == {True}:
+        return "with fingertip pads (--pads)"
+    return "without fingertip pads" if pads == {False} else "mixed, with and without pads"
 
 
 def ruler_table(records: Sequence[Record]) -> Table:

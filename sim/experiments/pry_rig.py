@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from desk_tamp.refine.plan import HOME_Q_RAD
 from desk_tamp.refine.tamp import TampStatus, plan_and_refine
-from desk_tamp.robot.gripper import SOFT_GRIPPER
+from desk_tamp.robot.gripper import PADDED_GRIPPER
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
 from desk_tamp.sim.book import book_geometry, spine_sign
@@ -283,7 +283,7 @@ class _Tracer:
 
 def _finger_link_corners(name: str) -> NDArray[np.float64]:
     """Bounding-box corners of a finger link's solid in its URDF frame (m)."""
-    g = SOFT_GRIPPER
+    g = PADDED_GRIPPER
     if name.endswith("_pad"):
         hx, hy, z0, z1 = g.pad_width_m / 2, g.pad_thickness_m / 2, 0.0, g.pad_length_m
     else:
@@ -324,26 +324,27 @@ def distal_link(finger: str, links: dict[str, int]) -> tuple[str, float]:
     """The finger's most distal link and how far its far end lies along its +z (m)."""
     pad = f"{finger}_pad"
     if pad in links:
-        return pad, SOFT_GRIPPER.pad_length_m
-    return finger, SOFT_GRIPPER.finger_length_m / 2.0
+        return pad, PADDED_GRIPPER.pad_length_m
+    return finger, PADDED_GRIPPER.finger_length_m / 2.0
 
 
 def run_rig(*, thickness_m: float, angle_deg: float | None = None, seed: int = 0,
-            config: SimConfig | None = None) -> RigResult:
+            pads: bool = True, config: SimConfig | None = None) -> RigResult:
     """Plan, refine and execute one pry of the pry desk; return the trace (module docstring).
 
     ``angle_deg`` replaces the prying angle asin(thickness / 0.095 m) when given, as the
-    pry study does.
+    pry study does; ``pads`` simulates the gripper with fingertip pads (PADDED_GRIPPER).
     """
     start = time.perf_counter()
     scene = rig_scene(thickness_m, seed=seed)
     sim = Simulation(connect(), config or SimConfig())
     try:
         world = build_world(scene, sim=sim, seed=seed)
-        robot = SimRobot.load(sim, q_rad=HOME_Q_RAD)
+        overrides = Overrides(pry_angle_deg=angle_deg, pads=pads)
+        robot = SimRobot.load(sim, q_rad=HOME_Q_RAD, gripper=overrides.gripper())
         observed = read_state(world).scene
         tamp = plan_and_refine(observed, seed=seed, q_start_rad=robot.arm_q_rad(), horizon=1,
-                               params=Overrides(pry_angle_deg=angle_deg).primitive_params())
+                               params=overrides.primitive_params())
         if tamp.status is not TampStatus.SOLVED or not tamp.actions:
             return RigResult(thickness_m, angle_deg, seed, world.book_gaps_m[PRIED], "",
                              (), (), (f"no plan: {tamp.reason}",), time.perf_counter() - start)

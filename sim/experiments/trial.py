@@ -34,6 +34,7 @@ import numpy as np
 
 from desk_tamp.geometry import Pose2D
 from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
+from desk_tamp.robot.gripper import PADDED_GRIPPER, SOFT_GRIPPER, SoftGripper
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
 from desk_tamp.sim.readback import read_state
@@ -58,6 +59,12 @@ class Overrides:
     """Paper grasp position: from the long edge inward to the TCP (m)."""
     pry_angle_deg: float | None = None
     """Prying angle (deg) instead of asin(thickness / 0.095 m)."""
+    pads: bool = False
+    """Simulate (and plan the pry for) the gripper with fingertip pads (PADDED_GRIPPER)."""
+
+    def gripper(self) -> SoftGripper:
+        """The gripper these overrides simulate."""
+        return PADDED_GRIPPER if self.pads else SOFT_GRIPPER
 
     def primitive_params(self) -> PrimitiveParams:
         """The paper's primitive parameters with these overrides applied."""
@@ -71,6 +78,8 @@ class Overrides:
         if self.pry_angle_deg is not None:
             p = dataclasses.replace(p, pry=dataclasses.replace(
                 p.pry, prying_angle_rad=math.radians(float(self.pry_angle_deg))))
+        if self.pads:
+            p = dataclasses.replace(p, pry=dataclasses.replace(p.pry, gripper=PADDED_GRIPPER))
         return p
 
 
@@ -217,7 +226,8 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     # One attempt per action, as the paper's tables count: a failed step fails the trial.
     result = rollout(scene, seed=spec.seed, observe=tracker.observe,
                      observation=observation, max_attempts=1, on_event=tracker.on_event,
-                     params=spec.overrides.primitive_params())
+                     params=spec.overrides.primitive_params(),
+                     gripper=spec.overrides.gripper())
     record = rollout_record(result)
     for action in record["actions"]:
         rise = tracker.max_rise_m.get(action["index"])
