@@ -57,8 +57,11 @@ from desk_tamp.primitives.base import (
     translated,
 )
 from desk_tamp.primitives.holder_place import (
+    CLEAR_ENOUGH_M,
     CUP_WALL_M,
     approach_dir_xy,
+    entry_floor_z_m,
+    holder_clearance_m,
     in_holder,
     rim_z_m,
     withdraw_tcp_z_m,
@@ -103,6 +106,11 @@ FAR_RIM_GAP_M = 0.004
 HAND_RIM_GAP_M = 0.012
 """At release the lowest pitched finger is at least this far above the rim (as the shared
 holder placement's ``RIM_CLEARANCE_M``)."""
+RELEASE_LEAN_RAD = math.radians(10.0)
+"""Ours: the ruler is released leaning at most this far from the vertical, its centre of
+mass over the cup; it then falls onto the far rim and rests there (measured: 10/10
+straight rulers in a closed cup). Released at the rest lean (~46°, ``holder_lean_rad``)
+its centre lay past the far rim and it jammed outside the cup (2/6)."""
 ENTRY_M = 0.03
 """Free motion over the holder ends with the ruler's lowest point this far above the rim."""
 WITHDRAW_M = SOFT_GRIPPER.finger_length_m + 0.02
@@ -192,9 +200,12 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
                 wrist = "wrist turned 180°" if flip else "Algorithm 1's wrist"
                 poses.append((f"edge {k} of {surface_id}, {wrist}", found))
     combos = [(label, p, pull) for label, p in poses for pull in (False, True)]
-    # Holder yaws round-robin over the combinations, so that early alternatives vary both.
-    n = len(HOLDER_YAW_OFFSETS_RAD)
-    order = [(*combo, HOLDER_YAW_OFFSETS_RAD[(i + shift) % n])
+    # Holder yaws round-robin over the combinations, so that early alternatives vary both;
+    # the yaws whose hand stays clearest of what already stands in the holder first.
+    offsets = sorted(HOLDER_YAW_OFFSETS_RAD, key=lambda off: -min(
+        CLEAR_ENOUGH_M, holder_clearance_m(scene, ruler, yaw_rad=holder_yaw_rad(scene, off))))
+    n = len(offsets)
+    order = [(*combo, offsets[(i + shift) % n])
              for shift in range(n) for i, combo in enumerate(combos)]
     result = in_holder(scene, ruler)
     for label, p, pull, off in order[:MAX_SKETCHES]:
@@ -306,21 +317,22 @@ def ruler_holder_steps(scene: Scene, ruler: SceneObject, *,
     from its edge: its long side along the TCP's x axis, its width along the TCP's z
     axis, its flat faces across the closing direction (TCP y). The TCP is pitched 90°
     about its y axis (fingers horizontal, along ``yaw_rad + 90°``) and then turned by
-    the lean (:func:`holder_lean_rad`) about its z axis, so the ruler leans towards the
-    closing direction ``yaw_rad`` with its flat face towards the far rim. Its axis lies
-    on the line from the cup's corner on the other side to just inside the far rim, the
-    ruler's rest pose (its lower end wedged in that corner, its face on the far rim:
-    measured stable for 0.2 m and 0.3 m rulers). Measured in physics: a ruler stood
-    upright at the centre tipped over and its 2 mm edge went through the 3 mm cup wall,
-    and so did a ruler leaning with its edge (not its face) on the rim.
+    the lean about its z axis, so the ruler leans towards the closing direction
+    ``yaw_rad`` with its flat face towards the far rim. The lean is the rest lean
+    (:func:`holder_lean_rad`: foot in the cup's corner, face on the far rim), capped at
+    ``RELEASE_LEAN_RAD`` so that the ruler's centre of mass is over the cup and it falls
+    onto the far rim once released; the part of its axis below the rim is centred on the
+    cup's axis. (Measured with the closed cup: released at the 46° rest lean its centre
+    lay past the far rim and it jammed outside, 2/6; nearly upright, 10/10. The earlier
+    note that an upright ruler went through the wall was made while the cup had a hole.)
 
     Steps: free motion to that pose slid up along the ruler until its lowest point is
-    ``ENTRY_M`` above the rim; straight down along the ruler until its lower end is
-    ``FOOT_FLOOR_GAP_M`` above the floor, or (shorter rulers) until the lowest finger is
-    ``HAND_RIM_GAP_M`` above the rim (the ruler then slides down the rest); open; back
-    off horizontally along the fingers.
+    ``ENTRY_M`` above the rim or above what already stands in the holder; straight down
+    along the ruler until its lower end is ``FOOT_FLOOR_GAP_M`` above the floor, or
+    (shorter rulers) until the lowest finger is ``HAND_RIM_GAP_M`` above the rim (the
+    ruler then slides down the rest); open; back off horizontally along the fingers.
     """
-    lean = holder_lean_rad(scene, ruler)
+    lean = min(holder_lean_rad(scene, ruler), RELEASE_LEAN_RAD)
     h = scene.holder
     inner = h.radius_m - CUP_WALL_M
     floor = scene.table.top_z_m + CUP_WALL_M
@@ -328,7 +340,11 @@ def ruler_holder_steps(scene: Scene, ruler: SceneObject, *,
     e_far = np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0])
     d_f = np.array([*(-approach_dir_xy(yaw_rad)), 0.0])
     x_dir = math.cos(lean) * np.array([0.0, 0.0, 1.0]) + math.sin(lean) * e_far
-    foot = centre - (inner - _foot_wall_gap_m(scene, ruler)) * e_far
+    # The part of the axis below the rim is centred on the cup's axis (at the rest lean the
+    # foot would sit in the wall's corner).
+    depth = rim_z_m(scene) - (floor + FOOT_FLOOR_GAP_M)
+    offset = min(0.5 * depth * math.tan(lean), inner - _foot_wall_gap_m(scene, ruler))
+    foot = centre - offset * e_far
     foot[2] = floor + FOOT_FLOOR_GAP_M
     tcp = foot + 0.5 * ruler.size.length_m * x_dir \
         + (0.5 * ruler.size.width_m - HELD_EDGE_BEYOND_TCP_M) * d_f
@@ -337,7 +353,7 @@ def ruler_holder_steps(scene: Scene, ruler: SceneObject, *,
     low_ok = rim_z_m(scene) + HAND_RIM_GAP_M + finger_drop
     release = tcp + max(0.0, low_ok - tcp[2]) / x_dir[2] * x_dir
     lowest = release[2] - 0.5 * ruler.size.length_m * x_dir[2]
-    above = release + max(0.0, rim_z_m(scene) + ENTRY_M - lowest) / x_dir[2] * x_dir
+    above = release + max(0.0, entry_floor_z_m(scene, ruler) + ENTRY_M - lowest) / x_dir[2] * x_dir
 
     def pose(p: np.ndarray) -> np.ndarray:
         T = top_down(x_m=float(p[0]), y_m=float(p[1]), z_m=float(p[2]), yaw_rad=yaw_rad)
