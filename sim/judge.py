@@ -105,6 +105,7 @@ class Placement(StrEnum):
     ON_TABLE = "on the table"
     ON_OBJECT = "on another object"
     OFF_TABLE = "off the table"
+    ON_NOTHING = "on nothing (held or in the air)"
 
 
 @dataclass(frozen=True)
@@ -163,6 +164,7 @@ def judge(original: Scene, final: Scene, *, off_table: Iterable[str] = (),
     stack = plan_stack(final)
     stacked = frozenset(stack.stacked) if len(stack.stacked) > 1 else frozenset()
     fallen = set(off_table)
+    resting_on_nothing = set(unsupported)
     verdicts = []
     for obj in original.objects:
         name = pddl_name(obj.id)
@@ -171,6 +173,9 @@ def judge(original: Scene, final: Scene, *, off_table: Iterable[str] = (),
             verdicts.append(ObjectVerdict(obj.id, Placement.OFF_TABLE, None, False, missing))
             continue
         now = final.get(obj.id)
+        if obj.id in resting_on_nothing:
+            verdicts.append(ObjectVerdict(obj.id, Placement.ON_NOTHING, None, False, missing))
+            continue
         verdicts.append(ObjectVerdict(obj.id, _placement(final, obj.id, stacked), now.support,
                                       not missing, missing))
     return Verdict(tidy=not missing_atoms and not fallen, objects=tuple(verdicts),

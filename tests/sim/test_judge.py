@@ -98,6 +98,8 @@ def test_an_object_resting_on_nothing_meets_no_goal():
     verdict = judge(builtin_scene("C221"), scene_from_dict(data), unsupported=["book2"])
     assert not verdict.tidy
     assert any("book2" in m for m in verdict.missing_goal)
+    book2 = next(o for o in verdict.objects if o.id == "book2")
+    assert book2.placement is Placement.ON_NOTHING and book2.support is None
     step = PlanStep("pry-and-stack", ("book2", "table", "book1", "many", "many"))
     before = builtin_scene("C221")
     after = scene_from_dict(data)

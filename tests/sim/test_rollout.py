@@ -185,3 +185,24 @@ def test_bench_rollout_records(capfd, perception):
     assert record["scene"] == "C221" and record["actions"]
     assert record["observation"].startswith("perception:") == perception
     assert record["real_time_factor"] > 0
+
+
+@pytest.mark.slow
+def test_a_pry_with_the_padded_gripper_stacks_a_booklet_over_several_seeds():
+    """The pry study's desk with 2.5 mm books (the paper's thinnest), the gripper with
+    fingertip pads: the pried book ends resting on the target in every seed, square in
+    most (measured: 4/4 stacked, 3/4 also square at seeds 0-3)."""
+    from desk_tamp.sim.experiments.pry_rig import PRIED, TARGET, rig_scene
+    from desk_tamp.sim.experiments.trial import Overrides
+
+    overrides = Overrides(pads=True)
+    tidy = 0
+    for seed in range(4):
+        result = rollout(rig_scene(0.0025, seed=seed), seed=seed, max_attempts=1,
+                         params=overrides.primitive_params(), gripper=overrides.gripper())
+        book = next(o for o in result.verdict.objects if o.id == PRIED)
+        assert book.support == TARGET, (seed, result.reason)
+        assert not result.off_table
+        assert result.actions[0].step.action == "pry-and-stack"
+        tidy += result.tidy
+    assert tidy >= 3
