@@ -94,7 +94,10 @@ class PryParams:
     ``pull_near_clearance_m`` / ``pull_far_clearance_m``: TCP height above the target's
     top at its near long-edge midpoint (0.01 m) and at the end of the pull (0.02 m);
     ``approach_height_m``: approach and withdraw distance above the contact and release
-    poses (0.10 m); ``gripper``: the gripper whose fingertips the contact places.
+    poses (0.10 m); ``carry_speed_fraction``: speed scaling from the close to the release
+    (the original's MoveIt velocity scaling, 0.5, as the push-grasp's carry): the book is
+    held by friction at its spine alone, on its cone as the pull starts (docs/pry.md);
+    ``gripper``: the gripper whose fingertips the contact places.
     """
 
     fingertip_span_m: float = PRY_FINGERTIP_SPAN_M
@@ -108,6 +111,7 @@ class PryParams:
     pull_near_clearance_m: float = 0.01
     pull_far_clearance_m: float = 0.02
     approach_height_m: float = PAPER_APPROACH_HEIGHT_M
+    carry_speed_fraction: float = 0.5
     gripper: SoftGripper = SOFT_GRIPPER
 
     def __post_init__(self) -> None:
@@ -122,6 +126,9 @@ class PryParams:
                              + ", ".join(CONTACT_GRIPS))
         if self.pry_sense not in (-1.0, 1.0):
             raise InputError("PryParams.pry_sense", f"{self.pry_sense}; valid: 1 or -1")
+        if not 0.0 < self.carry_speed_fraction <= 1.0:
+            raise InputError("PryParams.carry_speed_fraction",
+                             f"{self.carry_speed_fraction}; valid: 0 < f <= 1")
         if self.pry_waypoints < 1:
             raise InputError("PryParams.pry_waypoints", f"{self.pry_waypoints}; valid: >= 1")
 
@@ -235,6 +242,7 @@ def pry_and_stack(step: PlanStep, scene: Scene, grounding: Grounding, *,
                 steps=_pry_steps(book, target, geometry, wrist=wrist, params=params),
                 result_scene=result,
                 carried=book.id,
+                carry_speed_fraction=params.carry_speed_fraction,
             )
 
 

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from desk_tamp.errors import InputError
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
 from desk_tamp.primitives.pry_grasp import (
     DEFAULT_PRY_PARAMS,
@@ -198,6 +199,14 @@ def test_result_scene_has_the_book_centred_and_aligned_on_the_target(scene: Scen
         assert moved.support == "Book1" and moved.z_m == target.top_z_m
         assert is_neat(sketch.result_scene, moved)
         assert sketch.result_scene.get("Book1") == target
+
+
+def test_the_pinched_book_is_carried_at_the_params_speed(scene: Scene) -> None:
+    assert {s.carry_speed_fraction for s in _sketches(scene)} == {0.5}
+    slow = dataclasses.replace(DEFAULT_PRY_PARAMS, carry_speed_fraction=0.25)
+    assert {s.carry_speed_fraction for s in _sketches_with(scene, slow)} == {0.25}
+    with pytest.raises(InputError, match=r"PryParams\.carry_speed_fraction"):
+        PryParams(carry_speed_fraction=0.0)
 
 
 def test_alternatives_nearest_edge_first_and_flipped_wrists(scene: Scene) -> None:
