@@ -95,8 +95,10 @@ class PryParams:
     top at its near long-edge midpoint (0.01 m) and at the end of the pull (0.02 m);
     ``approach_height_m``: approach and withdraw distance above the contact and release
     poses (0.10 m); ``carry_speed_fraction``: speed scaling from the close to the release
-    (the original's MoveIt velocity scaling, 0.5, as the push-grasp's carry): the book is
-    held by friction at its spine alone, on its cone as the pull starts (docs/pry.md);
+    (1.0, as every carried object but the push-grasp's pinched ruler): the book is held at
+    its spine by friction on its cone and slides out of the pinch under its weight, so the
+    longer the pull the more books are lost (at 0.5, the original's MoveIt scaling, the
+    pry study stacked fewer books: docs/pry.md);
     ``gripper``: the gripper whose fingertips the contact places.
     """
 
@@ -111,7 +113,7 @@ class PryParams:
     pull_near_clearance_m: float = 0.01
     pull_far_clearance_m: float = 0.02
     approach_height_m: float = PAPER_APPROACH_HEIGHT_M
-    carry_speed_fraction: float = 0.5
+    carry_speed_fraction: float = 1.0
     gripper: SoftGripper = SOFT_GRIPPER
 
     def __post_init__(self) -> None:

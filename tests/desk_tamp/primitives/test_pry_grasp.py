@@ -202,9 +202,9 @@ def test_result_scene_has_the_book_centred_and_aligned_on_the_target(scene: Scen
 
 
 def test_the_pinched_book_is_carried_at_the_params_speed(scene: Scene) -> None:
-    assert {s.carry_speed_fraction for s in _sketches(scene)} == {0.5}
-    slow = dataclasses.replace(DEFAULT_PRY_PARAMS, carry_speed_fraction=0.25)
-    assert {s.carry_speed_fraction for s in _sketches_with(scene, slow)} == {0.25}
+    assert {s.carry_speed_fraction for s in _sketches(scene)} == {1.0}
+    slow = dataclasses.replace(DEFAULT_PRY_PARAMS, carry_speed_fraction=0.5)
+    assert {s.carry_speed_fraction for s in _sketches_with(scene, slow)} == {0.5}
     with pytest.raises(InputError, match=r"PryParams\.carry_speed_fraction"):
         PryParams(carry_speed_fraction=0.0)
 
