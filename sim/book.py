@@ -227,8 +227,12 @@ def build_book(bc: BulletClient, obj: SceneObject, *, position_m: tuple[float, f
     vertices = [[x, sign * y - hinge_obj[1], z - h / 2.0]
                 for x in (-half_len, half_len) for y, z in inner]
     spine_col = bc.createCollisionShape(pybullet.GEOM_MESH, vertices=vertices)
-    spine_vis = bc.createVisualShape(pybullet.GEOM_MESH, vertices=vertices,
-                                     indices=_hull_indices(len(profile)),
+    # Seen as the solid it collides as (the profile itself): the shrunk hull would show a
+    # 1 mm step and seam along the band, which a camera sees as a separate object.
+    seen = [[x, sign * y - hinge_obj[1], z - h / 2.0]
+            for x in (-s.length_m / 2.0, s.length_m / 2.0) for y, z in profile]
+    spine_vis = bc.createVisualShape(pybullet.GEOM_MESH, vertices=seen,
+                                     indices=_hull_indices(len(profile), mirrored=sign < 0),
                                      rgbaColor=COLOUR_OF_KIND[Kind.BOOK])
     body_col = bc.createCollisionShape(pybullet.GEOM_BOX, halfExtents=body_half)
     body_vis = bc.createVisualShape(pybullet.GEOM_BOX, halfExtents=body_half,
@@ -281,12 +285,16 @@ def _shrunk(polygon: NDArray[np.float64], offset_m: float) -> NDArray[np.float64
     return np.array(out)
 
 
-def _hull_indices(n: int) -> list[int]:
-    """Triangles of a prism over an n-gon (front face at vertices 0..n-1, back at n..2n-1)."""
+def _hull_indices(n: int, *, mirrored: bool = False) -> list[int]:
+    """Triangles of a prism over an n-gon (front face at vertices 0..n-1, back at n..2n-1),
+    wound outward; ``mirrored`` when the n-gon was mirrored (a -y spine), which reverses
+    its winding (the renderer culls faces wound inward: the spine would not be seen)."""
     tris: list[int] = []
     for k in range(1, n - 1):
         tris += [0, k + 1, k, n, n + k, n + k + 1]
     for k in range(n):
         j = (k + 1) % n
         tris += [k, j, n + j, k, n + j, n + k]
+    if mirrored:
+        tris = [v for t in range(0, len(tris), 3) for v in (tris[t], tris[t + 2], tris[t + 1])]
     return tris
