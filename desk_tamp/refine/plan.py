@@ -29,6 +29,7 @@ from desk_tamp.primitives.registry import (
 )
 from desk_tamp.refine.sketch import SketchTiming, refine_sketch
 from desk_tamp.robot import JointLimits
+from desk_tamp.safety.workspace import Workspace
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.grounding import ground
 from desk_tamp.symbolic.planner import PlanStep
@@ -93,6 +94,8 @@ class PlanRefinement:
     scene: Scene
     q_end_rad: NDArray[np.float64]
     time_s: float
+    cut_by_time_limit: bool = False
+    """True when a wall-clock safety net cut a free motion of any alternative tried."""
 
 
 def step_objects(step: PlanStep) -> tuple[str, ...]:
@@ -116,20 +119,27 @@ def refine_plan(
     seed: int | None = 0,
     q_start_rad: NDArray[np.float64] = HOME_Q_RAD,
     params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
+    workspace: Workspace | None = None,
 ) -> PlanRefinement:
     """Refine ``plan`` from ``scene`` with the arm at ``q_start_rad`` (rad); every
-    primitive gets its parameters from ``params``."""
+    primitive gets its parameters from ``params``.
+
+    Free motions keep the hand inside ``workspace`` (default: the scene's default box,
+    :meth:`~desk_tamp.safety.workspace.Workspace.around`).
+    """
     start = time.perf_counter()
     limits = limits or JointLimits.ur5e_default()
+    workspace = workspace or Workspace.around(scene)
     current = scene
     world = CollisionWorld.from_scene(scene, robot_margin_m=ROBOT_MARGIN_M)
     q = np.asarray(q_start_rad, dtype=np.float64)
     done: list[ActionRefinement] = []
+    cut = False
 
     def finish(status: RefineStatus, failure: RefinementFailure | None) -> PlanRefinement:
         return PlanRefinement(status=status, actions=tuple(done), failure=failure,
                               scene=current, q_end_rad=frozen_array(q),
-                              time_s=time.perf_counter() - start)
+                              time_s=time.perf_counter() - start, cut_by_time_limit=cut)
 
     for index, step in enumerate(plan):
         objects = tuple(_scene_id(current, a) for a in step_objects(step))
@@ -139,7 +149,9 @@ def refine_plan(
             sketches = sketches_for(step, current, ground(current), params=params)
             for tried, sketch in enumerate(sketches, start=1):
                 outcome = refine_sketch(sketch, world=world, q_start_rad=q, limits=limits,
-                                        speed_fraction=speed_fraction, seed=seed)
+                                        speed_fraction=speed_fraction, seed=seed,
+                                        workspace=workspace)
+                cut = cut or outcome.timing.cut_by_time_limit
                 if outcome.ok:
                     assert outcome.trajectory is not None and outcome.q_end_rad is not None
                     refined = ActionRefinement(index=index, step=step, variant=sketch.variant,

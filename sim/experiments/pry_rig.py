@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from desk_tamp.execution.judge import check_action
 from desk_tamp.refine.plan import HOME_Q_RAD
 from desk_tamp.refine.tamp import TampStatus, plan_and_refine
 from desk_tamp.robot.gripper import PADDED_GRIPPER
@@ -41,7 +42,6 @@ from desk_tamp.sim.executor import PybulletExecutor
 from desk_tamp.sim.experiments.perturb import perturb_scene
 from desk_tamp.sim.experiments.primitives_bench import pry_scene
 from desk_tamp.sim.experiments.trial import Overrides
-from desk_tamp.sim.judge import check_action
 from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.robot import SimRobot
 from desk_tamp.sim.simulation import Simulation, connect
