@@ -82,6 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="scale of the joint velocity limits, 0 < f <= 1 (acceleration by "
                            "f²; default: 1)")
     plan.add_argument("--seed", type=seed, default=0, help="seed of the motion planner")
+    plan.add_argument("--show", metavar="FILE.png", type=Path,
+                      help="draw the desk and the plan's numbered actions (top-down) to FILE.png")
 
     run = sub.add_parser("run", help="plan, refine and execute a desk in pybullet or on the "
                                      "UR5e; judge it")
@@ -93,6 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--gui", action="store_true", help="show the pybullet GUI (needs a display)")
     run.add_argument("--video", metavar="FILE", type=Path,
                      help="record the rollout to FILE.mp4 or FILE.gif")
+    run.add_argument("--report", metavar="DIR", type=Path,
+                     help="write a Markdown report with images (plan, before/after each "
+                          "action, timeline) into DIR")
     run.add_argument("--perception", action="store_true",
                      help="plan from the desk camera's RGB-D image (rendered, with D415 noise) "
                           "instead of the simulated state")
@@ -244,6 +249,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
         raise InputError("--out", "needs refinement; drop --symbolic-only")
     if args.out is not None and args.out.is_dir():
         raise InputError("--out", f"{str(args.out)!r} is a directory; give a file name")
+    if args.show is not None:
+        from desk_tamp.viz.plan_picture import check_show_path
+
+        check_show_path(args.show)
     scene_plan = plan_scene(scene, planner=args.planner, time_limit_s=args.time_limit)
     if args.emit_pddl is not None:
         _write_pddl(args.emit_pddl, scene_plan.grounding.problem_pddl())
@@ -259,6 +268,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         record["refinement"] = _refinement_record(tamp)
         if args.out is not None and tamp.status.value == "solved":
             tamp.trajectory().save(args.out)
+    if args.show is not None:
+        record["picture"] = _show_plan(args.show, scene, scene_plan, tamp)
     if args.json:
         print(json.dumps(record, indent=2))
     else:
@@ -268,6 +279,28 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if not symbolic_ok:
         return EXIT_NO_PLAN
     return EXIT_OK if tamp is None or tamp.status.value == "solved" else EXIT_NO_PLAN
+
+
+def _show_plan(path: Path, scene: Any, scene_plan: Any, tamp: Any) -> str:
+    """Draw the plan (refined actions with their sketches when refined) to ``path``."""
+    from desk_tamp.viz.plan_picture import PlannedAction, draw_plan
+
+    if tamp is not None:
+        actions = [PlannedAction(a.step, a.sketch) for a in tamp.actions]
+        title = f"scene {scene.name}: refinement {tamp.status.value}, {len(actions)} actions"
+        if tamp.status.value != "solved":
+            title += f"\n{tamp.reason[:90]}"
+    else:
+        actions = [PlannedAction(step) for step in scene_plan.result.plan]
+        title = f"scene {scene.name}: {scene_plan.result.status.value}, {len(actions)} " \
+                "actions (symbolic)"
+    stack = scene_plan.grounding.stack
+    order = [o for o in (stack.base, *stack.stacked) if o is not None]
+    order += [a for action in actions for a in action.step.args if a in stack.movers]
+    goal = scene_plan.grounding.goal
+    draw_plan(scene, actions, path=path, goal=goal, stack_order=list(dict.fromkeys(order)),
+              title=title)
+    return str(path)
 
 
 def _print_plan(scene: Any, scene_plan: Any) -> None:
@@ -344,7 +377,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                          clear_view=args.perception,
                          observation=PERCEPTION_OBSERVATION if args.perception else "",
                          max_attempts=args.attempts, speed_fraction=preflight.speed_fraction,
-                         workspace=preflight.workspace, on_event=ProgressDisplay(sys.stderr))
+                         workspace=preflight.workspace, report_dir=args.report,
+                         on_event=ProgressDisplay(sys.stderr))
     if args.json:
         print(json.dumps(rollout_record(result), indent=2))
     else:

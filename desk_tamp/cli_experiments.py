@@ -46,6 +46,9 @@ def _add_sweep_arguments(parser: argparse.ArgumentParser, *, out: str) -> None:
     parser.add_argument("--compare", type=Path, default=None, metavar="DIR",
                         help="the --out folder of an earlier sweep: print how many trials "
                              "ended differently and whether the platforms match")
+    parser.add_argument("--reports", action="store_true",
+                        help="also write each trial's rollout report (Markdown with images) "
+                             "to OUT/reports/KEY/ (trials run now, not those resumed)")
 
 
 def add_bench_scenes_arguments(parser: argparse.ArgumentParser) -> None:
@@ -221,7 +224,8 @@ def _sweep_and_report(specs: Sequence[Any], args: argparse.Namespace, *,
     if args.ray is not None:
         _check_ray(args.ray)
     records = run_sweep(specs, out_dir=args.out, workers=args.workers, ray_address=args.ray,
-                        progress=sys.stderr)
+                        progress=sys.stderr,
+                        reports_dir=args.out / "reports" if args.reports else None)
     report = write_report(records, args.out, command=_command_line())
     for table in tables(records):
         print(markdown_table(table))

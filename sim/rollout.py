@@ -43,8 +43,10 @@ from desk_tamp.sim.executor import PybulletExecutor
 from desk_tamp.sim.precision import install_precision_hook
 from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.robot import SimRobot
+from desk_tamp.sim.rollout_film import start_film
+from desk_tamp.sim.rollout_report import ReportLog, check_report_dir, write_report
+from desk_tamp.sim.rollout_video import robot_touches
 from desk_tamp.sim.simulation import Simulation, connect
-from desk_tamp.sim.video import VideoRecorder
 from desk_tamp.sim.world import SimWorld, build_world
 
 GROUND_TRUTH = "simulated state read back (ground truth)"
@@ -100,6 +102,7 @@ def rollout(
     make_executor: ExecutorFactory | None = None,
     params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
     hooks: RolloutHooks | None = None,
+    report_dir: str | Path | None = None,
     gripper: SoftGripper = SOFT_GRIPPER,
 ) -> RolloutResult:
     """Plan, refine and execute ``scene`` in pybullet; judge the final state.
@@ -116,26 +119,40 @@ def rollout(
     as the paper's experiments count).
     ``seed`` seeds the motion planner and the world's random parts (e.g. each book's
     spine gap); the same seed repeats the rollout. ``video_path`` (``.mp4`` or ``.gif``)
-    records the rollout from an overview camera. ``speed_fraction`` scales the joint
-    limits the plans are timed with; every trajectory passes the pre-flight check with
-    that speed and ``workspace`` (default: the scene's box, reaching behind the base when
-    ``clear_view``). ``make_executor`` replaces the pybullet executor. ``params`` are
-    the primitives' parameters (the paper's by default). ``hooks``
-    (:class:`RolloutHooks`) let an experiment disturb the rollout through physics and
+    records the rollout, framed on the desk, with captions (:mod:`desk_tamp.sim.rollout_film`);
+    ``report_dir`` gets a Markdown report with images (:mod:`desk_tamp.sim.rollout_report`).
+    ``speed_fraction`` scales the joint limits the plans are timed with; every
+    trajectory passes the pre-flight check with that speed and ``workspace`` (default:
+    the scene's box, reaching behind the base when ``clear_view``). ``make_executor``
+    replaces the pybullet executor. ``params`` are the primitives' parameters (the
+    paper's by default). ``hooks`` (:class:`RolloutHooks`) let an experiment disturb the
+    rollout through physics and
     read the final world. ``gripper`` is the simulated gripper (the pry plans
     with ``params.pry.gripper``: pass the same).
     """
+    if report_dir is not None:
+        check_report_dir(Path(report_dir))
     start = time.perf_counter()
     workspace = workspace or Workspace.around(scene, behind_base=clear_view)
     preflight = Preflight(JointLimits.ur5e_default(), speed_fraction, workspace)
     sim = Simulation(connect(gui=gui), config or SimConfig())
-    recorder = None
+    recorder = film = None
     try:
         if video_path is not None:
-            recorder = _recorder(sim, video_path)  # checks the path before anything runs
+            film = start_film(sim, video_path, scene)  # checks the path before anything runs
+            recorder = film.recorder
+            on_event = _both(film.on_event, on_event)
         on_event(RolloutEvent("building", text="building the pybullet world"))
         world = build_world(scene, sim=sim, seed=seed)
         robot = SimRobot.load(sim, q_rad=HOME_Q_RAD, gripper=gripper)
+        if film is not None:
+            film.overlay.follow(lambda: robot.link_pose(robot.tcp_link_index)[:3, 3],
+                                touching=lambda: robot_touches(sim.bc, robot.body_id))
+        log = None
+        if report_dir is not None:
+            log = ReportLog(world, robot, renderer=select_renderer(sim.bc, prefer_egl=False),
+                            folder=Path(report_dir))
+            on_event = _both(log.on_event, on_event)
         install_precision_hook(sim, robot_body=robot.body_id, paper_bodies=[
             o.body_id for o in world.objects.values() if o.kind is Kind.PAPER])
         if hooks is not None:
@@ -150,9 +167,14 @@ def rollout(
         observer = _SimObserver(
             world=world, function=observe or _read_back, needs_clear_view=clear_view,
             name=observation or (GROUND_TRUTH if observe is None else "custom"))
-        return run_loop(scene, executor=executor, observer=observer,
-                        reader=_SimStateReader(world), setup=setup, on_event=on_event,
-                        started_s=start)
+        result = run_loop(scene, executor=executor, observer=observer,
+                          reader=_SimStateReader(world), setup=setup, on_event=on_event,
+                          started_s=start)
+        if film is not None:
+            film.show_verdict(scene.name, result.status.value, result.verdict)
+        if log is not None:
+            write_report(result, log)
+        return result
     except BaseException:
         if recorder is not None:
             recorder.abort()
@@ -162,6 +184,14 @@ def rollout(
         if recorder is not None:
             recorder.close()
         sim.close()
+
+
+def _both(first: ProgressCallback, then: ProgressCallback) -> ProgressCallback:
+    def handle(event: RolloutEvent) -> None:
+        first(event)
+        then(event)
+
+    return handle
 
 
 def _read_back(world: SimWorld) -> Scene:
@@ -193,11 +223,3 @@ class _SimStateReader:
         """Every object's simulated pose and support, and what fell off the table."""
         state = read_state(self.world)
         return DeskState(state.scene, state.off_table, state.unsupported)
-
-
-def _recorder(sim: Simulation, path: str | Path) -> VideoRecorder:
-    """A recorder from the overview camera, capturing before every physics step."""
-    # TinyRenderer: the EGL plugin here skips mesh shapes (the triangle rulers).
-    recorder = VideoRecorder(sim.bc, path=path, renderer=select_renderer(sim.bc, prefer_egl=False))
-    sim.add_hook(lambda: recorder.maybe_capture(sim.time_s))
-    return recorder

@@ -24,6 +24,7 @@ from types import MappingProxyType
 
 import numpy as np
 import pybullet
+from pybullet_utils.bullet_client import BulletClient
 
 from desk_tamp.geometry import is_convex, signed_area
 from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene, SceneObject
@@ -33,6 +34,7 @@ from desk_tamp.sim.materials import FLOOR_MATERIAL, TABLE_MATERIAL, apply_fricti
 from desk_tamp.sim.objects import build_rigid, yaw_quaternion
 from desk_tamp.sim.paper import COLLISION_THICKNESS_M, build_paper
 from desk_tamp.sim.simulation import Simulation
+from desk_tamp.viz.colours import TABLE_RGBA
 
 BUILD_LIFT_M = 0.0005
 """Gap left under every object at build time (m); it drops onto its support."""
@@ -44,6 +46,12 @@ FLOOR_DROP_M = 0.75
 """Floor plane height below the table top (m)."""
 HOLDER_LEAN_RAD = math.radians(10.0)
 """Initial tilt of an object stood in the holder (rad)."""
+REST_MOTION_THRESHOLD = 1e-6
+"""Bullet's sleep threshold for a desk object: the sum of the squares of its base's
+linear (m/s) and angular (rad/s) velocity components and its joint rates. Below it for
+Bullet's 2 s timeout, a body (with everything it touches) is at rest and is deactivated
+until an active body touches it: about 1 mm/s or 1 mrad/s, where Bullet's default (0.05,
+~0.2 m/s) would freeze a sliding object."""
 
 
 @dataclass(frozen=True)
@@ -89,12 +97,53 @@ def sim_height_m(obj: SceneObject) -> float:
     return obj.size.height_m
 
 
+def enable_sleeping(bc, body_id: int) -> None:
+    """Let ``body_id`` be deactivated while it rests (:data:`REST_MOTION_THRESHOLD`).
+
+    A resting body costs the solver nothing while asleep; a sheet's ten strips on the
+    table are most of a desk's contact points. Bullet wakes a sleeping body as soon as
+    an active body touches it (the robot, a falling or pushed object).
+    """
+    bc.changeDynamics(body_id, -1, activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING,
+                      sleepThreshold=REST_MOTION_THRESHOLD)
+
+
 def _is_rectangle(outline: np.ndarray) -> bool:
     if len(outline) != 4:
         return False
     d = np.roll(outline, -1, axis=0) - outline
     dots = np.abs(np.sum(d * np.roll(d, -1, axis=0), axis=1))
     return bool(np.all(dots <= 1e-9 * np.sum(d * d, axis=1)))
+
+
+def _slab_visual(bc: BulletClient, outline: np.ndarray, *, thickness_m: float) -> int:
+    """The visual of a convex slab whose top face is ``outline`` (CCW, body frame, m) at
+    z = 0: a triangle mesh with one set of vertices and normals per face.
+
+    pybullet's renderers skip a mesh given as bare vertices (a convex hull, what the
+    collision shape is); a mesh with its triangles listed is drawn, and per-face normals
+    light it like the box slab of a rectangular table.
+    """
+    n = len(outline)
+    vertices: list[list[float]] = []
+    normals: list[list[float]] = []
+    indices: list[int] = []
+    for z, up in ((0.0, 1.0), (-thickness_m, -1.0)):
+        base = len(vertices)
+        vertices += [[float(x), float(y), z] for x, y in outline]
+        normals += [[0.0, 0.0, up]] * n
+        for i in range(1, n - 1):
+            indices += [base, base + i, base + i + 1] if up > 0 else [base, base + i + 1, base + i]
+    for i in range(n):
+        (ax, ay), (bx, by) = map(float, outline[i]), map(float, outline[(i + 1) % n])
+        length = math.hypot(bx - ax, by - ay)
+        base = len(vertices)
+        vertices += [[ax, ay, -thickness_m], [bx, by, -thickness_m], [bx, by, 0.0],
+                     [ax, ay, 0.0]]
+        normals += [[(by - ay) / length, (ax - bx) / length, 0.0]] * 4
+        indices += [base, base + 1, base + 2, base, base + 2, base + 3]
+    return bc.createVisualShape(pybullet.GEOM_MESH, vertices=vertices, indices=indices,
+                                normals=normals, rgbaColor=TABLE_RGBA)
 
 
 def build_table(sim: Simulation, scene: Scene) -> int:
@@ -109,7 +158,7 @@ def build_table(sim: Simulation, scene: Scene) -> int:
         half = [float(np.hypot(*d)) / 2.0, float(np.hypot(*e)) / 2.0, TABLE_THICKNESS_M / 2.0]
         col = bc.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
         vis = bc.createVisualShape(pybullet.GEOM_BOX, halfExtents=half,
-                                   rgbaColor=(0.75, 0.6, 0.45, 1.0))
+                                   rgbaColor=TABLE_RGBA)
         body = bc.createMultiBody(0.0, col, vis,
                                   basePosition=[float(centre[0]), float(centre[1]),
                                                 top - TABLE_THICKNESS_M / 2.0],
@@ -120,7 +169,8 @@ def build_table(sim: Simulation, scene: Scene) -> int:
         vertices = [[float(x), float(y), z] for z in (-TABLE_THICKNESS_M, 0.0)
                     for x, y in outline]
         col = bc.createCollisionShape(pybullet.GEOM_MESH, vertices=vertices)
-        body = bc.createMultiBody(0.0, col, -1, basePosition=[0.0, 0.0, top])
+        vis = _slab_visual(bc, outline, thickness_m=TABLE_THICKNESS_M)
+        body = bc.createMultiBody(0.0, col, vis, basePosition=[0.0, 0.0, top])
         bc.changeDynamics(body, -1, collisionMargin=0.0)
     apply_friction(bc, body, -1, TABLE_MATERIAL, scale=1.0)
     return body
@@ -215,6 +265,8 @@ def build_world(scene: Scene, *, sim: Simulation, seed: int) -> SimWorld:
             objects[obj.id] = SimObject(obj.id, obj.kind, body, (-1,), origin)
     if books:
         sim.add_hook(BookHinges(bc, books).apply)
+    for so in objects.values():
+        enable_sleeping(bc, so.body_id)
     sim.settle(SETTLE_S)
     ordered = {o.id: objects[o.id] for o in scene.objects}
     return SimWorld(sim=sim, table_body=table, holder_body=holder, floor_body=floor,

@@ -59,7 +59,8 @@ class Overrides:
     grasp_depth_factor: float | None = None
     """Contact grasp depth below the object's top, in object heights."""
     paper_grasp_position_m: float | None = None
-    """Paper grasp position: from the long edge inward to the TCP (m)."""
+    """Paper grasp position: from the long edge inward to where the inner open fingertip
+    touches down (m)."""
     pry_angle_deg: float | None = None
     """Prying angle (deg) instead of asin(thickness / 0.095 m)."""
     pads: bool = False
@@ -168,6 +169,9 @@ class _Tracker:
         self.world: SimWorld | None = None
         self.start_z_m: float | None = None
         self.max_rise_m: dict[int, float] = {}
+        self._planned: dict[int, tuple[str, Pose2D]] = {}
+        #: Per place-paper action index: (centre error m, yaw error rad) after it.
+        self.placement_errors: dict[int, tuple[float, float]] = {}
 
     def observe(self, world: SimWorld) -> Scene:
         self.world = world
@@ -188,12 +192,30 @@ class _Tracker:
         return float(np.mean(zs))
 
     def on_event(self, event: RolloutEvent) -> None:
+        self._track_paper_place(event)
         if event.stage != "action" or self.start_z_m is None:
             return
         z = self._z_m()
         if z is not None:
             rise = z - self.start_z_m
             self.max_rise_m[event.index] = max(self.max_rise_m.get(event.index, -math.inf), rise)
+
+
+    def _track_paper_place(self, event: RolloutEvent) -> None:
+        """For every place-paper: the sheet's read-back pose after the action against the
+        planned one (centred on the target with its yaw, as read back before it)."""
+        if self.world is None or not event.text.startswith("place-paper "):
+            return
+        args = event.text.split()[1:]
+        if event.stage == "action" and event.index not in self._planned:
+            state = read_state(self.world)
+            self._planned[event.index] = (args[0], state.get(args[2]).pose)
+        elif event.stage == "done" and event.index in self._planned:
+            sheet, planned = self._planned[event.index]
+            pose = read_state(self.world).get(sheet).pose
+            turn = (pose.yaw_rad - planned.yaw_rad + math.pi / 2) % math.pi - math.pi / 2
+            self.placement_errors[event.index] = (
+                math.hypot(pose.x_m - planned.x_m, pose.y_m - planned.y_m), abs(turn))
 
 
 def classify(record: dict[str, Any], *, target: str | None) -> str:
@@ -220,11 +242,15 @@ def classify(record: dict[str, Any], *, target: str | None) -> str:
     return "other"
 
 
-def run_trial(spec: TrialSpec) -> dict[str, Any]:
-    """Roll out ``spec`` (pybullet DIRECT) and return its JSON-ready record.
+def run_trial(spec: TrialSpec, *, report_dir: Path | None = None) -> dict[str, Any]:
+    """Roll out ``spec`` (pybullet DIRECT) and return its JSON-ready record; with
+    ``report_dir`` also write the rollout report there (:mod:`desk_tamp.sim.rollout_report`).
 
     The record is :func:`desk_tamp.execution.report.rollout_record` plus ``spec``, ``study``,
-    ``key``, ``labels``, each action's ``target_max_rise_m`` (m), the ``outcome``
+    ``key``, ``labels``, each action's ``target_max_rise_m`` (m), each place-paper's
+    ``placement_error_m`` and ``placement_error_deg`` (the sheet's read-back centre and
+    yaw after it against the planned pose: centred on its target, square with it), the
+    ``outcome``
     (:func:`classify`), the OCRTOC-style ``scene_score`` (fraction of objects whose goal
     atoms hold), ``placements`` (objects whose goal atoms hold at the end) and ``code``
     (:func:`code_fingerprint`).
@@ -247,13 +273,17 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     result = rollout(scene, seed=spec.seed, observe=observe,
                      observation=observation, max_attempts=spec.max_attempts,
                      on_event=tracker.on_event, params=spec.overrides.primitive_params(),
-                     hooks=injector, gripper=spec.overrides.gripper())
+                     hooks=injector, report_dir=report_dir, gripper=spec.overrides.gripper())
     record = rollout_record(result)
     if injector is not None:
         record["injected"] = injector.record()
     for action in record["actions"]:
         rise = tracker.max_rise_m.get(action["index"])
         action["target_max_rise_m"] = rise if rise is None or math.isfinite(rise) else None
+        if action["index"] in tracker.placement_errors:
+            error_m, error_rad = tracker.placement_errors[action["index"]]
+            action["placement_error_m"] = error_m
+            action["placement_error_deg"] = math.degrees(error_rad)
     met = [o["goal_met"] for o in record["objects"]]
     record.update(
         study=spec.study, key=spec.key, labels=dict(spec.labels), spec=spec.record(),
