@@ -10,10 +10,20 @@ in the book's (y, z) plane with z up from the support:
   :data:`SPINE_BAND_M` short of the spine edge;
 - the spine: over the last :data:`SPINE_BAND_M` the back cover rises in a straight line
   from the support to the spine's bottom edge at the gap height ``gap_m``, and the
-  spine's outer face is a circular arc from there up to the top cover, bulging out to the
-  book's outer edge and meeting the rising cover tangentially (one convex solid). A book
-  thinner than :data:`MIN_SPINE_THICKNESS_M` above its gap keeps that much: the spine of
-  a thin booklet is lifted whole, its top rising over the band.
+  spine's outer face is a circular arc from there, meeting the rising cover
+  tangentially, round to the book's outer edge (its tangent vertical there); from there
+  the face goes straight up to the top cover, which it meets at a square shoulder at the
+  outer edge (one convex solid). The arc's radius is half the spine's height above the
+  gap (the face is the lower half of a round spine of that height). The square top edge
+  is the bookbinder's shoulder: backing flares the spine's folds into a ridge along each
+  joint against which the cover board sits, so the top board is flat out to the joint.
+  It is also where a ruler pushed over the book's edge meets the spine: with the arc
+  continued round to the top (tangent horizontal there) the flat top ended 1.3-2.9 mm
+  short of the outer edge that the planner's footprint (and Algorithm 1's overhang,
+  :mod:`desk_tamp.primitives.algorithm1`) measures from, and a ruler tipped over that
+  edge slid down the rounded face instead of leaning on the edge (C331).
+  A book thinner than :data:`MIN_SPINE_THICKNESS_M` above its gap keeps that much: the
+  spine of a thin booklet is lifted whole, its top rising over the band.
 
 The gap is drawn per book from the world's seeded rng, uniform in :data:`GAP_RANGE_M`.
 Mass is the material's density times the solid's volume.
@@ -48,11 +58,22 @@ MIN_SPINE_THICKNESS_M = 0.0025
 """Thinnest spine above its gap (m): the thinnest book of the paper's study, 2.5 mm."""
 DEFAULT_SPINE = "+y"
 """Where the simulator builds the spine of a book whose scene spine is unknown."""
-ARC_POINTS = 9
-"""Points on the spine's arc in the collision hull."""
+ARC_POINTS = 7
+"""Points on the spine's arc (bottom edge to outer edge) in the collision hull."""
 HULL_MARGIN_M = 0.001
 """Bullet's collision margin of a convex hull created by pybullet (measured: 1.0 mm; it
 cannot be changed on a link with ``changeDynamics``)."""
+SEAM_RUN_M = 0.008
+"""How far the spine's collision solid runs on under the body's top cover (m) ...
+A book's cover is continuous across the joint; our two solids meet there. A hull ending
+at the seam (its top corner rounded by the margin) put an edge across the cover: a ruler
+pushed over the book met it with a contact impulse (0.1 N, more than its weight), turned
+2-7° and was flung farther (C331, seeds 1-4). Here no edge of the hull lies at the top."""
+SEAM_DROP_M = 0.0005
+"""... sinking below it this much over that run (m, a 3.6° incline): the hull's inner
+corner stays below the top by more than a sliding object's contact penetration (< 0.1 mm),
+and the hull's top meets the body's at the seam at a 3.6° kink. The overlap carries no
+mass (the spine's mass and inertia are the profile's) and the two links do not collide."""
 PAGE_THICKNESS_M = 1.0e-4
 """One leaf of 80 g/m² office paper at 800 kg/m³ (``paper_thickness_m(80)``)."""
 PAPER_MODULUS_PA = 4.0e9
@@ -112,9 +133,10 @@ def book_geometry(obj: SceneObject, gap_m: float) -> BookGeometry:
     top = max(s.height_m, gap + MIN_SPINE_THICKNESS_M)
     y_in, y_out = s.width_m / 2.0 - band, s.width_m / 2.0
     # Arc: from the bottom edge (tangent to the rising cover, angle delta above the
-    # horizontal) round the outer face to the top (tangent horizontal). Radius rho from
-    # the height it spans: top - gap = rho * (1 + cos(delta)); delta from the cover's
-    # slope gap / (y_bottom - y_in), with y_bottom = y_out - rho * (1 - sin(delta)).
+    # horizontal) round to the outer edge (tangent vertical), then straight up to the
+    # square shoulder at the top. Radius rho: that of a round spine spanning the height
+    # top - gap = rho * (1 + cos(delta)); delta from the cover's slope
+    # gap / (y_bottom - y_in), with y_bottom = y_out - rho * (1 - sin(delta)).
     delta = 0.0
     for _ in range(50):
         rho = (top - gap) / (1.0 + math.cos(delta))
@@ -124,8 +146,8 @@ def book_geometry(obj: SceneObject, gap_m: float) -> BookGeometry:
     centre = (y_out - rho, top - rho)
     start = -math.pi / 2.0 + delta
     arc = [(centre[0] + rho * math.cos(a), centre[1] + rho * math.sin(a))
-           for a in np.linspace(start, math.pi / 2.0, ARC_POINTS)]
-    profile = ((y_in, 0.0), *arc, (y_in, s.height_m))
+           for a in np.linspace(start, 0.0, ARC_POINTS)]
+    profile = ((y_in, 0.0), *arc, (y_out, top), (y_in, s.height_m))
     return BookGeometry(spine_sign=spine_sign(obj.spine), band_m=band, gap_m=gap,
                         spine_top_m=top, profile_yz_m=tuple((float(y), float(z))
                                                             for y, z in profile))
@@ -222,7 +244,7 @@ def build_book(bc: BulletClient, obj: SceneObject, *, position_m: tuple[float, f
     hinge_obj = np.array([0.0, sign * (s.width_m / 2.0 - geo.band_m), 0.0])
     # Bullet rounds a convex hull out by its collision margin; the hull is built that much
     # smaller so that the solid it collides as is the profile (corners rounded by it).
-    inner = _shrunk(profile, HULL_MARGIN_M)
+    inner = _shrunk(_with_seam(profile), HULL_MARGIN_M)
     half_len = s.length_m / 2.0 - HULL_MARGIN_M
     vertices = [[x, sign * y - hinge_obj[1], z - h / 2.0]
                 for x in (-half_len, half_len) for y, z in inner]
@@ -263,6 +285,18 @@ def build_book(bc: BulletClient, obj: SceneObject, *, position_m: tuple[float, f
         apply_friction(bc, body, link, material, scale=friction_scale)
     return BuiltBook(body_id=body, origin_in_body_m=(0.0, float(-body_y), 0.0),
                      hinge_stiffness_nm_rad=hinge_stiffness_nm_rad(obj, geo), geometry=geo)
+
+
+def _with_seam(profile: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The spine's collision profile: ``profile`` with its top run on under the body's top
+    cover (SEAM_RUN_M, sinking SEAM_DROP_M), where that keeps it convex: a spine whose
+    top rises more than ~1 mm over the body's (a booklet's) already meets it at a step."""
+    top_in, top_out = profile[-1], profile[-2]
+    seam = np.array([top_in[0] - SEAM_RUN_M, top_in[1] - SEAM_DROP_M])
+    a, b = top_in - top_out, seam - top_in
+    if a[0] * b[1] - a[1] * b[0] <= 0.0:
+        return profile
+    return np.vstack([profile, seam])
 
 
 def _shrunk(polygon: NDArray[np.float64], offset_m: float) -> NDArray[np.float64]:
