@@ -244,7 +244,7 @@ def build_book(bc: BulletClient, obj: SceneObject, *, position_m: tuple[float, f
     hinge_obj = np.array([0.0, sign * (s.width_m / 2.0 - geo.band_m), 0.0])
     # Bullet rounds a convex hull out by its collision margin; the hull is built that much
     # smaller so that the solid it collides as is the profile (corners rounded by it).
-    inner = _shrunk(_with_seam(profile), HULL_MARGIN_M)
+    inner = _shrunk(collision_profile_yz_m(profile), HULL_MARGIN_M)
     half_len = s.length_m / 2.0 - HULL_MARGIN_M
     vertices = [[x, sign * y - hinge_obj[1], z - h / 2.0]
                 for x in (-half_len, half_len) for y, z in inner]
@@ -287,10 +287,11 @@ def build_book(bc: BulletClient, obj: SceneObject, *, position_m: tuple[float, f
                      hinge_stiffness_nm_rad=hinge_stiffness_nm_rad(obj, geo), geometry=geo)
 
 
-def _with_seam(profile: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The spine's collision profile: ``profile`` with its top run on under the body's top
-    cover (SEAM_RUN_M, sinking SEAM_DROP_M), where that keeps it convex: a spine whose
-    top rises more than ~1 mm over the body's (a booklet's) already meets it at a step."""
+def collision_profile_yz_m(profile: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The spine's collision profile (m, as ``BookGeometry.profile_yz_m``): ``profile``
+    with its top run on under the body's top cover (SEAM_RUN_M, sinking SEAM_DROP_M),
+    where that keeps it convex: a spine whose top rises more than ~1 mm over the body's
+    (a booklet's) already meets it at a step."""
     top_in, top_out = profile[-1], profile[-2]
     seam = np.array([top_in[0] - SEAM_RUN_M, top_in[1] - SEAM_DROP_M])
     a, b = top_in - top_out, seam - top_in

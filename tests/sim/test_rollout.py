@@ -171,15 +171,7 @@ def ci_rollouts():
     return get
 
 
-# Open (issue 12): C331 passes on main on every seed; on the pry branch, with the book's
-# rounded spine, the ruler push-grasp from its book edge fails on some seeds and which
-# ones moves with unrelated changes (seeds 2-4 failed before the last merge of main, seed
-# 1 and 2 after it: no plan, or the ruler left to a table-edge push with no IK). The
-# cause is not yet traced (docs/pry.md).
-_SPINE_OPEN = pytest.mark.xfail(reason="issue 12: C331's ruler push-grasp with the rounded "
-                                       "book spine (see the comment above)", strict=False)
-_CI_CASES = [pytest.param(n, k, marks=_SPINE_OPEN) if n == "C331" else (n, k)
-             for n in CI_SCENES for k in CI_SEEDS]
+_CI_CASES = [(n, k) for n in CI_SCENES for k in CI_SEEDS]
 
 
 @pytest.mark.slow

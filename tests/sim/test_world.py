@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pybullet
@@ -12,7 +13,12 @@ from desk_tamp.geometry import right_triangle
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.scene.io import scene_from_dict, scene_to_dict
 from desk_tamp.scene.model import Kind
-from desk_tamp.sim.book import GAP_RANGE_M, book_geometry, hinge_stiffness_nm_rad
+from desk_tamp.sim.book import (
+    GAP_RANGE_M,
+    book_geometry,
+    collision_profile_yz_m,
+    hinge_stiffness_nm_rad,
+)
 from desk_tamp.sim.compound import PrimitiveShape, collision_shape_count, create_compound_body
 from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.holder import WALL_THICKNESS_M, holder_shapes
@@ -248,3 +254,24 @@ def test_a_sliding_triangle_ruler_stays_on_the_table(angle_deg):
     assert z0 == pytest.approx(0.001, abs=2e-4)
     assert lowest > z0 - 3e-4
     sim.close()
+
+
+
+@pytest.mark.parametrize("thickness_m", [0.0065, 0.009, 0.012, 0.024])
+@pytest.mark.parametrize("gap_m", GAP_RANGE_M)
+def test_book_top_cover_is_flat_out_to_the_spine_edge(thickness_m, gap_m):
+    """What a ruler pushed over the spine meets: the top cover reaches the footprint's outer
+    edge at full height (a square shoulder), and the spine's collision solid runs on under
+    the body's top, below it, so that no edge of it lies across the cover at the seam."""
+    book = builtin_scene("C331").get("book1")
+    book = replace(book, size=replace(book.size, height_m=thickness_m))
+    geo = book_geometry(book, gap_m)
+    half, y_in = book.size.width_m / 2.0, book.size.width_m / 2.0 - geo.band_m
+    profile = np.array(geo.profile_yz_m)
+    assert profile[-2] == pytest.approx([half, geo.spine_top_m])  # the shoulder
+    assert profile[:, 0].max() == pytest.approx(half)  # nothing bulges past the footprint
+    collision = collision_profile_yz_m(profile)
+    if geo.spine_top_m > thickness_m + 1e-3:
+        return  # a spine rising over the body meets it at a step anyway
+    inner = collision[-1]
+    assert inner[0] < y_in - 0.005 and thickness_m - 1e-3 < inner[1] < thickness_m - 2e-4
