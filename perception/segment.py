@@ -16,7 +16,11 @@ its colour. The steps, all on the image grid:
 4. A watershed on the colour image grows the markers to the object boundaries.
 5. Regions split by shading are merged with their neighbours when height and colour
    agree; a region split by an object lying across it (a sheet under a ruler) is merged
-   when its pieces match and the gap between them is covered by higher objects.
+   when its pieces match and the gap between them is covered by higher objects, or by
+   one object touching both pieces that stands no lower than they do: the visible rim
+   of a book around a sheet lying on it (the sheet's 0.5 mm cannot be told from depth)
+   is the book's, whatever the sheet's yaw. Two raised pieces of one colour are joined
+   when the gap between them stands at their height (a highlight across a pen).
 """
 
 from __future__ import annotations
@@ -35,7 +39,12 @@ DEPTH_STEP_M = 0.003
 CHROMA_MIN_DIFF = 0.03
 """Least chromaticity distance from the table that counts as another colour."""
 BRIGHTNESS_RANGE = (0.45, 1.45)
-"""Brightness relative to the table's median that still counts as table (shadows)."""
+"""Brightness relative to the table's median that still counts as table (shadows), at
+most; brighter than the table counts from BRIGHTER_MIN_DIFF where the table is even."""
+BRIGHTER_MIN_DIFF = 0.15
+"""Least relative brightening over the table's median that counts as another surface: a
+sheet of paper on a pale desk top (0.8 grey) is 1.25 times as bright. Raised to six times
+the table's own spread (its median absolute deviation, relative), as for chromaticity."""
 MIN_CORE_PX = 12
 """Marker cores smaller than this (px) are noise."""
 MIN_REGION_PX = 40
@@ -49,6 +58,14 @@ MERGE_HUE_DEG = 25.0
 specular highlights (which add white), brightness and saturation do not."""
 OCCLUDED_GAP_COVER = 0.85
 """Share of the gap between two pieces that higher objects must cover to join them."""
+
+GAP_MAX_SHARE = 0.35
+"""Two pieces are joined across a raised gap only if the gap is at most this share of
+their joint area (a highlight across a pen, not the space between two objects)."""
+GAP_MIN_RAISED = 0.6
+"""Share of that gap's pixels that must stand at half the pieces' height: the hull of two
+pieces of one long object adds slivers of table along its sides (a quarter in a pen
+split in two), the space between two objects is all table."""
 
 _BACKGROUND, _TABLE = 1, 2
 
@@ -113,6 +130,9 @@ def segment(rgb: NDArray[np.uint8], heights: NDArray[np.float32],
     dist = np.linalg.norm(chroma - table_c, axis=2)
     spread = float(np.median(dist[on_plane][::4])) if np.any(on_plane) else 0.0
     lo, hi = BRIGHTNESS_RANGE
+    if np.any(on_plane):
+        ratio = bright[on_plane][::4] / max(table_v, 1e-6)
+        hi = min(hi, 1.0 + max(BRIGHTER_MIN_DIFF, 6.0 * float(np.median(np.abs(ratio - 1.0)))))
     differs = (dist > max(CHROMA_MIN_DIFF, 6.0 * spread)) | (bright < lo * table_v) | (
         bright > hi * table_v)
     raised = hm > RAISED_M
@@ -142,8 +162,9 @@ def segment(rgb: NDArray[np.uint8], heights: NDArray[np.float32],
     return _regions(markers, hm, rgb, heights)
 
 
-def _stats(label: int, mask: NDArray[np.bool_], heights: NDArray[np.float32],
-           rgb: NDArray[np.uint8]) -> Region:
+def region_stats(label: int, mask: NDArray[np.bool_], heights: NDArray[np.float32],
+                 rgb: NDArray[np.uint8]) -> Region:
+    """The Region of ``mask`` (H, W): its size, median height (m), colour and box."""
     h = heights[mask]
     h = h[np.isfinite(h)]
     ys, xs = np.nonzero(mask)
@@ -208,10 +229,38 @@ def _gap_covered(a: Region, b: Region, higher: NDArray[np.bool_]) -> bool:
     return float(np.mean(higher[gap])) >= OCCLUDED_GAP_COVER
 
 
+def _gap_level(a: Region, b: Region, heights: NDArray[np.float32]) -> bool:
+    """Whether the gap between two raised pieces (their joint convex hull less both, at
+    most GAP_MAX_SHARE of them) is mostly raised to at least half their height: one
+    object that a highlight or a shading edge across it cut in two (a pen lit from the
+    side), not two objects with the table between them."""
+    floor_m = min(a.height_m, b.height_m)
+    if floor_m < RAISED_M or not _boxes_touch(a, b, 2):
+        return False
+    box = _union_box(a, b, 1)
+    both = a.mask[box] | b.mask[box]
+    filled = np.zeros(both.shape, np.uint8)
+    cv2.fillConvexPoly(filled, cv2.convexHull(cv2.findNonZero(both.astype(np.uint8))), 1)
+    gap = (filled > 0) & ~both
+    if not np.any(gap) or np.count_nonzero(gap) > GAP_MAX_SHARE * np.count_nonzero(both):
+        return False
+    with np.errstate(invalid="ignore"):
+        raised = heights[box][gap] > 0.5 * floor_m
+    return float(np.mean(raised)) >= GAP_MIN_RAISED
+
+
+def _lying_on(a: Region, b: Region, regions: list[Region]) -> list[Region]:
+    """Regions other than ``a`` and ``b`` touching both and standing no lower than either
+    (within MERGE_HEIGHT_M): what may lie on the object that ``a`` and ``b`` are pieces of."""
+    floor_m = max(a.height_m, b.height_m) - MERGE_HEIGHT_M
+    return [r for r in regions if r is not a and r is not b and r.height_m >= floor_m
+            and _adjacent(r, a) and _adjacent(r, b)]
+
+
 def _regions(markers: NDArray[np.int32], hm: NDArray[np.float32], rgb: NDArray[np.uint8],
              heights: NDArray[np.float32]) -> Segmentation:
     labels = [int(v) for v in np.unique(markers) if v >= 3]
-    regions = [_stats(v, markers == v, heights, rgb) for v in labels]
+    regions = [region_stats(v, markers == v, heights, rgb) for v in labels]
     regions = [r for r in regions if r.area_px >= MIN_REGION_PX]
     merged = True
     while merged:
@@ -228,9 +277,13 @@ def _regions(markers: NDArray[np.int32], hm: NDArray[np.float32], rgb: NDArray[n
                         if r.height_m > max(a.height_m, b.height_m) + RAISED_M:
                             higher |= r.mask
                     join = _gap_covered(a, b, higher)
+                if not join:
+                    join = any(_gap_covered(a, b, r.mask) for r in _lying_on(a, b, regions))
+                if not join:
+                    join = _gap_level(a, b, heights)
                 if join:
                     union = a.mask | b.mask
-                    regions[i] = _stats(a.label, union, heights, rgb)
+                    regions[i] = region_stats(a.label, union, heights, rgb)
                     del regions[j]
                     merged = True
                     break

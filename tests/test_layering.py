@@ -12,6 +12,7 @@ CORE_MODULES = (
     "desk_tamp.refine.retreat", "desk_tamp.symbolic.solve", "desk_tamp.scene.io",
     "desk_tamp.bench.refinement", "desk_tamp.bench.hardware_loop", "desk_tamp.execution.loop",
     "desk_tamp.execution.report", "desk_tamp.execution.robot_link", "desk_tamp.safety.preflight",
+    "desk_tamp.dataset", "desk_tamp.scene.perception_desk",
 )
 DRIVERS = ("rtde_control", "rtde_receive", "rtde_io", "pymodbus", "serial", "pyrealsense2")
 VISION_AND_SIM = ("pybullet", "pybullet_utils", "cv2", "open3d")
