@@ -160,7 +160,8 @@ def render_desk(scene: Scene, appearance: Appearance, *, seed: int) -> Any:
         bc.changeVisualShape(world.table_body, -1, rgbaColor=[*appearance.table_rgb, 1.0])
         bc.changeVisualShape(world.holder_body, -1, rgbaColor=[*appearance.holder_rgb, 1.0])
         for oid, obj in world.objects.items():
-            for link in obj.link_indices:
+            # Every link of the body: a book's spine is a link of its own (sim/book.py).
+            for link in range(-1, bc.getNumJoints(obj.body_id)):
                 bc.changeVisualShape(obj.body_id, link, rgbaColor=[*colours[oid], 1.0])
         light = Lighting(direction=appearance.light_direction, ambient=appearance.ambient,
                          diffuse=appearance.diffuse, specular=appearance.specular)
