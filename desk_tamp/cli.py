@@ -154,9 +154,12 @@ def build_parser() -> argparse.ArgumentParser:
                          help="plan from the rendered desk camera, as run --perception")
     rollout.add_argument("--attempts", type=_positive_int, default=3, metavar="N",
                          help="tries per ground action, as run --attempts (default: 3)")
+    rollout.add_argument("--pads", action="store_true",
+                         help="simulate the gripper with fingertip pads (the pry's)")
     from desk_tamp.cli_experiments import (
         add_bench_faults_arguments,
         add_bench_primitives_arguments,
+        add_bench_pry_rig_arguments,
         add_bench_scenes_arguments,
     )
 
@@ -164,6 +167,8 @@ def build_parser() -> argparse.ArgumentParser:
         "scenes", help="the 36 paper scenes x seeds, perturbed, beside the paper's table"))
     add_bench_primitives_arguments(bench_sub.add_parser(
         "primitives", help="the paper's primitive studies in physics, beside its numbers"))
+    add_bench_pry_rig_arguments(bench_sub.add_parser(
+        "pry-rig", help="one book pry on a minimal desk, traced phase by phase"))
     add_bench_faults_arguments(bench_sub.add_parser(
         "faults", help="scenes under injected faults, with and without recovery, "
                        "verdicts cross-checked"))
@@ -409,6 +414,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         return {"scenes": cmd_bench_scenes, "primitives": cmd_bench_primitives,
                 "faults": cmd_bench_faults}[args.bench](args)
+    if args.bench == "pry-rig":
+        from desk_tamp.cli_experiments import cmd_bench_pry_rig
+
+        return cmd_bench_pry_rig(args)
     if args.bench == "perception":
         from desk_tamp.cli_perceive import cmd_bench_perception
 
@@ -433,7 +442,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
             from desk_tamp.sim.bench import run_rollout_bench
         return run_rollout_bench(names=tuple(args.scenes) or None, seed=args.seed,
                                  as_json=args.json, perception=args.perception,
-                                 max_attempts=args.attempts)
+                                 max_attempts=args.attempts, pads=args.pads)
     if args.bench == "refinement":
         from desk_tamp.bench.refinement import run_refinement_bench
 

@@ -16,6 +16,16 @@ module drives them:
 - The *slide* joint at mid-finger is the passive axial compliance: a preloaded spring
   (applied by a step hook) holds the tip out against its upper limit; a tip pressed
   against the table retracts into the finger instead of jamming the arm.
+- The *pad* joint at the round tip (when the gripper has pads) curls the fingertip pad:
+  the pressure moment ``tau_p`` (positive pressure only: a vacuum does not act on the
+  lip) against the silicone lip's elasticity. An explicit spring on the light pad is
+  unstable at 240 Hz, so each pad is a position motor aiming at the pad's rest curl
+  (``tau_p / K_pad`` within its stops, 0 unpressurised) whose force is capped at the net
+  elastic torque ``|tau_p - K_pad * curl|`` plus :data:`PAD_HOLD_NM`: pressurised it
+  pushes as the pressure does when something holds the pad back; unpressurised the lip's
+  own elasticity returns it to straight, yielding to any touch. Outside its range
+  [0, stop] the motor is the stop, with ``pad_stop_torque_nm`` (pybullet's joint limit
+  alone lets contacts push a light link through it).
 
 The fingers collide with each other (the robot is loaded with self-collision, parent
 links excluded): closing on nothing, the opposing tips meet after half the 14 mm gap
@@ -41,6 +51,12 @@ from desk_tamp.errors import InputError
 from desk_tamp.robot.gripper import SOFT_GRIPPER, SoftGripper
 
 ARM_LINK_FRICTION = 0.5
+PAD_HOLD_NM = 0.001
+"""The pad motor's force floor (N m): a relaxed pad holds against a touch this light (a
+thousandth of a newton-metre, a 0.1 N push at its end), so it does not chatter, and its
+own weight (5 g, 3e-4 N m) does not swing it."""
+PAD_POSITION_GAIN = 0.3
+"""The pad motor's position gain (fraction of the curl error corrected per step)."""
 GRIP_COMMANDS = ("open", "close", "relax")
 
 
@@ -56,12 +72,14 @@ class SoftGripperModel:
     def __init__(
         self, bc: BulletClient, *, body_id: int, bend_joints: tuple[int, ...],
         slide_joints: tuple[int, ...], dt_s: float, gripper: SoftGripper = SOFT_GRIPPER,
+        pad_joints: tuple[int, ...] = (),
     ) -> None:
         self._bc = bc
         self.gripper = gripper
         self._body = body_id
         self._bend = list(bend_joints)
         self._slide = list(slide_joints)
+        self._pad = list(pad_joints)
         self._dt_s = dt_s
         self.command = "relax"
         self.pressure_scale = 1.0
@@ -111,6 +129,30 @@ class SoftGripperModel:
             self._body, self._bend + self._slide, self._bc.TORQUE_CONTROL,
             forces=tau.tolist() + force_n.tolist(),
         )
+        if self._pad:
+            self._drive_pads()
+
+    def _drive_pads(self) -> None:
+        """Pad motors: toward the rest curl, force capped at the net torque; the stops."""
+        g = self.gripper
+        k = g.pad_stiffness_nm_rad
+        moment = max(self._tau_nm, 0.0)
+        rest = float(np.clip(moment / k, 0.0, g.pad_curl_stop_rad))
+        curl = self.pad_curl_rad()
+        outside = (curl < 0.0) | (curl > g.pad_curl_stop_rad)
+        force = np.where(outside, g.pad_stop_torque_nm,
+                         np.abs(moment - k * curl) + PAD_HOLD_NM)
+        n = len(self._pad)
+        self._bc.setJointMotorControlArray(
+            self._body, self._pad, self._bc.POSITION_CONTROL, targetPositions=[rest] * n,
+            targetVelocities=[0.0] * n, forces=force.tolist(),
+            positionGains=[PAD_POSITION_GAIN] * n, velocityGains=[1.0] * n)
+
+    def pad_curl_rad(self) -> np.ndarray:
+        """Current pad curls (rad, positive = palm-ward) of fingers 1..4 (empty: no pads)."""
+        if not self._pad:
+            return np.zeros(0)
+        return np.array([s[0] for s in self._bc.getJointStates(self._body, self._pad)])
 
     def bend_rad(self) -> np.ndarray:
         """Current bend angles (rad, positive = closed) of fingers 1..4."""

@@ -23,9 +23,11 @@ The tolerance is 3 mm: Bullet's contacts rest a body up to ~0.1 mm into its supp
 a paper's collision strips are 0.5 mm thick against the real 0.1 mm, and a book's
 cover or a lying pen may rest a millimetre high on a sheet's edge.
 
-The Scene is built from the model classes directly (``desk_tamp.scene.io`` would reject
-a physical state: objects overlapping by a millimetre after a push, say); sizes, kinds
-and grammage come from the world's template scene, ``z_m`` is the measured underside.
+A book's spine is reported where the simulator built it (the ground truth a perfect
+perception would see). The Scene is built from the model classes directly
+(``desk_tamp.scene.io`` would reject a physical state: objects overlapping by a
+millimetre after a push, say); sizes, kinds and grammage come from the world's template
+scene, ``z_m`` is the measured underside.
 """
 
 from __future__ import annotations
@@ -86,12 +88,14 @@ class ObjectReadout:
 @dataclass(frozen=True)
 class SimState:
     """The read-back desk: every object's readout, the Scene of those still on the table
-    (or in the holder), and the ids of objects that fell off."""
+    (or in the holder), the ids of objects that fell off, and of those resting on nothing
+    (held by the gripper, in the air, leaning): their Scene support is only a stand-in."""
 
     time_s: float
     objects: tuple[ObjectReadout, ...]
     scene: Scene
     off_table: tuple[str, ...]
+    unsupported: tuple[str, ...] = ()
 
     def get(self, object_id: str) -> ObjectReadout:
         """The readout of one object (KeyError if absent)."""
@@ -233,8 +237,11 @@ def read_state(world: SimWorld) -> SimState:
         scene_support = support if support is not None else (max(below)[1] if below else TABLE)
         scene_objects.append(SceneObject(id=oid, kind=t.kind, pose=m.pose, size=t.size,
                                          support=scene_support, z_m=m.bottom, gsm=t.gsm,
-                                         angle_deg=t.angle_deg))
+                                         angle_deg=t.angle_deg,
+                                         spine=world.book_spines.get(oid)))
     scene = Scene(name=template.name, table=table, holder=holder, objects=tuple(scene_objects),
                   goal=template.goal, description=template.description)
     return SimState(time_s=world.sim.time_s, objects=tuple(readouts), scene=scene,
-                    off_table=tuple(off))
+                    off_table=tuple(off),
+                    unsupported=tuple(r.id for r in readouts
+                                      if r.placement is Placement.UNSUPPORTED))

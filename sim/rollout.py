@@ -33,6 +33,7 @@ from desk_tamp.execution.observer import DeskState
 from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.refine.plan import HOME_Q_RAD, ActionRefinement
 from desk_tamp.robot import JointLimits
+from desk_tamp.robot.gripper import SOFT_GRIPPER, SoftGripper
 from desk_tamp.safety.preflight import Preflight
 from desk_tamp.safety.workspace import Workspace
 from desk_tamp.scene.model import Kind, Scene
@@ -102,6 +103,7 @@ def rollout(
     params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
     hooks: RolloutHooks | None = None,
     report_dir: str | Path | None = None,
+    gripper: SoftGripper = SOFT_GRIPPER,
 ) -> RolloutResult:
     """Plan, refine and execute ``scene`` in pybullet; judge the final state.
 
@@ -125,7 +127,8 @@ def rollout(
     replaces the pybullet executor. ``params`` are the primitives' parameters (the
     paper's by default). ``hooks`` (:class:`RolloutHooks`) let an experiment disturb the
     rollout through physics and
-    read the final world.
+    read the final world. ``gripper`` is the simulated gripper (the pry plans
+    with ``params.pry.gripper``: pass the same).
     """
     if report_dir is not None:
         check_report_dir(Path(report_dir))
@@ -141,7 +144,7 @@ def rollout(
             on_event = _both(film.on_event, on_event)
         on_event(RolloutEvent("building", text="building the pybullet world"))
         world = build_world(scene, sim=sim, seed=seed)
-        robot = SimRobot.load(sim, q_rad=HOME_Q_RAD)
+        robot = SimRobot.load(sim, q_rad=HOME_Q_RAD, gripper=gripper)
         if film is not None:
             film.overlay.follow(lambda: robot.link_pose(robot.tcp_link_index)[:3, 3],
                                 touching=lambda: robot_touches(sim.bc, robot.body_id))
@@ -219,4 +222,4 @@ class _SimStateReader:
     def read(self, *, reference: Scene) -> DeskState:
         """Every object's simulated pose and support, and what fell off the table."""
         state = read_state(self.world)
-        return DeskState(state.scene, state.off_table)
+        return DeskState(state.scene, state.off_table, state.unsupported)

@@ -216,7 +216,8 @@ def run_loop(scene: Scene, *, executor: Executor, observer: Observer, reader: St
     if setup.at_end is not None:
         setup.at_end()
     state = loop.state
-    verdict = judge(scene, state.scene, off_table=state.off_table)
+    verdict = judge(scene, state.scene, off_table=state.off_table,
+                    unsupported=state.unsupported)
     if loop.ended is not None:
         status = loop.ended
     elif reason:
@@ -346,7 +347,8 @@ class _Loop:
             return ""
         budget = None
         while True:
-            if judge(self.scene, self.state.scene, off_table=self.state.off_table).tidy:
+            if judge(self.scene, self.state.scene, off_table=self.state.off_table,
+                     unsupported=self.state.unsupported).tidy:
                 return ""
             tamp = self._plan(horizon=1)
             if tamp is None:
@@ -407,7 +409,8 @@ class _Loop:
             if not self._look():
                 return f"action {k} ({action.step}): {self.observe_failure}"
             problems = list(check_action(action.step, before=before, after=self.state.scene,
-                                         off_table=self.state.off_table))
+                                         off_table=self.state.off_table,
+                                         unsupported=self.state.unsupported))
             if report.status is not ExecutionStatus.COMPLETED:
                 problems.append(f"execution stopped: {report.detail}")
             elif report.max_tracking_error_rad > MAX_TRACKING_ERROR_RAD:

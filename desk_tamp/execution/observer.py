@@ -23,10 +23,12 @@ from desk_tamp.scene.model import Scene
 
 @dataclass(frozen=True)
 class DeskState:
-    """An observed desk: the scene, and the ids of objects seen to have fallen off it."""
+    """An observed desk: the scene, the ids of objects seen to have fallen off it, and of
+    those resting on nothing (held by the gripper, in the air)."""
 
     scene: Scene
     off_table: tuple[str, ...] = ()
+    unsupported: tuple[str, ...] = ()
 
 
 class Observer(Protocol):

@@ -74,6 +74,26 @@ class SoftGripper:
     (damping ratio ~0.4 for the 10 g distal half): a tip pressed 8 mm in pushes back with
     3 N, the finger's own actuation force, as a soft finger buckles rather than standing
     stiff.
+
+    The fingertip pad (:attr:`has_pads`, off in :data:`SOFT_GRIPPER`, on in
+    :data:`PADDED_GRIPPER`; the pry's "curling distal pad"): a thin silicone
+    lip extending the round tip, ``pad_length_m`` 12 mm beyond it when straight,
+    ``pad_thickness_m`` 1.5 mm (it must enter the paper's 3-7 mm spine gap),
+    ``pad_width_m`` 5.5 mm on one side of the finger's width, ``pad_offset_m`` 3.25 mm
+    from its centre along the bend axis (the four fingers are one part turned to face the
+    centre, so opposing pads interleave and pass each other under a small object). It is
+    hinged at the palm-side edge of the round tip's end and curls palm-ward under the
+    pressure's bending moment, the same moment ``tau_p`` that bends the finger at its
+    root (a pneumatic finger's pressure moment is uniform along it, and its last
+    chambers curl its tip), against the lip's own elasticity
+    (:attr:`pad_stiffness_nm_rad`, from ``silicone_modulus_pa`` 1.5 MPa, a Shore-40A
+    silicone's Young's modulus): 100 kPa curls it to its stop square to the finger
+    (``pad_curl_stop_rad``), -80 kPa holds it straight against the other stop, relaxed it
+    yields to any touch. The stops are stiff (``pad_stop_torque_nm`` 1 N m, four times
+    the pressure moment). ``pad_mass_kg`` 5 g: the lip itself weighs 0.1 g; ten times the
+    finger links' mass ratio makes Bullet's solver drive the light lip through its stop,
+    so the pad carries the mass of the silicone around its hinge (a numerical choice, it
+    adds 1 % to a finger's weight).
     """
 
     finger_spacing_m: float = 0.030
@@ -93,17 +113,28 @@ class SoftGripper:
     slide_stiffness_n_m: float = 300.0
     slide_preload_m: float = 0.002
     slide_damping_n_s_m: float = 1.5
+    has_pads: bool = False
+    pad_length_m: float = 0.012
+    pad_thickness_m: float = 0.0015
+    pad_width_m: float = 0.0055
+    pad_offset_m: float = 0.00325
+    pad_mass_kg: float = 0.005
+    pad_curl_stop_rad: float = math.pi / 2
+    silicone_modulus_pa: float = 1.5e6
+    pad_stop_torque_nm: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("finger_spacing_m", "finger_pair_pitch_m", "finger_length_m",
                      "finger_radius_m", "open_deformation_m", "closed_deformation_m",
                      "body_radius_m", "body_mass_kg", "finger_mass_kg", "fingertip_force_n",
-                     "fill_time_s", "slide_stiffness_n_m"):
+                     "fill_time_s", "slide_stiffness_n_m", "pad_length_m", "pad_thickness_m",
+                     "pad_width_m", "pad_mass_kg", "pad_curl_stop_rad", "silicone_modulus_pa",
+                     "pad_stop_torque_nm"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise InputError(f"SoftGripper.{name}", f"{value}; valid: a positive number")
         for name in ("fingertip_friction", "bend_damping_ratio", "slide_travel_m",
-                     "slide_preload_m", "slide_damping_n_s_m"):
+                     "slide_preload_m", "slide_damping_n_s_m", "pad_offset_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise InputError(f"SoftGripper.{name}", f"{value}; valid: >= 0")
@@ -140,6 +171,18 @@ class SoftGripper:
         return self.fingertip_force_n * self.finger_length_m / self.closed_bend_rad
 
     @property
+    def pad_stiffness_nm_rad(self) -> float:
+        """Elastic stiffness of the pad's curl (N m / rad): a silicone plate bent over its
+        length, E w t³ / (12 l)."""
+        return (self.silicone_modulus_pa * self.pad_width_m * self.pad_thickness_m ** 3
+                / (12.0 * self.pad_length_m))
+
+    @property
+    def pad_under_tip_m(self) -> float:
+        """How far a curled (square) pad stands the round tip's end off a surface (m)."""
+        return self.pad_thickness_m if self.has_pads else 0.0
+
+    @property
     def open_tip_span_m(self) -> float:
         """Distance between the two open (splayed) fingertips across the closing axis (m):
         W0 + 2 L sin(open bend) = W0 + 2 Hmax."""
@@ -155,6 +198,9 @@ class SoftGripper:
 
 SOFT_GRIPPER = SoftGripper()
 """The paper's gripper (Rochu GC-4FMA6V5/LS1 as the fields' defaults document)."""
+PADDED_GRIPPER = SoftGripper(has_pads=True)
+"""The same gripper with the fingertip pads the pry needs (see ``has_pads``): it pries
+books in physics, and costs the rulers their holder placement (``docs/pry.md``)."""
 
 
 @dataclass(frozen=True)

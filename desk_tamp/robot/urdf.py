@@ -180,6 +180,43 @@ def _compliant_finger(robot: ET.Element, finger: str, x_m: float, y_m: float, *,
     )
 
 
+def pad_joint_name(finger: str) -> str:
+    """The curl joint of ``finger``'s fingertip pad."""
+    return f"{finger}_pad_joint"
+
+
+def _pad(robot: ET.Element, finger: str, y_m: float, *, gripper: SoftGripper) -> None:
+    """The fingertip pad (``SoftGripper``): a thin plate on the distal link, hinged at the
+    palm-side edge of the round tip's end, straight along the finger at zero curl, curling
+    palm-ward about the bend axis up to its stop."""
+    g = gripper
+    palm = -1.0 if y_m > 0.0 else 1.0
+    axis = 1.0 if y_m > 0.0 else -1.0
+    link = ET.SubElement(robot, "link", name=f"{finger}_pad")
+    inertial = ET.SubElement(link, "inertial")
+    _origin(inertial, (0.0, 0.0, g.pad_length_m / 2), (0.0, 0.0, 0.0))
+    ET.SubElement(inertial, "mass", value=_num(g.pad_mass_kg))
+    w, t, length = g.pad_width_m, g.pad_thickness_m, g.pad_length_m
+    ET.SubElement(inertial, "inertia", ixx=_num(g.pad_mass_kg * (length ** 2 + t ** 2) / 12),
+                  ixy="0", ixz="0", iyy=_num(g.pad_mass_kg * (length ** 2 + w ** 2) / 12),
+                  iyz="0", izz=_num(g.pad_mass_kg * (w ** 2 + t ** 2) / 12))
+    for tag in ("visual", "collision"):
+        element = ET.SubElement(link, tag)
+        _origin(element, (0.0, 0.0, length / 2), (0.0, 0.0, 0.0))
+        geometry = ET.SubElement(element, "geometry")
+        ET.SubElement(geometry, "box", size=_vec((w, t, length)))
+        if tag == "visual":
+            ET.SubElement(element, "material", name=_FINGER_COLOR[0])
+    joint = ET.SubElement(robot, "joint", name=pad_joint_name(finger), type="revolute")
+    _origin(joint, (axis * g.pad_offset_m, palm * (g.finger_radius_m - t / 2),
+                    g.finger_length_m / 2), (0.0, 0.0, 0.0))
+    ET.SubElement(joint, "parent", link=finger)
+    ET.SubElement(joint, "child", link=f"{finger}_pad")
+    ET.SubElement(joint, "axis", xyz=_vec((axis, 0.0, 0.0)))
+    ET.SubElement(joint, "limit", lower="0", upper=_num(g.pad_curl_stop_rad),
+                  effort=_num(g.pad_stop_torque_nm), velocity=_num(_FINGER_BEND_VELOCITY_RAD_S))
+
+
 def _material_name(link_name: str) -> str:
     if link_name.startswith("finger"):
         return _FINGER_COLOR[0]
@@ -243,6 +280,8 @@ def ur5e_urdf(
     if compliant:
         for name, x, y in gripper.finger_roots_xy_tool0_m:
             _compliant_finger(robot, name, x, y, gripper=gripper)
+            if gripper.has_pads:
+                _pad(robot, name, y, gripper=gripper)
     ET.indent(robot)
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding="unicode") + "\n"
 

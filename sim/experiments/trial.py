@@ -36,6 +36,7 @@ from desk_tamp.execution.loop import RolloutEvent
 from desk_tamp.execution.report import rollout_record
 from desk_tamp.geometry import Pose2D
 from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
+from desk_tamp.robot.gripper import PADDED_GRIPPER, SOFT_GRIPPER, SoftGripper
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
 from desk_tamp.sim.experiments.faults import FaultInjector, Faults
@@ -62,6 +63,12 @@ class Overrides:
     touches down (m)."""
     pry_angle_deg: float | None = None
     """Prying angle (deg) instead of asin(thickness / 0.095 m)."""
+    pads: bool = False
+    """Simulate (and plan the pry for) the gripper with fingertip pads (PADDED_GRIPPER)."""
+
+    def gripper(self) -> SoftGripper:
+        """The gripper these overrides simulate."""
+        return PADDED_GRIPPER if self.pads else SOFT_GRIPPER
 
     def primitive_params(self) -> PrimitiveParams:
         """The paper's primitive parameters with these overrides applied."""
@@ -75,6 +82,8 @@ class Overrides:
         if self.pry_angle_deg is not None:
             p = dataclasses.replace(p, pry=dataclasses.replace(
                 p.pry, prying_angle_rad=math.radians(float(self.pry_angle_deg))))
+        if self.pads:
+            p = dataclasses.replace(p, pry=dataclasses.replace(p.pry, gripper=PADDED_GRIPPER))
         return p
 
 
@@ -264,7 +273,7 @@ def run_trial(spec: TrialSpec, *, report_dir: Path | None = None) -> dict[str, A
     result = rollout(scene, seed=spec.seed, observe=observe,
                      observation=observation, max_attempts=spec.max_attempts,
                      on_event=tracker.on_event, params=spec.overrides.primitive_params(),
-                     hooks=injector, report_dir=report_dir)
+                     hooks=injector, report_dir=report_dir, gripper=spec.overrides.gripper())
     record = rollout_record(result)
     if injector is not None:
         record["injected"] = injector.record()
