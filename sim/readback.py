@@ -5,7 +5,8 @@ Supports are inferred from geometry alone, in this order for each object:
 - OFF_TABLE: its centre is outside the table outline, or its underside is more than
   :data:`FALLEN_DROP_M` below the table top (it fell to the floor).
 - HOLDER: its lowest point is inside the cup: within the cup's inner radius of its axis
-  and below the rim by at least :data:`RIM_DEPTH_M` (an object standing or leaning in
+  (or up to :data:`WALL_SINK_M` into the wall, the object's centre over the cup) and
+  below the rim by at least :data:`RIM_DEPTH_M` (an object standing or leaning in
   the cup; a long ruler leaning on the rim has its centre outside the cup's radius, and
   a pen lying across the rim has no point inside), and its underside is above the table
   top (less :data:`SUPPORT_TOL_M`).
@@ -38,7 +39,7 @@ import numpy as np
 
 from desk_tamp.geometry import Pose2D, contains_point, rectangle, right_triangle
 from desk_tamp.scene.io import SUPPORTING_KINDS
-from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene, SceneObject
+from desk_tamp.scene.model import HOLDER, TABLE, Kind, PenHolder, Scene, SceneObject
 from desk_tamp.sim.holder import holder_inner_radius_m
 from desk_tamp.sim.paper import COLLISION_THICKNESS_M
 from desk_tamp.sim.world import SimObject, SimWorld, sim_height_m
@@ -49,6 +50,13 @@ FALLEN_DROP_M = 0.01
 """An underside this far below the table top means the object fell (m)."""
 RIM_DEPTH_M = 0.01
 """An object whose lowest point is this far below the rim, inside the cup, is in it (m)."""
+WALL_SINK_M = 0.003
+"""A lowest point this far into the cup's wall counts as inside when the object's centre
+is over the cup (m): a triangle ruler's sharp corner sinks up to 2.6 mm into what it
+rests on (its convex hull's contacts, :mod:`desk_tamp.sim.objects`; measured: a 30°
+corner in the cup's floor-wall corner read 43.5-44.1 mm from the axis of a 42 mm cup,
+2.6 mm below the table top). With its centre over the cup it went in from above; an
+object outside leaning on the wall has its centre outside."""
 MIN_STACK_STEP_M = 0.00025
 """A support's underside must be at least this much lower than the object's (m)."""
 
@@ -182,6 +190,15 @@ def _footprint(template: SceneObject, pose: Pose2D) -> np.ndarray:
     return pose.to_world(local)
 
 
+def _lowest_in_cup(m: _Measured, holder: PenHolder) -> bool:
+    """Whether a body's lowest point lies within the cup's wall (see ``WALL_SINK_M``)."""
+    low = math.hypot(m.lowest_xy[0] - holder.x_m, m.lowest_xy[1] - holder.y_m)
+    if low < holder_inner_radius_m(holder):
+        return True
+    centre = math.hypot(m.pose.x_m - holder.x_m, m.pose.y_m - holder.y_m)
+    return low < holder_inner_radius_m(holder) + WALL_SINK_M and centre < holder.radius_m
+
+
 def read_state(world: SimWorld) -> SimState:
     """Read every object's pose, heights and support from the simulation now.
 
@@ -215,8 +232,7 @@ def read_state(world: SimWorld) -> SimState:
         support: str | None
         if oid in off:
             placement, support = Placement.OFF_TABLE, None
-        elif (math.hypot(m.lowest_xy[0] - holder.x_m, m.lowest_xy[1] - holder.y_m)
-              < holder_inner_radius_m(holder)
+        elif (_lowest_in_cup(m, holder)
               and table.top_z_m - SUPPORT_TOL_M < m.bottom
               < table.top_z_m + holder.height_m - RIM_DEPTH_M):
             placement, support = Placement.HOLDER, HOLDER

@@ -62,6 +62,7 @@ from desk_tamp.geometry import (
     Polygon,
     as_ccw,
     centroid,
+    contains_point,
     frozen_array,
     point_segment_distance,
     wrap_angle,
@@ -377,7 +378,8 @@ def _tcp_x_yaw(axis_yaw_rad: float, flip: bool) -> float:
 
 def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: float,
                      surface_m: Polygon, edge_index: int, floor_z_m: float = -math.inf,
-                     flip: bool = False,
+                     flip: bool = False, grasp_shift_m: float = 0.0,
+                     pinch_at_m: float | None = None,
                      params: PushGraspParams = PushGraspParams()) -> PushGraspPoses | None:
     """Algorithm 1 for one ruler and one edge of its supporting surface S.
 
@@ -389,7 +391,12 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     wrist is not); ``params``: θp, θg, the push extension and the lift. Returns None
     when the edge cannot be used: it is not within 45° of the
     ruler's long side (Algorithm 1 pushes sideways only), or the foot of the perpendicular
-    falls outside the edge (or the footprint is degenerate).
+    falls outside the edge (or the footprint is degenerate). ``grasp_shift_m`` (ours, for a
+    triangle pinched near a corner: :mod:`triangle_hang`) moves the grasp that far along
+    the edge (towards its end) from the foot; the push and the overhang are then judged
+    under the fingers there, or, with ``pinch_at_m`` (the along-edge offset from the foot
+    of the one pair meant to pinch), under that pair's pad only (the other pair lies
+    beyond the triangle's corner).
     """
     footprint = as_ccw(footprint_xy_m)
     surface = as_ccw(surface_m)
@@ -402,6 +409,9 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     # 1-2: the grasp position, the foot from the ruler's position to the edge.
     position = centroid(footprint)
     p_g, t = edge_foot(position, a, b)
+    edge_len = float(np.hypot(*edge))
+    p_g = p_g + grasp_shift_m * edge / edge_len
+    t += grasp_shift_m / edge_len
     if not 0.0 <= t <= 1.0:
         return None
     # 3: the push position, the MinRect long-edge centre farther from p_g, moved out.
@@ -459,9 +469,14 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     else:
         overhang = min(PUSH_OVERHANG_M,
                        outer_finger_reach_m(T_grasp, p_g, normal) - OUTER_FINGER_GAP_M)
-        backset = max(lead_under_fingers_m(footprint, position, normal) - overhang,
-                      CENTROID_BACKSET_M)
+        lead = lead_under_fingers_m(footprint, position + grasp_shift_m * edge / edge_len,
+                                    normal)
+        backset = max(lead - overhang, CENTROID_BACKSET_M)
     shift = max(0.0, to_edge - backset)
+    if pinch_at_m is not None:
+        shift = _corner_pinch_shift_m(footprint, T_grasp, normal=normal, to_edge_m=to_edge,
+                                      pinch_xy_m=p_g + (pinch_at_m - grasp_shift_m)
+                                      * edge / edge_len)
     # 4-5: poses. Push: TCP x along the ruler (obj.θ); r = side of TCP y the push goes to.
     x_yaw = rect.long_yaw_rad
     if pair_yaw is not None:  # the pair's line along the met edge, sense nearest the ruler
@@ -497,6 +512,53 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
         ruler_shift_m=shift, push_closing_yaw_rad=wrap_angle(push_yaw),
         grasp_closing_yaw_rad=wrap_angle(grasp_yaw),
         push_grip="open" if pair_yaw is None else "relax")
+
+
+def _corner_pinch_shift_m(footprint: Polygon, T_grasp: NDArray[np.float64], *,
+                          normal: NDArray[np.float64], to_edge_m: float,
+                          pinch_xy_m: NDArray[np.float64]) -> float:
+    """How far (m) to push a triangle for a pinch near its corner (ours).
+
+    As far as keeps the pushed plate ``OUTER_FINGER_GAP_M`` clear of the outer fingers'
+    round cross-sections (beyond the edge) and its centroid ``CENTROID_BACKSET_M`` inside
+    the edge, with its overhang on the pinching pair's centre line (through
+    ``pinch_xy_m``) at most ``PUSH_OVERHANG_M``. Near the corner a side slanted to the
+    edge may reach past a finger's centre line by more than under its middle: the
+    cross-section is round.
+    """
+    g = SOFT_GRIPPER
+    outer = []
+    for sx in (-1, 1):
+        for sy in (-1, 1):
+            c = (T_grasp[:2, 3] + T_grasp[:2, 0] * sx * g.finger_pair_pitch_m / 2
+                 + T_grasp[:2, 1] * sy * g.finger_spacing_m / 2)
+            if float((c - pinch_xy_m) @ normal) > 0.0:
+                outer.append(c)
+    hit = ray_polygon_interval(pinch_xy_m - 1.0 * normal, normal, footprint)
+    lead = (hit[1] - 1.0) if hit is not None else -math.inf
+
+    def ok(shift: float) -> bool:
+        moved = footprint + shift * normal
+        if lead + shift > PUSH_OVERHANG_M or to_edge_m - shift < CENTROID_BACKSET_M:
+            return False
+        return all(_polygon_point_distance_m(moved, c) >= g.finger_radius_m
+                   + OUTER_FINGER_GAP_M for c in outer)
+
+    lo, hi = 0.0, max(0.0, to_edge_m)
+    if not ok(lo):
+        return 0.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
+def _polygon_point_distance_m(polygon: NDArray[np.float64], point: NDArray[np.float64]) -> float:
+    """Distance (m) from a point to a convex polygon (0 inside)."""
+    if contains_point(polygon, point):
+        return 0.0
+    return min(point_segment_distance(point, polygon[k], polygon[(k + 1) % len(polygon)])
+               for k in range(len(polygon)))
 
 
 def book_edge_indices(*, book_m: Polygon, book_yaw_rad: float, obj_yaw_rad: float,

@@ -37,7 +37,7 @@ import numpy as np
 
 from desk_tamp.collision.allowed import AllowedContacts
 from desk_tamp.errors import DeskTampError
-from desk_tamp.geometry import centroid, wrap_angle
+from desk_tamp.geometry import as_ccw, centroid, wrap_angle
 from desk_tamp.primitives.algorithm1 import (
     PushGraspParams,
     PushGraspPoses,
@@ -65,6 +65,14 @@ from desk_tamp.primitives.holder_place import (
     in_holder,
     rim_z_m,
     withdraw_tcp_z_m,
+)
+from desk_tamp.primitives.triangle_hang import (
+    Hang,
+    hang_holder_steps,
+    hang_release_tcp,
+    pinch_shifts_m,
+    predict_hang,
+    rotation_about_z,
 )
 from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
@@ -116,6 +124,11 @@ ENTRY_M = 0.03
 WITHDRAW_M = SOFT_GRIPPER.finger_length_m + 0.02
 """After the release the hand backs off this far along its fingers, out of the cup."""
 
+
+HANG_YAW_TURNS_RAD = tuple(math.radians(a) for a in (0.0, 90.0, -90.0))
+"""A hanging triangle is carried to the holder with the hand turned by these about the
+vertical from its lift orientation (the pendulum stays balanced; the turns let the
+refiner avoid awkward wrist motions)."""
 
 DEFAULT_PUSH_GRASP_PARAMS = PushGraspParams()
 """Algorithm 1's parameters as the paper's code has them."""
@@ -189,16 +202,27 @@ def holder_yaw_rad(scene: Scene, offset_rad: float = 0.0) -> float:
 def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: str,
               surface_m: np.ndarray, edges: list[int], floor_z_m: float,
               floor_id: str | None, params: PushGraspParams) -> Iterator[Sketch]:
+    result = in_holder(scene, ruler)
+    found = 0
+    if len(ruler.footprint) == 3:
+        for variant, steps in _hanging_triangle_sketches(
+                scene, ruler, surface_id=surface_id, surface_m=surface_m, edges=edges,
+                floor_z_m=floor_z_m, floor_id=floor_id, params=params):
+            if found >= MAX_SKETCHES:
+                return
+            found += 1
+            yield Sketch(action=step, variant=variant, steps=steps, result_scene=result,
+                         carried=ruler.id, carry_speed_fraction=params.carry_speed_fraction)
     poses: list[tuple[str, PushGraspPoses]] = []
     for k in edges:
         for flip in (False, True):
-            found = push_grasp_poses(footprint_xy_m=ruler.footprint,
-                                     obj_yaw_rad=ruler.pose.yaw_rad, obj_z_m=ruler.z_m,
-                                     surface_m=surface_m, edge_index=k, floor_z_m=floor_z_m,
-                                     flip=flip, params=params)
-            if found is not None:
+            p = push_grasp_poses(footprint_xy_m=ruler.footprint,
+                                 obj_yaw_rad=ruler.pose.yaw_rad, obj_z_m=ruler.z_m,
+                                 surface_m=surface_m, edge_index=k, floor_z_m=floor_z_m,
+                                 flip=flip, params=params)
+            if p is not None:
                 wrist = "wrist turned 180°" if flip else "Algorithm 1's wrist"
-                poses.append((f"edge {k} of {surface_id}, {wrist}", found))
+                poses.append((f"edge {k} of {surface_id}, {wrist}", p))
     combos = [(label, p, pull) for label, p in poses for pull in (False, True)]
     # Holder yaws round-robin over the combinations, so that early alternatives vary both;
     # the yaws whose hand stays clearest of what already stands in the holder first.
@@ -207,11 +231,11 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
     n = len(offsets)
     order = [(*combo, offsets[(i + shift) % n])
              for shift in range(n) for i, combo in enumerate(combos)]
-    result = in_holder(scene, ruler)
-    for label, p, pull, off in order[:MAX_SKETCHES]:
+    for label, p, pull, off in order[:max(0, MAX_SKETCHES - found)]:
         yaw = holder_yaw_rad(scene, off)
         steps = _steps(scene, ruler, p, surface_id=surface_id, floor_z_m=floor_z_m,
-                       floor_id=floor_id, holder_yaw_rad=yaw, pull=pull)
+                       floor_id=floor_id, pull=pull,
+                       place=ruler_holder_steps(scene, ruler, yaw_rad=yaw))
         lift = "lift pulled back" if pull else "vertical lift"
         yield Sketch(action=step,
                      variant=f"{label}, {lift}, holder yaw {math.degrees(yaw):+.0f}°",
@@ -219,9 +243,63 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
                      carry_speed_fraction=params.carry_speed_fraction)
 
 
+def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: str,
+                               surface_m: np.ndarray, edges: list[int], floor_z_m: float,
+                               floor_id: str | None, params: PushGraspParams
+                               ) -> list[tuple[str, tuple[SketchStep, ...]]]:
+    """(variant, steps) of a triangle pinched near a corner and lowered hanging into the
+    holder (:mod:`triangle_hang`): the edges in the order given, on each the hangs that
+    go deepest into the cup first."""
+    outline = as_ccw(surface_m)
+    options: list[tuple[int, float, str, PushGraspPoses, Hang]] = []
+    for rank, k in enumerate(edges):
+        a, b = outline[k], outline[(k + 1) % len(outline)]
+        normal = np.array([b[1] - a[1], a[0] - b[0]]) / float(np.hypot(*(b - a)))
+        shifts = pinch_shifts_m(ruler.footprint, edge_start_xy_m=a, edge_end_xy_m=b,
+                                normal_xy=normal)
+        for flip in (False, True):
+            for shift, pair in shifts:
+                p = push_grasp_poses(footprint_xy_m=ruler.footprint,
+                                     obj_yaw_rad=ruler.pose.yaw_rad, obj_z_m=ruler.z_m,
+                                     surface_m=surface_m, edge_index=k, floor_z_m=floor_z_m,
+                                     flip=flip, grasp_shift_m=shift, pinch_at_m=pair,
+                                     params=params)
+                if p is None:
+                    continue
+                pushed = np.asarray(ruler.footprint) + p.ruler_shift_m * p.push_dir_xy
+                hang = predict_hang(footprint_xy_m=pushed,
+                                    top_z_m=ruler.z_m + 0.5 * ruler.size.height_m,
+                                    T_grasp=p.grasp, edge_xy_m=p.p_g_xy_m,
+                                    normal_xy=p.push_dir_xy)
+                if hang is None:
+                    continue
+                fit = hang_release_tcp(scene, hang, R_base_tcp=p.lift[:3, :3])
+                if fit is None:
+                    continue
+                wrist = "wrist turned 180°" if flip else "Algorithm 1's wrist"
+                label = (f"edge {k} of {surface_id}, {wrist}, pinched {shift:+.3f} m along "
+                         f"the edge, hanging {fit[1] * 1000:.0f} mm into the cup")
+                options.append((rank, -fit[1], label, p, hang))
+    options.sort(key=lambda o: o[:2])
+    out = []
+    for _, _, label, p, hang in options:
+        for pull in (False, True):
+            for turn in HANG_YAW_TURNS_RAD:
+                R = rotation_about_z(turn) @ p.lift[:3, :3]
+                place = hang_holder_steps(scene, ruler, hang, R_base_tcp=R)
+                if place is None:
+                    continue
+                steps = _steps(scene, ruler, p, surface_id=surface_id, floor_z_m=floor_z_m,
+                               floor_id=floor_id, pull=pull, place=place)
+                lift = "lift pulled back" if pull else "vertical lift"
+                out.append((f"{label}, {lift}, hand turned {math.degrees(turn):+.0f}° over "
+                            "the holder", steps))
+    return out
+
+
 def _steps(scene: Scene, ruler: SceneObject, p: PushGraspPoses, *, surface_id: str,
-           floor_z_m: float, floor_id: str | None, holder_yaw_rad: float, pull: bool
-           ) -> tuple[SketchStep, ...]:
+           floor_z_m: float, floor_id: str | None, pull: bool,
+           place: tuple[SketchStep, ...]) -> tuple[SketchStep, ...]:
     on_ruler = (FINGERS, ruler.id)
     on_surface = (FINGERS, surface_id)
     # The collision model's fingers are straight; where they dip through a thin book to
@@ -252,7 +330,7 @@ def _steps(scene: Scene, ruler: SceneObject, p: PushGraspPoses, *, surface_id: s
                    allowed=grasp),
         Grip("close", label="pinch the overhanging ruler"),
         *_lift_steps(p, lift, pull=pull),
-        *ruler_holder_steps(scene, ruler, yaw_rad=holder_yaw_rad),
+        *place,
     )
 
 

@@ -1,0 +1,260 @@
+"""A triangle ruler pinched near one corner, hanging from the pinch, lowered corner first.
+
+Ours (the paper only says "place it in the pen holder", and reports placement as the
+triangles' main failure). Measured on the rulers study (``/work/tools/trace``, 12 traced
+trials): after the push-grasp's lift a triangle is held by *one* finger pair (10/12) and
+hangs from it like a pendulum, its centroid straight below the pinch; with the grasp at
+the foot of the centroid (Algorithm 1) one of its long sides then lies nearly
+horizontal at the bottom (150-180 mm, wider than the 84 mm cup), and pitching the hand
+90° for the ruler placement swings it about the pinch (110° measured) onto the rim.
+
+So for a triangle:
+
+- **The pinch is put near a corner** of the side that overhangs the edge
+  (:func:`pinch_shifts_m`): the pinching pair's centre ``PINCH_CORNER_GAP_M`` inside the
+  corner along the edge, the other pair beyond the corner, off the triangle, so exactly
+  one pair pinches, at a point the geometry gives. Of the two corners, the one whose
+  hanging pose goes deepest into the cup comes first.
+- **The hanging pose is predicted** from that point (:func:`predict_hang`): the plate,
+  folded down about the pinched side as the lift turns it, pivots in the plane of the
+  pinch pads until its centroid is straight below the pinch.
+- **No pitch**: the hand keeps the lift's orientation (turned only about the vertical,
+  which leaves the pendulum in balance) and lowers the hanging triangle corner first
+  until the part below the rim is centred over the cup and fits it with
+  ``RIM_SECTION_GAP_M`` to spare (:func:`hang_release_tcp`); then it opens.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from desk_tamp.collision.allowed import AllowedContacts
+from desk_tamp.geometry import as_ccw, centroid, frozen_array
+from desk_tamp.primitives.algorithm1 import lowest_fingertip_z_m
+from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, SketchStep
+from desk_tamp.primitives.holder_place import CUP_WALL_M, entry_floor_z_m, rim_z_m, withdraw_tcp_z_m
+from desk_tamp.robot.gripper import SOFT_GRIPPER
+from desk_tamp.scene.model import HOLDER, Scene, SceneObject
+
+PINCH_CORNER_GAP_M = SOFT_GRIPPER.finger_radius_m
+"""Along the edge, the pinching pair's centre lies this far inside the triangle's corner:
+its 8 mm pad just on the plate, where a side slanted to the edge overhangs most; the
+other pair, a pair pitch (30 mm) away, is then 22 mm beyond the corner, clear of it by
+more than its radius. (12 mm: the slanted side of a 45° triangle overhung 0.7 mm at the
+pad's centre and was not lifted, 0/5.)"""
+MIN_PINCH_OVERHANG_M = 0.0005
+"""On the pinching pair's centre line the plate must reach at least this far beyond the
+edge (Algorithm 1 pushes a triangle until it overhangs 3 mm under the pads; a side
+slanted to the edge overhangs less at their centre: 0.6 mm measured pinched and lifted
+the 30° triangle); under the other pair's pads, not at all."""
+RIM_SECTION_GAP_M = 0.010
+"""At release the triangle's section at the rim and its corners below it stay this far
+inside the cup wall: the predicted hang is uncertain by a few degrees (the pendulum
+still swings by ±3-5° after the carry, measured) and by the pinch point (±4 mm)."""
+FLOOR_GAP_M = 0.005
+"""At release the lowest corner is at least this far above the cup floor."""
+MIN_DEPTH_M = 0.020
+"""Released with its lowest corner less than this below the rim, a hang is not used (the
+read-back counts an object in the holder with its lowest point 10 mm below the rim)."""
+DEPTH_STEP_M = 0.002
+"""Release depths are searched down from the deepest in steps of this (m)."""
+HAND_RIM_GAP_M = 0.012
+"""At release the lowest fingertip is at least this far above the rim (as the shared
+holder placement's ``RIM_CLEARANCE_M``)."""
+ENTRY_M = 0.03
+"""The free motion over the holder ends with the lowest corner this far above the rim
+(or above what already stands in the holder)."""
+WITHDRAW_UP_M = 0.05
+"""After the release the hand rises at least this far, straight up."""
+
+
+@dataclass(frozen=True)
+class Hang:
+    """A triangle hanging from one pinch, in the TCP frame (m).
+
+    ``corners_tcp_m``: its three corners (3 x 3); ``pinch_tcp_m``: the pinch point.
+    """
+
+    corners_tcp_m: NDArray[np.float64]
+    pinch_tcp_m: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "corners_tcp_m", frozen_array(self.corners_tcp_m))
+        object.__setattr__(self, "pinch_tcp_m", frozen_array(self.pinch_tcp_m))
+
+
+def pinch_shifts_m(footprint_xy_m: ArrayLike, *, edge_start_xy_m: ArrayLike,
+                   edge_end_xy_m: ArrayLike, normal_xy: ArrayLike
+                   ) -> list[tuple[float, float]]:
+    """(grasp TCP shift, pinching pair's offset) along the edge (m, towards its end, from
+    the foot of the footprint's centroid) that pinch the triangle near a corner with one
+    pair, the other pair beyond the corner.
+
+    The corners are the two ends of the triangle's side that faces the edge (its outward
+    normal nearest ``normal_xy``); whether the other pair then really misses the overhang
+    is checked once the push is known (:func:`predict_hang`).
+    """
+    tri = as_ccw(np.asarray(footprint_xy_m, dtype=np.float64))
+    a, b = (np.asarray(v, dtype=np.float64) for v in (edge_start_xy_m, edge_end_xy_m))
+    e = (b - a) / float(np.hypot(*(b - a)))
+    n = np.asarray(normal_xy, dtype=np.float64)
+    sides = [(k, (k + 1) % 3) for k in range(3)]
+
+    def outward(side: tuple[int, int]) -> NDArray[np.float64]:
+        d = tri[side[1]] - tri[side[0]]
+        return np.array([d[1], -d[0]]) / float(np.hypot(*d))
+
+    i, j = max(sides, key=lambda s: float(outward(s) @ n))
+    along = tri @ e
+    foot = float(centroid(tri) @ e)
+    half_pitch = 0.5 * SOFT_GRIPPER.finger_pair_pitch_m
+    shifts = []
+    for k, other in ((i, j), (j, i)):
+        sense = 1.0 if along[k] > along[other] else -1.0  # the corner's side along e
+        pair = float(along[k]) - sense * PINCH_CORNER_GAP_M - foot
+        shifts.append((pair + sense * half_pitch, pair))
+    return shifts
+
+
+def predict_hang(*, footprint_xy_m: ArrayLike, top_z_m: float, T_grasp: ArrayLike,
+                 edge_xy_m: ArrayLike, normal_xy: ArrayLike) -> Hang | None:
+    """How the triangle (``footprint_xy_m`` as pinched, its top at ``top_z_m``) hangs after
+    the lift from the finger pair of ``T_grasp`` that lies over it, or None when neither
+    or both pairs lie over it.
+
+    A pair pinches when the plate reaches ``MIN_PINCH_OVERHANG_M`` beyond the edge line
+    through ``edge_xy_m`` on its centre line, the other must find none under its pads;
+    the pinch point is the middle of the overhang on the pinching pair's centre line.
+    The plate turns down about the pinched side into the plane of the pads (the TCP's
+    x-z plane), then pivots there until its centroid is below the pinch.
+    """
+    T = np.asarray(T_grasp, dtype=np.float64)
+    tri = np.asarray(footprint_xy_m, dtype=np.float64)
+    n = np.asarray(normal_xy, dtype=np.float64)
+    x_axis = T[:2, 0] / float(np.hypot(*T[:2, 0]))
+    half_pitch = 0.5 * SOFT_GRIPPER.finger_pair_pitch_m
+    overhang = {}
+    pad = SOFT_GRIPPER.finger_radius_m
+    for sx in (-1.0, 1.0):
+        pair_xy = T[:2, 3] + sx * half_pitch * x_axis
+        edge_n = float((np.asarray(edge_xy_m, dtype=np.float64) - pair_xy) @ n)
+        leads = [_leading_boundary_m(tri, pair_xy + d * x_axis, n)
+                 for d in np.linspace(-pad, pad, 9)]
+        reach = max((v for v in leads if v is not None), default=-math.inf)
+        centre = _leading_boundary_m(tri, pair_xy, n)
+        overhang[sx] = (reach - edge_n, pair_xy, edge_n,
+                        -math.inf if centre is None else centre - edge_n)
+    pinching = [sx for sx, o in overhang.items() if o[3] >= MIN_PINCH_OVERHANG_M]
+    if len(pinching) != 1 or overhang[-pinching[0]][0] > 0.0:
+        return None
+    _, pair_xy, edge_n, centre_overhang = overhang[pinching[0]]
+    pinch_xy = pair_xy + (edge_n + 0.5 * centre_overhang) * n
+    pinch = np.array([pinch_xy[0], pinch_xy[1], top_z_m])
+    # Folded: along the TCP's x as on the table, inward (-n) to the TCP's z (down).
+    rel = np.column_stack([(tri - pinch_xy) @ x_axis, (tri - pinch_xy) @ -n])
+    g = centroid(tri) - pinch_xy
+    g2 = np.array([float(g @ x_axis), float(g @ -n)])
+    down_tcp = T[:3, :3].T @ np.array([0.0, 0.0, -1.0])
+    down2 = np.array([down_tcp[0], down_tcp[2]])
+    beta = math.atan2(down2[1], down2[0]) - math.atan2(g2[1], g2[0])
+    c, s = math.cos(beta), math.sin(beta)
+    turned = rel @ np.array([[c, s], [-s, c]])
+    pinch_tcp = T[:3, :3].T @ (pinch - T[:3, 3])
+    corners = np.array([pinch_tcp + np.array([u, 0.0, w]) for u, w in turned])
+    return Hang(corners_tcp_m=corners, pinch_tcp_m=pinch_tcp)
+
+
+def _leading_boundary_m(tri: NDArray[np.float64], point_xy: NDArray[np.float64],
+                        n: NDArray[np.float64]) -> float | None:
+    """Farthest reach (m, along ``n`` from ``point_xy``) of the triangle on the line
+    through ``point_xy`` along ``n``; None if the line misses it."""
+    u = np.array([-n[1], n[0]])
+    rel = tri - point_xy
+    hits = []
+    for k in range(len(rel)):
+        p, q = rel[k], rel[(k + 1) % len(rel)]
+        tp, tq = float(p @ u), float(q @ u)
+        if (tp <= 0.0 <= tq or tq <= 0.0 <= tp) and tp != tq:
+            w = tp / (tp - tq)
+            hits.append(float((p + w * (q - p)) @ n))
+    return max(hits) if hits else None
+
+
+def rotation_about_z(angle_rad: float) -> NDArray[np.float64]:
+    """3 x 3 rotation about the base's vertical axis."""
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def hang_release_tcp(scene: Scene, hang: Hang, *, R_base_tcp: ArrayLike
+                     ) -> tuple[NDArray[np.float64], float] | None:
+    """The release TCP pose (4 x 4) with orientation ``R_base_tcp`` for a hanging triangle,
+    and how deep (m) its lowest corner is below the rim, or None if no depth of at least
+    ``MIN_DEPTH_M`` fits.
+
+    The deepest release (lowest corner ``FLOOR_GAP_M`` above the floor at most) with the
+    part below the rim centred on the cup: its section at the rim and its corners below
+    the rim within the inner wall less ``RIM_SECTION_GAP_M``; the lowest fingertip at
+    least ``HAND_RIM_GAP_M`` above the rim.
+    """
+    R = np.asarray(R_base_tcp, dtype=np.float64)
+    h = scene.holder
+    centre = np.array([h.x_m, h.y_m])
+    rim = rim_z_m(scene)
+    floor = scene.table.top_z_m + CUP_WALL_M
+    limit = h.radius_m - CUP_WALL_M - RIM_SECTION_GAP_M
+    rel = hang.corners_tcp_m @ R.T
+    depth = rim - floor - FLOOR_GAP_M
+    while depth >= MIN_DEPTH_M:
+        z_tcp = rim - depth - float(rel[:, 2].min())
+        pts = rel + np.array([0.0, 0.0, z_tcp])
+        below = [p[:2] for p in pts if p[2] < rim]
+        section = []
+        for k in range(3):
+            p, q = pts[k], pts[(k + 1) % 3]
+            if (p[2] - rim) * (q[2] - rim) < 0.0:
+                w = (rim - p[2]) / (q[2] - p[2])
+                section.append((p + w * (q - p))[:2])
+        if len(section) == 2:
+            offset = centre - 0.5 * (section[0] + section[1])
+            fits = all(float(np.hypot(*(p + offset - centre))) <= limit for p in section + below)
+            T = np.eye(4)
+            T[:3, :3] = R
+            T[:3, 3] = (offset[0], offset[1], z_tcp)
+            if fits and lowest_fingertip_z_m(T) >= rim + HAND_RIM_GAP_M:
+                return T, depth
+        depth -= DEPTH_STEP_M
+    return None
+
+
+def hang_holder_steps(scene: Scene, obj: SceneObject, hang: Hang, *, R_base_tcp: ArrayLike
+                      ) -> tuple[SketchStep, ...] | None:
+    """Steps that lower the hanging triangle ``obj`` into the holder and let it go, or None
+    when it does not fit (:func:`hang_release_tcp`).
+
+    Free motion to the release pose raised until the lowest corner is ``ENTRY_M`` above
+    the rim or the holder's contents; straight down; open; straight up by at least
+    ``WITHDRAW_UP_M`` and until the fingers clear what the holder may then hold.
+    """
+    found = hang_release_tcp(scene, hang, R_base_tcp=R_base_tcp)
+    if found is None:
+        return None
+    T_release, _ = found
+    lowest = T_release[2, 3] + float((hang.corners_tcp_m @ T_release[:3, :3].T)[:, 2].min())
+    T_above = T_release.copy()
+    T_above[2, 3] += max(0.0, entry_floor_z_m(scene, obj) + ENTRY_M - lowest)
+    T_up = T_release.copy()
+    T_up[2, 3] = max(T_above[2, 3], T_release[2, 3] + WITHDRAW_UP_M,
+                     withdraw_tcp_z_m(scene, obj, finger_drop_m=SOFT_GRIPPER.finger_radius_m))
+    into_cup = AllowedContacts.of(("finger_*", HOLDER), ("gripper_body", HOLDER))
+    return (
+        MoveTo(T_above, label="over the holder, the triangle hanging corner down"),
+        MoveLinear(T_release, label="lower the hanging triangle into the cup",
+                   allowed=into_cup),
+        Grip("open", label="release: the triangle drops into the cup"),
+        MoveLinear(T_up, label="withdraw straight up", allowed=into_cup),
+    )
