@@ -203,17 +203,12 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
               surface_m: np.ndarray, edges: list[int], floor_z_m: float,
               floor_id: str | None, params: PushGraspParams) -> Iterator[Sketch]:
     result = in_holder(scene, ruler)
-    found = 0
+    hanging: list[tuple[int, str, tuple[SketchStep, ...]]] = []
     if len(ruler.footprint) == 3:
-        for variant, steps in _hanging_triangle_sketches(
-                scene, ruler, surface_id=surface_id, surface_m=surface_m, edges=edges,
-                floor_z_m=floor_z_m, floor_id=floor_id, params=params):
-            if found >= MAX_SKETCHES:
-                return
-            found += 1
-            yield Sketch(action=step, variant=variant, steps=steps, result_scene=result,
-                         carried=ruler.id, carry_speed_fraction=params.carry_speed_fraction)
-    poses: list[tuple[str, PushGraspPoses]] = []
+        hanging = _hanging_triangle_sketches(
+            scene, ruler, surface_id=surface_id, surface_m=surface_m, edges=edges,
+            floor_z_m=floor_z_m, floor_id=floor_id, params=params)
+    poses: list[tuple[int, str, PushGraspPoses]] = []
     for k in edges:
         for flip in (False, True):
             p = push_grasp_poses(footprint_xy_m=ruler.footprint,
@@ -222,8 +217,8 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
                                  flip=flip, params=params)
             if p is not None:
                 wrist = "wrist turned 180°" if flip else "Algorithm 1's wrist"
-                poses.append((f"edge {k} of {surface_id}, {wrist}", p))
-    combos = [(label, p, pull) for label, p in poses for pull in (False, True)]
+                poses.append((k, f"edge {k} of {surface_id}, {wrist}", p))
+    combos = [(k, label, p, pull) for k, label, p in poses for pull in (False, True)]
     # Holder yaws round-robin over the combinations, so that early alternatives vary both;
     # the yaws whose hand stays clearest of what already stands in the holder first.
     offsets = sorted(HOLDER_YAW_OFFSETS_RAD, key=lambda off: -min(
@@ -231,23 +226,28 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
     n = len(offsets)
     order = [(*combo, offsets[(i + shift) % n])
              for shift in range(n) for i, combo in enumerate(combos)]
-    for label, p, pull, off in order[:max(0, MAX_SKETCHES - found)]:
+    pitched: list[tuple[int, str, tuple[SketchStep, ...]]] = []
+    for k, label, p, pull, off in order[:MAX_SKETCHES]:
         yaw = holder_yaw_rad(scene, off)
         steps = _steps(scene, ruler, p, surface_id=surface_id, floor_z_m=floor_z_m,
                        floor_id=floor_id, pull=pull,
                        place=ruler_holder_steps(scene, ruler, yaw_rad=yaw))
         lift = "lift pulled back" if pull else "vertical lift"
-        yield Sketch(action=step,
-                     variant=f"{label}, {lift}, holder yaw {math.degrees(yaw):+.0f}°",
-                     steps=steps, result_scene=result, carried=ruler.id,
-                     carry_speed_fraction=params.carry_speed_fraction)
+        pitched.append((k, f"{label}, {lift}, holder yaw {math.degrees(yaw):+.0f}°", steps))
+    # The first edge (the grounding's) first; on each, a triangle hanging before pitched.
+    first = edges[0] if edges else None
+    ranked = ([c for c in hanging if c[0] == first] + [c for c in pitched if c[0] == first]
+              + [c for c in hanging if c[0] != first] + [c for c in pitched if c[0] != first])
+    for _, variant, steps in ranked[:MAX_SKETCHES]:
+        yield Sketch(action=step, variant=variant, steps=steps, result_scene=result,
+                     carried=ruler.id, carry_speed_fraction=params.carry_speed_fraction)
 
 
 def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: str,
                                surface_m: np.ndarray, edges: list[int], floor_z_m: float,
                                floor_id: str | None, params: PushGraspParams
-                               ) -> list[tuple[str, tuple[SketchStep, ...]]]:
-    """(variant, steps) of a triangle pinched near a corner and lowered hanging into the
+                               ) -> list[tuple[int, str, tuple[SketchStep, ...]]]:
+    """(edge, variant, steps) of a triangle pinched near a corner and lowered hanging into the
     holder (:mod:`triangle_hang`): the edges in the order given, on each the hangs that
     go deepest into the cup first."""
     outline = as_ccw(surface_m)
@@ -283,6 +283,7 @@ def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: 
     options.sort(key=lambda o: o[:2])
     out = []
     for _, _, label, p, hang in options:
+        k = p.edge_index
         for pull in (False, True):
             for turn in HANG_YAW_TURNS_RAD:
                 R = rotation_about_z(turn) @ p.lift[:3, :3]
@@ -292,7 +293,7 @@ def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: 
                 steps = _steps(scene, ruler, p, surface_id=surface_id, floor_z_m=floor_z_m,
                                floor_id=floor_id, pull=pull, place=place)
                 lift = "lift pulled back" if pull else "vertical lift"
-                out.append((f"{label}, {lift}, hand turned {math.degrees(turn):+.0f}° over "
+                out.append((k, f"{label}, {lift}, hand turned {math.degrees(turn):+.0f}° over "
                             "the holder", steps))
     return out
 

@@ -32,6 +32,7 @@ from desk_tamp.primitives.push_grasp import (
     ruler_holder_steps,
 )
 from desk_tamp.primitives.registry import primitive_for
+from desk_tamp.primitives.triangle_hang import pinch_shifts_m
 from desk_tamp.robot import IkStatus, ik_closest_tcp
 from desk_tamp.scene.builtin import BUILTIN_NAMES, builtin_scene, builtin_scene_dict
 from desk_tamp.scene.io import scene_from_dict
@@ -87,17 +88,26 @@ def check_sketch(sketch: Sketch, scene: Scene, *, surface_id: str, surface_m: np
     for i in (PUSH_START, PUSH_END, RETREAT, GRASP, LIFT):
         assert isinstance(steps[i], MoveLinear), i
     assert isinstance(steps[CLOSE], Grip) and steps[CLOSE].command == "close"
-    # The poses are Algorithm 1's for this edge, one of the two wrists.
+    # The poses are Algorithm 1's for this edge, one of the two wrists; a triangle's may be
+    # pinched near a corner instead (triangle_hang), the grasp moved along the edge.
+    a, b = surface_m[edge_index], surface_m[(edge_index + 1) % len(surface_m)]
+    normal = np.array([b[1] - a[1], a[0] - b[0]]) / float(np.hypot(*(b - a)))
+    pinches = [(0.0, None)]
+    if "pinched" in sketch.variant:
+        pinches = pinch_shifts_m(ruler.footprint, edge_start_xy_m=a, edge_end_xy_m=b,
+                                 normal_xy=normal)
     expected = [push_grasp_poses(footprint_xy_m=ruler.footprint, obj_yaw_rad=ruler.pose.yaw_rad,
                                  obj_z_m=ruler.z_m, surface_m=surface_m, edge_index=edge_index,
-                                 floor_z_m=-math.inf if surface_id == TABLE else 0.0, flip=f)
-                for f in (False, True)]
-    p = next(e for e in expected if np.allclose(e.push_start, steps[PUSH_START].T_base_tcp))
+                                 floor_z_m=-math.inf if surface_id == TABLE else 0.0, flip=f,
+                                 grasp_shift_m=shift, pinch_at_m=pair)
+                for f in (False, True) for shift, pair in pinches]
+    p = next(e for e in expected if e is not None
+             and np.allclose(e.push_start, steps[PUSH_START].T_base_tcp)
+             and np.allclose(e.grasp, steps[GRASP].T_base_tcp))
     assert np.allclose(steps[PUSH_END].T_base_tcp, p.push_end)
     assert np.allclose(steps[GRASP].T_base_tcp, p.grasp)
     # The grasp point is GRASP_EDGE_OFFSET_M from the edge (inward); rolls 7.5° (push)
     # and 10° (grasp); lift 0.25 m.
-    a, b = surface_m[edge_index], surface_m[(edge_index + 1) % len(surface_m)]
     assert point_segment_distance(steps[GRASP].T_base_tcp[:2, 3], a, b) == pytest.approx(
         abs(GRASP_EDGE_OFFSET_M), abs=1e-9)
     params = PushGraspParams()
@@ -127,10 +137,17 @@ def check_sketch(sketch: Sketch, scene: Scene, *, surface_id: str, surface_m: np
 
 
 def edge_of(sketch: Sketch, surface_m: np.ndarray) -> int:
-    """The surface edge the sketch's grasp point lies on."""
-    xy = sketch.steps[GRASP].T_base_tcp[:2, 3]
+    """The surface edge the sketch's grasp point lies on: the TCP's x axis along it, at
+    ``GRASP_EDGE_OFFSET_M`` (a triangle pinched near a corner may lie nearer another)."""
+    T = sketch.steps[GRASP].T_base_tcp
+    xy = T[:2, 3]
     n = len(surface_m)
     dist = [point_segment_distance(xy, surface_m[k], surface_m[(k + 1) % n]) for k in range(n)]
+    for k in range(n):
+        e = surface_m[(k + 1) % n] - surface_m[k]
+        along = abs(float(T[0, 0] * e[1] - T[1, 0] * e[0])) < 1e-6 * float(np.hypot(*e))
+        if along and abs(dist[k] - abs(GRASP_EDGE_OFFSET_M)) < 1e-6:
+            return k
     return int(np.argmin(dist))
 
 
