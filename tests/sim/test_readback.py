@@ -167,3 +167,20 @@ def test_lifted_object_reads_back_unsupported():
     sim.settle(1.0)
     assert read_state(world).get("pen1").placement is Placement.TABLE
     sim.close()
+
+
+def test_a_lowest_point_sunk_into_the_cup_wall_counts_only_with_the_centre_over_the_cup():
+    from desk_tamp.geometry import Pose2D
+    from desk_tamp.sim.readback import WALL_SINK_M, _lowest_in_cup, _Measured
+
+    holder = _scene([]).holder
+    r_in = holder_inner_radius_m(holder)
+
+    def measured(low_r: float, centre_r: float) -> _Measured:
+        return _Measured(Pose2D(holder.x_m + centre_r, holder.y_m, 0.0), 0.0, 0.1, 1.0,
+                         (holder.x_m + low_r, holder.y_m))
+
+    assert _lowest_in_cup(measured(r_in - 0.001, 0.10), holder)  # inside: centre anywhere
+    assert _lowest_in_cup(measured(r_in + 0.5 * WALL_SINK_M, 0.02), holder)  # sunk, over it
+    assert not _lowest_in_cup(measured(r_in + 0.5 * WALL_SINK_M, 0.06), holder)  # outside
+    assert not _lowest_in_cup(measured(r_in + 1.5 * WALL_SINK_M, 0.02), holder)

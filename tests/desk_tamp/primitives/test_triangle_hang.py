@@ -1,0 +1,126 @@
+"""A triangle pinched near a corner: one pair over it, the predicted pendulum hang, the
+release over the cup, and the push-grasp offering it first (geometry only, no physics)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from desk_tamp.geometry import as_ccw
+from desk_tamp.primitives.algorithm1 import lowest_fingertip_z_m, push_grasp_poses
+from desk_tamp.primitives.holder_place import CUP_WALL_M, rim_z_m
+from desk_tamp.primitives.push_grasp import push_grasp_table_edge
+from desk_tamp.primitives.triangle_hang import (
+    HAND_RIM_GAP_M,
+    MIN_DEPTH_M,
+    PINCH_CORNER_GAP_M,
+    RIM_SECTION_GAP_M,
+    hang_release_tcp,
+    pinch_shifts_m,
+    predict_hang,
+)
+from desk_tamp.robot.gripper import SOFT_GRIPPER
+from desk_tamp.scene.io import scene_from_dict
+from desk_tamp.scene.model import TABLE
+from desk_tamp.sim.experiments.primitives_bench import RULERS, ruler_scene
+from desk_tamp.symbolic.grounding import ground
+from desk_tamp.symbolic.planner import PlanStep
+
+
+def _triangle_scene(name: str):
+    return scene_from_dict(ruler_scene(dict(RULERS)[name], "table"))
+
+
+def _corner_pinches(scene):
+    """(poses, hang) of every corner pinch the geometry allows on the grounding's edge."""
+    ruler = scene.get("ruler1")
+    edge = ground(scene).push_paths["ruler1"].edge_index
+    outline = as_ccw(scene.table.outline_m)
+    a, b = outline[edge], outline[(edge + 1) % len(outline)]
+    normal = np.array([b[1] - a[1], a[0] - b[0]]) / float(np.hypot(*(b - a)))
+    found = []
+    for shift, pair in pinch_shifts_m(ruler.footprint, edge_start_xy_m=a, edge_end_xy_m=b,
+                                      normal_xy=normal):
+        p = push_grasp_poses(footprint_xy_m=ruler.footprint, obj_yaw_rad=ruler.pose.yaw_rad,
+                             obj_z_m=ruler.z_m, surface_m=scene.table.outline_m,
+                             edge_index=edge, grasp_shift_m=shift, pinch_at_m=pair)
+        assert abs(abs(shift - pair) - 0.5 * SOFT_GRIPPER.finger_pair_pitch_m) < 1e-12
+        if p is None:
+            continue
+        pushed = np.asarray(ruler.footprint) + p.ruler_shift_m * p.push_dir_xy
+        hang = predict_hang(footprint_xy_m=pushed, top_z_m=ruler.z_m + 0.001, T_grasp=p.grasp,
+                            edge_xy_m=p.p_g_xy_m, normal_xy=p.push_dir_xy)
+        found.append((p, pushed, hang))
+    return found
+
+
+@pytest.mark.parametrize("name", ["triangle 30°", "triangle 45°"])
+def test_a_corner_pinch_puts_one_pair_near_a_corner_and_the_other_beyond_it(name):
+    scene = _triangle_scene(name)
+    pinches = [f for f in _corner_pinches(scene) if f[2] is not None]
+    assert pinches
+    for p, pushed, _ in pinches:
+        x = p.grasp[:2, 0] / np.hypot(*p.grasp[:2, 0])
+        along = (pushed - p.grasp[:2, 3]) @ x
+        pairs = sorted(sx * 0.5 * SOFT_GRIPPER.finger_pair_pitch_m for sx in (-1, 1))
+        inside = [q for q in pairs if along.min() < q < along.max()]
+        assert len(inside) == 1  # the other pair is beyond the corner
+        gap = min(abs(inside[0] - along.min()), abs(along.max() - inside[0]))
+        assert gap == pytest.approx(PINCH_CORNER_GAP_M, abs=0.01)
+
+
+@pytest.mark.parametrize("name", ["triangle 30°", "triangle 45°"])
+def test_the_predicted_hang_is_the_rigid_plate_with_its_centroid_below_the_pinch(name):
+    scene = _triangle_scene(name)
+    for p, pushed, hang in _corner_pinches(scene):
+        if hang is None:
+            continue
+        R = p.lift[:3, :3]
+        world = hang.corners_tcp_m @ R.T + p.lift[:3, 3]
+        # In the pads' plane (the TCP's x-z plane, tilted by the grasp roll) the centroid
+        # is at the bottom of its circle about the pinch: along gravity's projection.
+        d = hang.corners_tcp_m.mean(axis=0) - hang.pinch_tcp_m
+        down = R.T @ np.array([0.0, 0.0, -1.0])
+        assert abs(d[0] * down[2] - d[2] * down[0]) < 1e-9
+        assert d[0] * down[0] + d[2] * down[2] > 0.0 and abs(d[1]) < 1e-12
+        side = lambda v: [np.linalg.norm(v[i] - v[(i + 1) % 3]) for i in range(3)]  # noqa: E731
+        assert np.allclose(side(world), side(np.column_stack([pushed, np.zeros(3)])))
+
+
+@pytest.mark.parametrize("name", ["triangle 30°", "triangle 45°"])
+def test_the_release_centres_the_part_below_the_rim_in_the_cup_fingers_above_it(name):
+    scene = _triangle_scene(name)
+    h = scene.holder
+    rim = rim_z_m(scene)
+    released = 0
+    for p, _, hang in _corner_pinches(scene):
+        if hang is None:
+            continue
+        found = hang_release_tcp(scene, hang, R_base_tcp=p.lift[:3, :3])
+        if found is None:
+            continue
+        T, depth = found
+        released += 1
+        corners = hang.corners_tcp_m @ T[:3, :3].T + T[:3, 3]
+        assert corners[:, 2].min() == pytest.approx(rim - depth)
+        assert depth >= MIN_DEPTH_M
+        limit = h.radius_m - CUP_WALL_M - RIM_SECTION_GAP_M + 1e-9
+        for c in corners:
+            if c[2] < rim:
+                assert math.hypot(c[0] - h.x_m, c[1] - h.y_m) <= limit
+        assert lowest_fingertip_z_m(T) >= rim + HAND_RIM_GAP_M - 1e-9
+    assert released
+
+
+def test_the_study_triangle_is_first_offered_hanging_from_a_corner_pinch():
+    scene = _triangle_scene("triangle 30°")
+    step = PlanStep("push-grasp-table-edge", ("ruler1", TABLE, TABLE))
+    sketches = list(push_grasp_table_edge(step, scene, ground(scene)))
+    assert "hanging" in sketches[0].variant
+    labels = [s.label for s in sketches[0].steps]
+    assert "lower the hanging triangle into the cup" in labels
+    # No pitch: over the holder the hand keeps the lift's down-pointing TCP z.
+    lower = next(s for s in sketches[0].steps if s.label.startswith("lower the hanging"))
+    assert lower.T_base_tcp[2, 2] < -0.95
