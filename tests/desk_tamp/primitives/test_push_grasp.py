@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -137,17 +138,24 @@ def check_sketch(sketch: Sketch, scene: Scene, *, surface_id: str, surface_m: np
 
 
 def edge_of(sketch: Sketch, surface_m: np.ndarray) -> int:
-    """The surface edge the sketch's grasp point lies on: the TCP's x axis along it, at
-    ``GRASP_EDGE_OFFSET_M`` (a triangle pinched near a corner may lie nearer another)."""
-    T = sketch.steps[GRASP].T_base_tcp
-    xy = T[:2, 3]
+    """The surface edge the sketch's grasp point lies on: the edge its variant names
+    ("edge k of ..."), checked to be, within 5 mm, the edge nearest the grasp point or
+    the edge it lies ``GRASP_EDGE_OFFSET_M`` from; else the nearest edge.
+
+    A grasp point by a corner is as near two edges; the variant says which was pushed to
+    (a triangle pinched near its corner may lie by the surface's corner).
+    """
+    xy = sketch.steps[GRASP].T_base_tcp[:2, 3]
     n = len(surface_m)
     dist = [point_segment_distance(xy, surface_m[k], surface_m[(k + 1) % n]) for k in range(n)]
-    for k in range(n):
-        e = surface_m[(k + 1) % n] - surface_m[k]
-        along = abs(float(T[0, 0] * e[1] - T[1, 0] * e[0])) < 1e-6 * float(np.hypot(*e))
-        if along and abs(dist[k] - abs(GRASP_EDGE_OFFSET_M)) < 1e-6:
-            return k
+    named = re.match(r"edge (\d+) of ", sketch.variant)
+    if named is not None:
+        k = int(named.group(1))
+        on_it = abs(dist[k] - abs(GRASP_EDGE_OFFSET_M)) < 1e-6
+        assert on_it or dist[k] <= min(dist) + 5e-3, (
+            f"{sketch.variant}: the grasp point is {dist[k]:.4f} m off edge {k}, "
+            f"{min(dist):.4f} m off edge {int(np.argmin(dist))}")
+        return k
     return int(np.argmin(dist))
 
 
