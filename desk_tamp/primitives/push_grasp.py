@@ -16,6 +16,11 @@ in :mod:`desk_tamp.primitives.algorithm1`; this module turns it into sketch step
    object held across its width, but the pinched ruler hangs from its edge; stood
    upright at the cup's centre it tipped over and went through the cup wall (C421).
 
+Triangles (ours): first pinched near a corner by one finger pair and lowered hanging,
+corner first, into the holder without the pitch (:mod:`triangle_hang`; pitched 90° the
+pinched triangle swung about the pinch onto the rim, 0/12 in the rulers study); the
+placement above follows as the fallback.
+
 Alternatives, best first: the edges (for the table the grounding's edge, then the other
 clear edges within 45° of the ruler, nearest first; for a book both edges PushDirection
 allows, nearest first), each with Algorithm 1's wrist and the wrist turned 180° (the

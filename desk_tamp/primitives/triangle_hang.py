@@ -2,10 +2,10 @@
 
 Ours (the paper only says "place it in the pen holder", and reports placement as the
 triangles' main failure). Measured on the rulers study (``/work/tools/trace``, 12 traced
-trials): after the push-grasp's lift a triangle is held by *one* finger pair (10/12) and
-hangs from it like a pendulum, its centroid straight below the pinch; with the grasp at
-the foot of the centroid (Algorithm 1) one of its long sides then lies nearly
-horizontal at the bottom (150-180 mm, wider than the 84 mm cup), and pitching the hand
+trials): after the push-grasp's lift a triangle is held by *one* finger pair (8 of the
+10 lifted) and hangs from it like a pendulum, its centroid straight below the pinch;
+with the grasp at the foot of the centroid (Algorithm 1) one of its long sides then
+lies nearly horizontal at the bottom (150-180 mm, wider than the 84 mm cup), and pitching the hand
 90° for the ruler placement swings it about the pinch (110° measured) onto the rim.
 
 So for a triangle:
@@ -36,7 +36,14 @@ from desk_tamp.collision.allowed import AllowedContacts
 from desk_tamp.geometry import as_ccw, centroid, frozen_array
 from desk_tamp.primitives.algorithm1 import lowest_fingertip_z_m
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, SketchStep
-from desk_tamp.primitives.holder_place import CUP_WALL_M, entry_floor_z_m, rim_z_m, withdraw_tcp_z_m
+from desk_tamp.primitives.holder_place import (
+    CUP_WALL_M,
+    ENTRY_CLEARANCE_M,
+    RIM_CLEARANCE_M,
+    entry_floor_z_m,
+    rim_z_m,
+    withdraw_tcp_z_m,
+)
 from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.scene.model import HOLDER, Scene, SceneObject
 
@@ -62,12 +69,12 @@ MIN_DEPTH_M = 0.020
 read-back counts an object in the holder with its lowest point 10 mm below the rim)."""
 DEPTH_STEP_M = 0.002
 """Release depths are searched down from the deepest in steps of this (m)."""
-HAND_RIM_GAP_M = 0.012
-"""At release the lowest fingertip is at least this far above the rim (as the shared
-holder placement's ``RIM_CLEARANCE_M``)."""
-ENTRY_M = 0.03
+HAND_RIM_GAP_M = RIM_CLEARANCE_M
+"""At release the lowest fingertip is at least this far above the rim (the shared holder
+placement's gap)."""
+ENTRY_M = ENTRY_CLEARANCE_M
 """The free motion over the holder ends with the lowest corner this far above the rim
-(or above what already stands in the holder)."""
+(or above what already stands in the holder), as the shared holder placement's."""
 WITHDRAW_UP_M = 0.05
 """After the release the hand rises at least this far, straight up."""
 
