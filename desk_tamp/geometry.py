@@ -146,21 +146,25 @@ def separating_translation(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
     pointing from ``a`` towards ``b``.
     """
     pa, pb = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    depth, axis = math.inf, np.zeros(2)
-    for poly in (pa, pb):
-        for start, end in edges(poly):
-            edge = end - start
-            normal = np.array([-edge[1], edge[0]]) / float(np.hypot(*edge))
-            a_min, a_max = _project(pa, normal)
-            b_min, b_max = _project(pb, normal)
-            overlap = min(a_max, b_max) - max(a_min, b_min)
-            if overlap <= 0.0:
-                return np.zeros(2)
-            if overlap < depth:
-                # Push b out on the side where its centre of projection lies.
-                side = 1.0 if (b_min + b_max) >= (a_min + a_max) else -1.0
-                depth, axis = overlap, side * normal
-    return depth * axis
+    normals = np.vstack([_edge_normals(pa), _edge_normals(pb)])
+    proj_a, proj_b = pa @ normals.T, pb @ normals.T
+    a_min, a_max = proj_a.min(axis=0), proj_a.max(axis=0)
+    b_min, b_max = proj_b.min(axis=0), proj_b.max(axis=0)
+    overlap = np.minimum(a_max, b_max) - np.maximum(a_min, b_min)
+    if np.any(overlap <= 0.0):
+        return np.zeros(2)
+    k = int(np.argmin(overlap))  # the first axis of least overlap, in edge order
+    # Push b out on the side where its centre of projection lies.
+    side = 1.0 if (b_min[k] + b_max[k]) >= (a_min[k] + a_max[k]) else -1.0
+    return float(overlap[k]) * side * normals[k]
+
+
+def _edge_normals(polygon: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Unit left normals of the polygon's edges, in edge order (inward for CCW)."""
+    edge = np.concatenate((polygon[1:], polygon[:1])) - polygon
+    normal = np.empty_like(edge)
+    normal[:, 0], normal[:, 1] = -edge[:, 1], edge[:, 0]
+    return normal / np.hypot(edge[:, 0], edge[:, 1])[:, None]
 
 
 def point_segment_distance(point: ArrayLike, start: ArrayLike, end: ArrayLike) -> float:
@@ -185,12 +189,19 @@ def polygon_distance(a: ArrayLike, b: ArrayLike) -> float:
     pa, pb = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
     if penetration_depth(pa, pb) > 0.0:
         return 0.0
-    best = math.inf
-    for poly, other in ((pa, pb), (pb, pa)):
-        for vertex in poly:
-            for start, end in edges(other):
-                best = min(best, point_segment_distance(vertex, start, end))
-    return best
+    return min(_vertex_edge_distance(pa, pb), _vertex_edge_distance(pb, pa))
+
+
+def _vertex_edge_distance(points: NDArray[np.float64], polygon: NDArray[np.float64]) -> float:
+    """Least distance from any of ``points`` to any edge of ``polygon`` (m)."""
+    start = polygon
+    ab = np.concatenate((polygon[1:], polygon[:1])) - start  # (E, 2)
+    rel = points[:, None, :] - start[None, :, :]  # (V, E, 2)
+    denom = np.einsum("ek,ek->e", ab, ab)
+    t = np.einsum("vek,ek->ve", rel, ab) / np.where(denom == 0.0, 1.0, denom)
+    t = np.where(denom == 0.0, 0.0, np.clip(t, 0.0, 1.0))
+    off = rel - t[..., None] * ab
+    return float(np.sqrt(np.einsum("vek,vek->ve", off, off)).min())
 
 
 def convex_hull(points: ArrayLike) -> Polygon:

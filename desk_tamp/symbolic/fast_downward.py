@@ -19,6 +19,8 @@ from pathlib import Path
 
 from desk_tamp.errors import InputError, PlannerUnavailableError
 from desk_tamp.symbolic.planner import ActionKey, PlanResult, PlanStatus, PlanStep
+from desk_tamp.symbolic.sas import to_sas
+from desk_tamp.symbolic.task import GroundTask
 
 # Exit codes of the Fast Downward driver (fast-downward.org, "Exit codes").
 _SOLVED = {0}
@@ -68,43 +70,84 @@ class FastDownwardPlanner:
             return PlanResult(status=PlanStatus.UNSOLVABLE, plan=(), planner=self.name, time_s=0.0,
                               reason="the fd backend cannot exclude actions; replan with "
                                      "pyperplan")
-        driver = _driver()
         with tempfile.TemporaryDirectory(prefix="desk-tamp-fd-") as tmp:
             work = Path(tmp)
             (work / "domain.pddl").write_text(domain_pddl)
             (work / "problem.pddl").write_text(problem_pddl)
-            cmd = [sys.executable, str(driver), "--plan-file", "plan", "--alias", self.alias,
+            cmd = [sys.executable, str(_driver()), "--plan-file", "plan", "--alias", self.alias,
                    "domain.pddl", "problem.pddl"]
-            # The driver starts the search binary as its own child: run it in a new
-            # session so a timeout can kill the whole group, not just the driver.
-            proc = subprocess.Popen(cmd, cwd=work, stdout=subprocess.PIPE,
-                                    stderr=subprocess.PIPE, text=True, start_new_session=True)
-            try:
-                stdout, stderr = proc.communicate(timeout=time_limit_s)
-            except subprocess.TimeoutExpired:
-                _kill_group(proc)
-                return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,
-                                  time_s=time.perf_counter() - start,
-                                  reason=f"no plan within the {time_limit_s:g} s limit")
-            except BaseException:
-                _kill_group(proc)
-                raise
-            elapsed = time.perf_counter() - start
-            if proc.returncode in _SOLVED:
-                lines = (work / "plan").read_text().splitlines()
-                steps = tuple(PlanStep.parse(line) for line in lines if line.startswith("("))
-                return PlanResult(status=PlanStatus.SOLVED, plan=steps, planner=self.name,
-                                  time_s=elapsed, expanded=_expanded(stdout))
-            if proc.returncode in _UNSOLVABLE:
-                return PlanResult(status=PlanStatus.UNSOLVABLE, plan=(), planner=self.name,
-                                  time_s=elapsed, reason="Fast Downward proved the task "
-                                                         f"unsolvable (exit {proc.returncode})")
-            if proc.returncode in _OUT_OF_TIME:
-                return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,
-                                  time_s=elapsed, reason="Fast Downward ran out of time")
-            tail = (stderr or stdout).strip().splitlines()[-1:] or ["no output"]
-            raise PlannerUnavailableError(
-                f"Fast Downward failed with exit {proc.returncode}: {tail[0]}")
+            return self._finish(_run(cmd, cwd=work, stdin_path=None, time_limit_s=time_limit_s),
+                                work / "plan", start=start, time_limit_s=time_limit_s)
+
+    def solve_task(self, task: GroundTask, *, time_limit_s: float) -> PlanResult:
+        """Search a task grounded by desk-tamp (``desk_tamp.symbolic.task``) with
+        ``TASK_SEARCH``, written straight to SAS+ (no translator run)."""
+        start = time.perf_counter()
+        if task.trivial:
+            return PlanResult(status=PlanStatus.SOLVED, plan=(), planner=self.name, time_s=0.0)
+        with tempfile.TemporaryDirectory(prefix="desk-tamp-fd-") as tmp:
+            work = Path(tmp)
+            (work / "output.sas").write_text(to_sas(task))
+            cmd = [str(_search_binary()), "--search", TASK_SEARCH,
+                   "--internal-plan-file", "plan"]
+            return self._finish(_run(cmd, cwd=work, stdin_path=work / "output.sas",
+                                     time_limit_s=time_limit_s),
+                                work / "plan", start=start, time_limit_s=time_limit_s)
+
+    def _finish(self, ran: tuple[int, str, str] | None, plan_file: Path, *, start: float,
+                time_limit_s: float) -> PlanResult:
+        elapsed = time.perf_counter() - start
+        if ran is None:
+            return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,
+                              time_s=elapsed, reason=f"no plan within the {time_limit_s:g} s limit")
+        code, stdout, stderr = ran
+        if code in _SOLVED:
+            lines = plan_file.read_text().splitlines()
+            steps = tuple(PlanStep.parse(line) for line in lines if line.startswith("("))
+            return PlanResult(status=PlanStatus.SOLVED, plan=steps, planner=self.name,
+                              time_s=elapsed, expanded=_expanded(stdout))
+        if code in _UNSOLVABLE:
+            return PlanResult(status=PlanStatus.UNSOLVABLE, plan=(), planner=self.name,
+                              time_s=elapsed, reason="Fast Downward proved the task "
+                                                     f"unsolvable (exit {code})")
+        if code in _OUT_OF_TIME:
+            return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,
+                              time_s=elapsed, reason="Fast Downward ran out of time")
+        tail = (stderr or stdout).strip().splitlines()[-1:] or ["no output"]
+        raise PlannerUnavailableError(f"Fast Downward failed with exit {code}: {tail[0]}")
+
+
+TASK_SEARCH = "let(hff, ff(), lazy_greedy([hff], preferred=[hff], reopen_closed=false))"
+"""The search for tasks desk-tamp grounds: ``lama-first`` (``driver/aliases.py`` of the
+wheel) without its landmark heuristic, i.e. lazy greedy best-first search with hFF and
+preferred operators (complete). Measured on a random 80-object desk (4,023 ground
+actions, loaded 2-core machine): finding lama-first's landmarks took 1.9 s of its
+2.1 s; without them the search took 0.08 s (289 states expanded for a 207-step plan)."""
+
+
+def _search_binary() -> Path:
+    return _driver().parent / "builds" / "release" / "bin" / "downward"
+
+
+def _run(cmd: list[str], *, cwd: Path, stdin_path: Path | None, time_limit_s: float
+         ) -> tuple[int, str, str] | None:
+    """Run ``cmd`` in its own session; None when it was killed at the time limit."""
+    stdin = stdin_path.open("rb") if stdin_path is not None else subprocess.DEVNULL
+    try:
+        proc = subprocess.Popen(cmd, cwd=cwd, stdin=stdin, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, start_new_session=True)
+        try:
+            stdout, stderr = proc.communicate(timeout=time_limit_s)
+        except subprocess.TimeoutExpired:
+            _kill_group(proc)
+            return None
+        except BaseException:
+            _kill_group(proc)
+            raise
+    finally:
+        if stdin_path is not None:
+            stdin.close()
+    return proc.returncode, stdout, stderr
 
 
 def _kill_group(proc: subprocess.Popen) -> None:

@@ -14,10 +14,18 @@ from dataclasses import dataclass
 from types import MappingProxyType
 
 from desk_tamp.errors import GoalError
-from desk_tamp.geometry import polygon_distance, signed_area, wrap_angle
+from desk_tamp.geometry import polygon_distance, wrap_angle
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
 from desk_tamp.symbolic.pddl import Atom, atom_text, desk_domain
-from desk_tamp.symbolic.push_paths import MAX_WAITS, PushPath, choose_push_path
+from desk_tamp.symbolic.push_paths import (
+    MAX_WAITS,
+    PushPath,
+    book_push_path,
+    choose_push_path,
+    path_problem,
+    push_paths,
+)
+from desk_tamp.symbolic.stack import StackPlan, may_stack_pairs, plan_stack
 
 NEIGHBOUR_DISTANCE_M = 0.04
 """Objects closer than this interfere with each other's grasp (the paper's threshold)."""
@@ -42,20 +50,6 @@ def pddl_type(obj: SceneObject) -> str:
 def pddl_name(object_id: str) -> str:
     """The PDDL name of a scene id (PDDL is case-blind; ids are unique ignoring case)."""
     return object_id.lower()
-
-
-@dataclass(frozen=True)
-class StackPlan:
-    """How the sheets will be stacked: the base, the sheets already stacked on it, the rest."""
-
-    base: str | None
-    stacked: tuple[str, ...]
-    movers: frozenset[str]
-
-    @property
-    def top(self) -> str | None:
-        """The current top of the stack."""
-        return self.stacked[-1] if self.stacked else None
 
 
 @dataclass(frozen=True)
@@ -103,46 +97,6 @@ def is_neat(scene: Scene, obj: SceneObject) -> bool:
     return abs(diff) <= ALIGN_TOL_RAD
 
 
-def plan_stack(scene: Scene) -> StackPlan:
-    """Choose the stack's base and which sheets must still move onto it.
-
-    Books go below papers. The base is the sheet on the table with the tallest
-    well-formed stack already on it, then the largest footprint. With several
-    sheets but no book, papers are stacked on a base paper.
-    """
-    sheets = [o for o in scene.of_category(Category.DEFORMABLE)]
-    if not sheets:
-        return StackPlan(base=None, stacked=(), movers=frozenset())
-    if len(sheets) == 1:
-        return StackPlan(base=sheets[0].id, stacked=(sheets[0].id,), movers=frozenset())
-    base_kind = Kind.BOOK if any(s.kind is Kind.BOOK for s in sheets) else Kind.PAPER
-    books_total = sum(s.kind is Kind.BOOK for s in sheets)
-
-    def chain(base: SceneObject) -> list[SceneObject]:
-        members = [base]
-        while True:
-            above = [o for o in scene.resting_on(members[-1].id)
-                     if o.category is Category.DEFORMABLE]
-            if len(above) != 1:
-                return members
-            nxt = above[0]
-            books_in = sum(m.kind is Kind.BOOK for m in members)
-            # A paper may join only once every book is in; a book never goes on a paper.
-            if nxt.kind is Kind.PAPER and books_in < books_total:
-                return members
-            if nxt.kind is Kind.BOOK and members[-1].kind is Kind.PAPER:
-                return members
-            members.append(nxt)
-
-    candidates = [s for s in sheets if s.kind is base_kind and s.support == TABLE]
-    candidates = candidates or [s for s in sheets if s.kind is base_kind]
-    order = {o.id: i for i, o in enumerate(scene.objects)}
-    best = max(candidates, key=lambda s: (len(chain(s)), signed_area(s.footprint), -order[s.id]))
-    stacked = tuple(m.id for m in chain(best))
-    return StackPlan(base=best.id, stacked=stacked,
-                     movers=frozenset(s.id for s in sheets) - set(stacked))
-
-
 def interfering_pairs(scene: Scene) -> set[frozenset[str]]:
     """Pairs of objects closer than NEIGHBOUR_DISTANCE_M that hinder each other's grasp.
 
@@ -173,14 +127,16 @@ def default_goal(scene: Scene, stack: StackPlan) -> frozenset[Atom]:
     """The paper's goal generalized to any mix of objects.
 
     Small objects and rulers in the holder; books stacked with paper on top; with
-    several papers and no book, the papers stacked; a lone sheet square with the desk.
+    several papers and no book, the papers stacked; a lone sheet, and a sheet laid
+    aside (too large for the stack), square with the desk.
     """
     goal: set[Atom] = set()
+    lone = stack.base is not None and len(stack.members) == 1
     for obj in scene.objects:
         name = pddl_name(obj.id)
         if obj.category is not Category.DEFORMABLE:
             goal.add(("in-holder", name))
-        elif stack.base is not None and len(stack.stacked) + len(stack.movers) == 1:
+        elif lone or obj.id in stack.aside:
             goal.add(("neat", name))
         elif obj.id != stack.base:
             goal.update({("in-stack", name), ("neat", name)})
@@ -207,9 +163,37 @@ def _checked_goal(scene: Scene, atoms: tuple[tuple[str, ...], ...]) -> frozenset
     return frozenset(goal)
 
 
+def _ruler_paths(scene: Scene) -> dict[str, list[PushPath]]:
+    """Candidate table-edge pushes of every ruler on the table or on a paper (any stack)."""
+    out = {}
+    for obj in scene.of_category(Category.RIGID):
+        if obj.support == TABLE or (obj.support != HOLDER
+                                    and scene.get(obj.support).kind is Kind.PAPER):
+            out[obj.id] = push_paths(scene, obj)
+    return out
+
+
+def _blocked_counter(scene: Scene, paths: dict[str, list[PushPath]]):
+    def blocked(movers: frozenset[str]) -> int:
+        return sum(choose_push_path(scene, p, movers) is None for p in paths.values())
+
+    return blocked
+
+
+def _no_path_note(scene: Scene, ruler: SceneObject, paths: list[PushPath],
+                  movers: frozenset[str]) -> str:
+    """One line: which ruler, which rule, and why each table edge fails."""
+    why = "; ".join(f"edge {p.edge_index}: {path_problem(scene, p, movers)}" for p in
+                    sorted(paths, key=lambda p: p.edge_index))
+    return (f"{ruler.id}: no usable push path to a table edge, so push-grasp-table-edge "
+            f"cannot put it in the holder ({why})")
+
+
 def ground(scene: Scene) -> Grounding:
     """Ground ``scene`` into problem objects, initial atoms and goal atoms."""
-    stack = plan_stack(scene)
+    candidate_paths = _ruler_paths(scene)
+    stack = plan_stack(scene, blocked=_blocked_counter(scene, candidate_paths))
+    movers = stack.movers
     init: set[Atom] = {("load", TABLE, "many"), ("next", "many", "many"), ("moved-away", TABLE)}
     notes: list[str] = []
     pairs = interfering_pairs(scene)
@@ -221,41 +205,82 @@ def ground(scene: Scene) -> Grounding:
             init.add(("in-holder", name))
         else:
             init.add(("on", name, pddl_name(obj.support)))
-        if obj.category is Category.RIGID and obj.support != HOLDER:
-            support = scene.get(obj.support) if obj.support != TABLE else None
-            on_table_sheet = support is not None and support.kind is Kind.PAPER \
-                and support.support == TABLE
-            if support is None or on_table_sheet:
-                path = choose_push_path(scene, obj, stack.movers)
-                if path is None:
-                    notes.append(f"{obj.id}: no usable push path to a table edge (each edge "
-                                 "is out of reach, behind the pen holder, blocked by a sheet "
-                                 "that stays, or behind more than three sheets)")
-                else:
-                    paths[obj.id] = path
-                    blockers = [*path.sheet_blockers, *path.small_blockers]
-                    waits = [pddl_name(b) for b in blockers[:MAX_WAITS]]
-                    waits += [TABLE] * (MAX_WAITS - len(waits))
-                    init.add(("push-ready", name, *waits))
-                    # Beyond the wait slots, and for rulers, the blocker is pushed aside.
-                    pushed_aside = [*blockers[MAX_WAITS:], *path.rigid_blockers]
-                    pairs.update(frozenset((obj.id, b)) for b in pushed_aside)
-            elif support.kind is Kind.PAPER:
-                notes.append(f"{obj.id}: lies on paper {support.id} that is not on the table; "
-                             "only a paper on the table can have a ruler slid off it")
+        if obj.id in candidate_paths:
+            choice = choose_push_path(scene, candidate_paths[obj.id], movers)
+            if choice is None:
+                notes.append(_no_path_note(scene, obj, candidate_paths[obj.id], movers))
+            else:
+                paths[obj.id] = choice.path
+                waits = [pddl_name(b) for b in choice.waits]
+                waits += [TABLE] * (MAX_WAITS - len(waits))
+                init.add(("push-ready", name, *waits))
+                pairs.update(frozenset((obj.id, b)) for b in choice.pushed_aside)
+        elif obj.category is Category.RIGID and obj.support != HOLDER:
+            book_path = book_push_path(scene, obj)
+            if book_path is not None:
+                paths[obj.id] = book_path
+                pairs.update(frozenset((obj.id, b)) for b in (*book_path.small_blockers,
+                                                              *book_path.rigid_blockers))
+        if (obj.category is Category.DEFORMABLE and obj.id in stack.aside
+                and obj.support != TABLE and obj.kind is Kind.BOOK):
+            notes.append(f"{obj.id}: fits on no book of the stack and lies on {obj.support}; "
+                         "no primitive lays a book aside (pry-and-stack only stacks it)")
+    max_load, max_crowd = _add_counters(scene, init, pairs, stack)
+    objects = [(pddl_name(o.id), pddl_type(o)) for o in scene.objects]
+    objects += [(_level(k), "level") for k in range(2, max_load + 1)]
+    objects += [(f"d{k}", "degree") for k in range(1, max_crowd + 1)]
+    goal = (_checked_goal(scene, scene.goal) if scene.goal is not None
+            else default_goal(scene, stack))
+    return Grounding(scene_name=scene.name, objects=tuple(objects), init=frozenset(init),
+                     goal=goal, stack=stack, push_paths=MappingProxyType(paths),
+                     notes=tuple(notes))
 
+
+def separation_order(scene: Scene, pairs: set[frozenset[str]]) -> list[tuple[str, str]]:
+    """The fixed order in which interfering pairs are pushed apart, each pair as (first,
+    second) in scene order.
+
+    Pairs without a book come first: a push needs the pushed object to carry nothing,
+    and only books carry things, so these can always go at once. Then pairs of two
+    books, the higher pair first (by the higher book's level in its stack, then the
+    lower's): a book is unloaded by moving what lies on it, and whatever lies on a book
+    is higher than it, so the pairs that moving it needs come before.
+    """
+    index = {o.id: i for i, o in enumerate(scene.objects)}
+    level = {o.id: len(scene.supports_chain(o.id)) for o in scene.objects}
+
+    def key(pair: tuple[str, str]) -> tuple:
+        books = all(scene.get(x).kind is Kind.BOOK for x in pair)
+        high, low = sorted((level[x] for x in pair), reverse=True)
+        return (books, -high, -low, index[pair[0]], index[pair[1]])
+
+    ordered = [tuple(sorted(p, key=index.__getitem__)) for p in pairs]
+    return sorted(ordered, key=key)
+
+
+def _add_counters(scene: Scene, init: set[Atom], pairs: set[frozenset[str]],
+                  stack: StackPlan) -> tuple[int, int]:
+    """Loads, crowds, their static bounds, and the stack's atoms, into ``init``; returns
+    the highest load and crowd levels used."""
     loads = {o.id: len(scene.resting_on(o.id)) for o in scene.objects}
     max_load = max([1, *(loads[o.id] for o in scene.objects if o.category is Category.DEFORMABLE)])
     crowd = {o.id: 0 for o in scene.objects}
-    for pair in pairs:
-        a, b = sorted(pair)
+    for a, b in sorted(tuple(sorted(p)) for p in pairs):
         crowd[a] += 1
         crowd[b] += 1
-        for x, y in ((a, b), (b, a)):
-            init.add(("near", pddl_name(x), pddl_name(y)))
-            init.add(("interferes", pddl_name(x), pddl_name(y)))
+        init.add(("interferes", pddl_name(a), pddl_name(b)))
+        init.add(("interferes", pddl_name(b), pddl_name(a)))
+    left = dict(crowd)
+    for a, b in separation_order(scene, pairs):
+        slot_a, slot_b = f"d{left[a]}", f"d{left[b]}"
+        # One push direction suffices unless one of them can carry a load (a book):
+        # the push-apart primitive tries pushing either object.
+        init.add(("push-slot", pddl_name(a), pddl_name(b), slot_a, slot_b))
+        if Kind.BOOK in (scene.get(a).kind, scene.get(b).kind):
+            init.add(("push-slot", pddl_name(b), pddl_name(a), slot_b, slot_a))
+        left[a] -= 1
+        left[b] -= 1
     max_crowd = max([0, *crowd.values()])
-
     init.add(("may-load", TABLE, "many"))
     for obj in scene.objects:
         name = pddl_name(obj.id)
@@ -266,29 +291,21 @@ def ground(scene: Scene) -> Grounding:
             if obj.kind is Kind.PAPER or obj.category is Category.RIGID:
                 init.add(("may-rest", name, TABLE))
         init.update(("may-load", name, _level(k)) for k in range(1, loads[obj.id] + 1))
-        init.update(("may-crowd", name, f"d{k}") for k in range(1, crowd[obj.id] + 1))
         if obj.category is Category.DEFORMABLE:
-            if obj.id in stack.movers:
-                init.add(("unstacked", name))
-            else:
+            placed = obj.id in stack.stacked or (obj.id in stack.aside and obj.support == TABLE)
+            if obj.id in stack.stacked:
                 init.add(("in-stack", name))
-            if is_neat(scene, obj) and obj.id not in stack.movers:
+            init.add(("settled", name) if placed else ("unstacked", name))
+            if is_neat(scene, obj) and placed:
                 init.add(("neat", name))
+    init.update(("may-stack", pddl_name(u), pddl_name(v)) for u, v in may_stack_pairs(scene, stack))
     if stack.top is not None:
         init.add(("stack-top", pddl_name(stack.top)))
     for k in range(1, max_load + 1):
         init.add(("next", _level(k), _level(k - 1)))
     for k in range(1, max_crowd + 1):
         init.add(("dnext", f"d{k}", f"d{k - 1}"))
-
-    objects = [(pddl_name(o.id), pddl_type(o)) for o in scene.objects]
-    objects += [(_level(k), "level") for k in range(2, max_load + 1)]
-    objects += [(f"d{k}", "degree") for k in range(1, max_crowd + 1)]
-    goal = (_checked_goal(scene, scene.goal) if scene.goal is not None
-            else default_goal(scene, stack))
-    return Grounding(scene_name=scene.name, objects=tuple(objects), init=frozenset(init),
-                     goal=goal, stack=stack, push_paths=MappingProxyType(paths),
-                     notes=tuple(notes))
+    return max_load, max_crowd
 
 
 def _level(k: int) -> str:

@@ -5,9 +5,12 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from desk_tamp.errors import InputError
+
+if TYPE_CHECKING:
+    from desk_tamp.symbolic.task import GroundTask
 
 ActionKey = tuple[str, ...]
 """A ground action without its counter arguments: ("contact-grasp", "pen1", "table")."""
@@ -86,10 +89,19 @@ class Planner(Protocol):
         ...
 
 
+class TaskPlanner(Planner, Protocol):
+    """A planner that also searches tasks desk-tamp grounded itself."""
+
+    def solve_task(self, task: GroundTask, *, time_limit_s: float) -> PlanResult:
+        """Plan ``task`` (``desk_tamp.symbolic.task``) within ``time_limit_s`` seconds."""
+        ...
+
+
 PLANNER_NAMES = ("pyperplan", "fd")
+"""The backends; ``desk_tamp.symbolic.solve`` adds ``auto``, which picks one by size."""
 
 
-def make_planner(name: str) -> Planner:
+def make_planner(name: str) -> TaskPlanner:
     """The backend called ``name``: "pyperplan" (in-process, default) or "fd" (Fast Downward)."""
     if name == "pyperplan":
         from desk_tamp.symbolic.pyperplan_backend import PyperplanPlanner

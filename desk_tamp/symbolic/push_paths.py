@@ -26,7 +26,7 @@ from desk_tamp.geometry import (
     penetration_depth,
     wrap_angle,
 )
-from desk_tamp.scene.model import TABLE, UR5E_REACH_M, Category, Scene, SceneObject
+from desk_tamp.scene.model import TABLE, UR5E_REACH_M, Category, Kind, Scene, SceneObject
 
 PUSH_OVERHANG_M = 0.015
 """How far the ruler's leading side is pushed past the edge so the fingers can get under it."""
@@ -36,11 +36,12 @@ MAX_WAITS = 3
 
 @dataclass(frozen=True)
 class PushPath:
-    """One candidate push of a ruler to a table edge (base frame, metres).
+    """One candidate push of a ruler to an edge of its ``surface`` (base frame, metres).
 
-    ``edge_index`` indexes the table outline's edges; ``foot_xy_m`` is the grasp
-    point on that edge; ``swept_m`` is the footprint swept by the push; the blockers
-    are the objects on the table the swept footprint meets, by category.
+    ``surface`` is the table, or the book the ruler lies on; ``edge_index`` indexes the
+    edges of its outline; ``foot_xy_m`` is the grasp point on that edge; ``swept_m`` is
+    the footprint swept by the push; the blockers are the objects on that surface the
+    swept footprint meets, by category.
     """
 
     ruler_id: str
@@ -53,6 +54,7 @@ class PushPath:
     rigid_blockers: tuple[str, ...]
     holder_blocks: bool
     lengthwise: bool = False
+    surface: str = TABLE
 
     @property
     def reachable(self) -> bool:
@@ -91,45 +93,114 @@ def _swept(ruler: SceneObject, foot: np.ndarray) -> Polygon:
 def push_paths(scene: Scene, ruler: SceneObject) -> list[PushPath]:
     """Candidate pushes of ``ruler`` to the table edges: PushDirection's, then the rest.
 
-    A ruler lying on a paper is assessed from its current pose with that paper
-    ignored: it is slid off the paper first, in the direction of the push.
+    A ruler lying on a paper is assessed from its current pose with that paper (and
+    whatever the paper lies on) ignored: it is slid off onto the table first, in the
+    direction of the push.
     """
-    ignore = {ruler.id}
-    if ruler.support != TABLE:
-        ignore.add(ruler.support)
+    ignore = {ruler.id, *scene.supports_chain(ruler.id)}
     on_table = [o for o in scene.objects if o.support == TABLE and o.id not in ignore]
     paths = []
     for k, foot, distance, lengthwise in _candidate_edges(scene, ruler):
         swept = _swept(ruler, foot)
-        blockers = [o for o in on_table if penetration_depth(swept, o.footprint) > 0.0]
         paths.append(PushPath(
             ruler_id=ruler.id,
             edge_index=k,
             foot_xy_m=frozen_array(foot),
             distance_m=distance,
             swept_m=swept,
-            sheet_blockers=tuple(o.id for o in blockers if o.category is Category.DEFORMABLE),
-            small_blockers=tuple(o.id for o in blockers if o.category is Category.SMALL),
-            rigid_blockers=tuple(o.id for o in blockers if o.category is Category.RIGID),
+            **_blockers(swept, on_table),
             holder_blocks=penetration_depth(swept, scene.holder.footprint) > 0.0,
             lengthwise=lengthwise,
         ))
     return paths
 
 
-def choose_push_path(scene: Scene, ruler: SceneObject, movers: frozenset[str]) -> PushPath | None:
-    """The first usable push path in ``push_paths`` order, or None.
+def _blockers(swept: Polygon, candidates: list[SceneObject]) -> dict[str, tuple[str, ...]]:
+    """The candidates the swept footprint meets, by category (PushPath's blocker fields)."""
+    lo, hi = swept.min(axis=0), swept.max(axis=0)
+    hit = [o for o in candidates
+           if np.all(o.footprint.min(axis=0) < hi) and np.all(o.footprint.max(axis=0) > lo)
+           and penetration_depth(swept, o.footprint) > 0.0]
+    return {"sheet_blockers": tuple(o.id for o in hit if o.category is Category.DEFORMABLE),
+            "small_blockers": tuple(o.id for o in hit if o.category is Category.SMALL),
+            "rigid_blockers": tuple(o.id for o in hit if o.category is Category.RIGID)}
 
-    Usable: the grasp point is in reach, the pen holder is not in the way, and every
-    paper or book in the way (at most MAX_WAITS) is one the plan will stack away
-    (``movers``). Small items in the way go to the holder first, or are pushed apart
-    beyond the wait slots; other rulers in the way are pushed apart (see grounding).
+
+def book_push_path(scene: Scene, ruler: SceneObject) -> PushPath | None:
+    """The push of a ruler lying on a book to the book's nearest edge PushDirection allows
+    (its long edges when the ruler is within 45° of the book's yaw, else its short ones),
+    and what else on the book lies in the way; None when no edge has the foot of the
+    perpendicular from the ruler's centre on it. ``edge_index`` indexes the book's
+    footprint edges."""
+    book = scene.get(ruler.support)
+    diff = abs(math.degrees(wrap_angle(ruler.pose.yaw_rad - book.pose.yaw_rad))) % 180.0
+    want_long = diff < 45.0 or diff > 135.0
+    outline = book.footprint
+    best: tuple[float, int, np.ndarray] | None = None
+    for k in range(len(outline)):
+        a, b = outline[k], outline[(k + 1) % len(outline)]
+        e = b - a
+        is_long = abs(math.sin(math.atan2(e[1], e[0]) - book.pose.yaw_rad)) < 0.5
+        t = float((ruler.pose.xy - a) @ e) / float(e @ e)
+        if is_long != want_long or not 0.0 <= t <= 1.0:
+            continue
+        foot = a + t * e
+        distance = float(np.hypot(*(foot - ruler.pose.xy)))
+        if best is None or distance < best[0]:
+            best = (distance, k, foot)
+    if best is None:
+        return None
+    distance, k, foot = best
+    swept = _swept(ruler, foot)
+    others = [o for o in scene.resting_on(book.id) if o.id != ruler.id]
+    return PushPath(ruler_id=ruler.id, edge_index=k, foot_xy_m=frozen_array(foot),
+                    distance_m=distance, swept_m=swept, **_blockers(swept, others),
+                    holder_blocks=False, surface=book.id)
+
+
+@dataclass(frozen=True)
+class PathChoice:
+    """A usable push path and what it needs: ``waits`` (moved away first: sheets that go
+    onto the stack, and small items, at most MAX_WAITS) and ``pushed_aside`` (separated by
+    a push first: rulers, books that stay, small items beyond the wait slots)."""
+
+    path: PushPath
+    waits: tuple[str, ...]
+    pushed_aside: tuple[str, ...]
+
+
+def path_problem(scene: Scene, path: PushPath, movers: frozenset[str]) -> str:
+    """Why ``path`` cannot be used when only ``movers`` go onto the stack ("" if it can)."""
+    if not path.reachable:
+        return "out of reach"
+    if path.holder_blocks:
+        return "behind the pen holder"
+    staying = [s for s in path.sheet_blockers
+               if s not in movers and scene.get(s).kind is Kind.PAPER]
+    if staying:
+        return f"across {staying[0]}, a paper that stays"
+    moving = [s for s in path.sheet_blockers if s in movers]
+    if len(moving) > MAX_WAITS:
+        return f"across {len(moving)} sheets (at most {MAX_WAITS} can be waited for)"
+    return ""
+
+
+def choose_push_path(scene: Scene, paths: list[PushPath],
+                     movers: frozenset[str]) -> PathChoice | None:
+    """The first usable path of ``paths`` (``push_paths`` order) that pushes nothing
+    aside but rulers and small items, else the first usable one; None if none is usable.
+
+    Usable (:func:`path_problem`): the grasp point in reach, the pen holder not in the
+    way, no paper that stays in the way, and at most MAX_WAITS sheets to wait for. Books
+    that stay (the stack's base, a lone book) are pushed aside; so are rulers.
     """
-    for path in push_paths(scene, ruler):
-        if not path.reachable or path.holder_blocks:
-            continue
-        if len(path.sheet_blockers) > MAX_WAITS:
-            continue
-        if all(s in movers for s in path.sheet_blockers):
-            return path
-    return None
+    usable = [p for p in paths if not path_problem(scene, p, movers)]
+    if not usable:
+        return None
+    path = next((p for p in usable if all(s in movers for s in p.sheet_blockers)), usable[0])
+    sheets = [s for s in path.sheet_blockers if s in movers]
+    blockers = [*sheets, *path.small_blockers]
+    staying_books = [s for s in path.sheet_blockers if s not in movers]
+    return PathChoice(path=path, waits=tuple(blockers[:MAX_WAITS]),
+                      pushed_aside=(*blockers[MAX_WAITS:], *path.rigid_blockers,
+                                    *staying_books))

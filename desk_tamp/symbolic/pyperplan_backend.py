@@ -15,10 +15,13 @@ from __future__ import annotations
 import signal
 import threading
 import time
+from collections.abc import Callable
 from contextlib import contextmanager
 from typing import Any
 
+from desk_tamp.symbolic.pddl import atom_text
 from desk_tamp.symbolic.planner import ActionKey, PlanResult, PlanStatus, PlanStep
+from desk_tamp.symbolic.task import GroundTask
 
 
 class _DeadlineError(Exception):
@@ -129,6 +132,22 @@ def _parse(domain_pddl: str, problem_pddl: str) -> Any:
     return parser.parse_problem(domain, read_from_file=False)
 
 
+def to_pyperplan(task: GroundTask) -> Any:
+    """``task`` as a pyperplan Task: atoms that no action changes are left out (they hold
+    throughout); operators and facts sorted, so that the search is repeatable."""
+    from pyperplan.task import Operator, Task
+
+    changed = {f for a in task.actions for f in (*a.add, *a.delete)}
+    operators = [Operator(a.text, frozenset(atom_text(f) for f in a.pre if f in changed),
+                          frozenset(atom_text(f) for f in a.add if f in changed),
+                          frozenset(atom_text(f) for f in a.delete))
+                 for a in task.actions]
+    goal = {f for f in task.goal if f in changed or f not in task.init}
+    facts = sorted(atom_text(f) for f in changed | goal)
+    return Task("desk", facts, frozenset(atom_text(f) for f in task.init if f in changed),
+                frozenset(atom_text(f) for f in goal), sorted(operators, key=lambda op: op.name))
+
+
 class PyperplanPlanner:
     """The default symbolic planner: pyperplan's GBFS + hFF, in this process."""
 
@@ -142,8 +161,30 @@ class PyperplanPlanner:
         time_limit_s: float,
         excluded: frozenset[ActionKey] = frozenset(),
     ) -> PlanResult:
-        """Plan within ``time_limit_s`` seconds without the ``excluded`` ground actions."""
+        """Plan within ``time_limit_s`` seconds without the ``excluded`` ground actions,
+        grounding with pyperplan's own grounder."""
         from pyperplan import grounding
+
+        def make() -> Any:
+            task = grounding.ground(_parse(domain_pddl, problem_pddl))
+            # pyperplan grounds through sets, so its operator and fact order follows
+            # Python's string hashing; sorting makes plans repeatable across processes.
+            task.operators = sorted((op for op in task.operators
+                                     if PlanStep.parse(op.name).key not in excluded),
+                                    key=lambda op: op.name)
+            task.facts = sorted(task.facts)
+            return task
+
+        return self._search(make, time_limit_s=time_limit_s)
+
+    def solve_task(self, task: GroundTask, *, time_limit_s: float) -> PlanResult:
+        """Plan a task grounded by desk-tamp (``desk_tamp.symbolic.task``) within
+        ``time_limit_s`` seconds."""
+        if task.trivial:
+            return PlanResult(status=PlanStatus.SOLVED, plan=(), planner=self.name, time_s=0.0)
+        return self._search(lambda: to_pyperplan(task), time_limit_s=time_limit_s)
+
+    def _search(self, make: Callable[[], Any], *, time_limit_s: float) -> PlanResult:
         from pyperplan.search.a_star import greedy_best_first_search
 
         start = time.perf_counter()
@@ -151,17 +192,10 @@ class PyperplanPlanner:
         heuristic = None
         try:
             with _alarm(time_limit_s):
-                task = grounding.ground(_parse(domain_pddl, problem_pddl))
-                # pyperplan grounds through sets, so its operator and fact order follows
-                # Python's string hashing; sorting makes plans repeatable across processes.
-                task.operators = sorted((op for op in task.operators
-                                         if PlanStep.parse(op.name).key not in excluded),
-                                        key=lambda op: op.name)
-                task.facts = sorted(task.facts)
+                task = make()
                 heuristic = _DeadlineHeuristic(_ordered_ff(task), deadline)
                 steps = greedy_best_first_search(task, heuristic, use_relaxed_plan=True)
-                complete_rerun = steps is None
-                if complete_rerun:
+                if steps is None:
                     steps = greedy_best_first_search(task, heuristic, use_relaxed_plan=False)
         except _DeadlineError:
             return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,

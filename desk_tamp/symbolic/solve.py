@@ -1,52 +1,188 @@
-"""Scene to symbolic plan: ground, plan with a chosen backend, and replay to check."""
+"""Scene to symbolic plan: ground, cut into independent parts, plan each, replay the whole.
+
+The scene is grounded (``grounding``), its ground actions instantiated by reachability
+(``instantiate``) and the task cut into parts that share no object (``task.split``).
+Each part is planned alone, by the backend ``planner`` names; ``auto`` (the default)
+picks by size: pyperplan in-process for parts of fewer than ``AUTO_FD_FROM_ACTIONS``
+ground actions, Fast Downward's search for bigger ones (pyperplan when Fast Downward is
+not installed). The parts' plans are concatenated and the concatenation is replayed on
+the whole scene's task by an independent step function (``validate``): that replay,
+not the decomposition, vouches for the plan.
+"""
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
 
+from desk_tamp.errors import InputError
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.grounding import Grounding, ground
-from desk_tamp.symbolic.pddl import domain_text
-from desk_tamp.symbolic.planner import ActionKey, Planner, PlanResult, make_planner
+from desk_tamp.symbolic.instantiate import DeadlineExceededError
+from desk_tamp.symbolic.pddl import desk_domain
+from desk_tamp.symbolic.planner import (
+    ActionKey,
+    PlanResult,
+    PlanStatus,
+    PlanStep,
+    TaskPlanner,
+    make_planner,
+)
+from desk_tamp.symbolic.task import GroundTask, build_task, describe_unreachable, split
 from desk_tamp.symbolic.validate import Replay, replay
 
 DEFAULT_TIME_LIMIT_S = 10.0
+PLANNER_CHOICES = ("auto", "pyperplan", "fd")
+"""Values of ``planner``: ``auto`` picks per part by size."""
+AUTO_FD_FROM_ACTIONS = 40
+"""``auto`` gives a part with at least this many ground actions to Fast Downward.
+Measured on random desks of 10-30 objects (loaded 2-core machine): parts of 11-39
+actions took 3-78 ms with pyperplan and 24-43 ms with Fast Downward's search (its
+process start dominates); 72-207 actions took 139-690 ms against 53-119 ms."""
+
+
+@dataclass(frozen=True)
+class PartPlan:
+    """How one independent part was planned: its size, backend and outcome."""
+
+    objects: tuple[str, ...]
+    actions: int
+    planner: str
+    status: PlanStatus
+    time_s: float
+    plan_length: int
 
 
 @dataclass(frozen=True)
 class ScenePlan:
-    """A scene's grounding, the planner's result, and the independent replay of its plan."""
+    """A scene's grounding, the planner's result, and the independent replay of its plan.
+
+    ``parts`` says how each independent part was planned; ``choice`` is one line on which
+    backend planned what (``auto`` says why).
+    """
 
     grounding: Grounding
     result: PlanResult
     replay: Replay | None
     grounding_time_s: float
+    parts: tuple[PartPlan, ...] = ()
+    choice: str = ""
+
+
+def _backends(name: str) -> tuple[TaskPlanner, TaskPlanner | None]:
+    """(planner for small parts, planner for big parts or None when the same)."""
+    if name not in PLANNER_CHOICES:
+        raise InputError("--planner", f"unknown planner {name!r}; valid: "
+                                      f"{', '.join(PLANNER_CHOICES)}")
+    if name != "auto":
+        return make_planner(name), None
+    from desk_tamp.symbolic.fast_downward import available
+
+    return make_planner("pyperplan"), (make_planner("fd") if available() else None)
 
 
 def plan_scene(
     scene: Scene,
     *,
-    planner: str | Planner = "pyperplan",
+    planner: str = "auto",
     time_limit_s: float = DEFAULT_TIME_LIMIT_S,
     excluded: frozenset[ActionKey] = frozenset(),
+    decompose: bool = True,
 ) -> ScenePlan:
     """Ground ``scene`` and plan for its goal; a found plan is replayed and checked.
 
-    ``time_limit_s`` bounds the planner call (s); grounding is timed separately.
-    ``excluded`` lists ground actions (see ``PlanStep.key``) the plan must avoid.
+    ``time_limit_s`` bounds planning (instantiation and search, s); grounding is timed
+    separately. ``excluded`` lists ground actions (see ``PlanStep.key``) the plan must
+    avoid. ``decompose`` False plans the whole task as one part.
     """
-    backend = make_planner(planner) if isinstance(planner, str) else planner
+    small, big = _backends(planner)
     import scipy.spatial  # noqa: F401  (loaded once here so grounding_time_s is grounding's)
 
     start = time.perf_counter()
     grounding = ground(scene)
     grounding_time_s = time.perf_counter() - start
-    result = backend.solve(domain_text(), grounding.problem_pddl(), time_limit_s=time_limit_s,
-                           excluded=excluded)
+    start = time.perf_counter()
+    deadline = start + time_limit_s
+    records: list[PartPlan] = []
+    steps: list[PlanStep] = []
+    failed: PlanResult | None = None
+    timeout = PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=small.name, time_s=0.0,
+                         reason=f"no plan within the {time_limit_s:g} s limit")
+    try:
+        task = build_task(desk_domain(), objects=grounding.objects, init=grounding.init,
+                          goal=grounding.goal, excluded=excluded, deadline_s=deadline)
+        parts = split(task) if decompose else (task,)
+    except DeadlineExceededError:
+        parts, failed = (), timeout
+    for part in parts:
+        if part.trivial:
+            continue
+        if time.perf_counter() > deadline:
+            failed = timeout
+            break
+        backend = big if big is not None and len(part.actions) >= AUTO_FD_FROM_ACTIONS else small
+        if part.unreachable:
+            outcome = PlanResult(status=PlanStatus.UNSOLVABLE, plan=(), planner=backend.name,
+                                 time_s=0.0, reason=_unreachable_reason(grounding, part))
+        else:
+            remaining = deadline - time.perf_counter()
+            outcome = backend.solve_task(part, time_limit_s=max(remaining, 1e-3))
+        records.append(PartPlan(objects=part.objects, actions=len(part.actions),
+                                planner=backend.name, status=outcome.status,
+                                time_s=outcome.time_s, plan_length=len(outcome.plan)))
+        if not outcome.solved:
+            failed = outcome if outcome.status is not PlanStatus.TIMEOUT else timeout
+            if outcome.status is PlanStatus.UNSOLVABLE and not part.unreachable:
+                failed = PlanResult(status=outcome.status, plan=(), planner=outcome.planner,
+                                    time_s=outcome.time_s,
+                                    reason=f"{outcome.reason} (the part with "
+                                           f"{_names(part.objects)})")
+            break
+        steps.extend(outcome.plan)
+    elapsed = time.perf_counter() - start
+    used = sorted({r.planner for r in records}) or [small.name]
+    label = planner if planner != "auto" else "auto: " + "+".join(used)
+    if failed is not None:
+        result = PlanResult(status=failed.status, plan=(), planner=label, time_s=elapsed,
+                            reason=failed.reason)
+    else:
+        result = PlanResult(status=PlanStatus.SOLVED, plan=tuple(steps), planner=label,
+                            time_s=elapsed,
+                            expanded=None)
     checked = None
     if result.solved:
         checked = replay(result.plan, init=grounding.init, goal=grounding.goal,
                          objects=grounding.objects)
     return ScenePlan(grounding=grounding, result=result, replay=checked,
-                     grounding_time_s=grounding_time_s)
+                     grounding_time_s=grounding_time_s, parts=tuple(records),
+                     choice=_choice(planner, records, big is not None))
+
+
+def _names(objects: tuple[str, ...]) -> str:
+    shown = ", ".join(objects[:6])
+    return shown + (f" and {len(objects) - 6} more" if len(objects) > 6 else "")
+
+
+def _unreachable_reason(grounding: Grounding, part: GroundTask) -> str:
+    """Why a part's goal is out of reach: the grounding's notes on its objects, or the
+    unreachable goal atoms."""
+    notes = [n for n in grounding.notes if n.split(":", 1)[0].lower() in part.objects]
+    return "; ".join(notes) if notes else describe_unreachable(part)
+
+
+def _choice(planner: str, records: list[PartPlan], fd_available: bool) -> str:
+    """One line: which backend planned which parts, and for ``auto`` why."""
+    if not records:
+        return f"{planner}: nothing to plan (the goal already holds)"
+    biggest = max(records, key=lambda r: r.actions)
+    head = (f"{len(records)} part{'s' if len(records) != 1 else ''}, the largest "
+            f"{len(biggest.objects)} objects / {biggest.actions} ground actions")
+    if planner != "auto":
+        return f"{planner} ({head})"
+    counts: dict[str, int] = {}
+    for r in records:
+        counts[r.planner] = counts.get(r.planner, 0) + 1
+    used = ", ".join(f"{name} for {n}" for name, n in sorted(counts.items()))
+    why = (f"parts of {AUTO_FD_FROM_ACTIONS}+ ground actions go to fd" if fd_available
+           else "fd is not installed, so pyperplan plans every part")
+    return f"auto: {used} ({head}; {why})"

@@ -6,6 +6,7 @@ import time
 
 import pytest
 
+from desk_tamp.scene import scene_from_dict, scene_to_dict
 from desk_tamp.scene.builtin import BUILTIN_NAMES, builtin_scene
 from desk_tamp.scene.random_desk import random_desk
 from desk_tamp.symbolic.fast_downward import available as fd_available
@@ -66,16 +67,34 @@ def test_unreachable_goal_is_reported_unsolvable(planner):
     assert result.result.reason and result.result.plan == ()
 
 
-def test_ruler_without_a_push_path_is_unsolvable_with_a_note():
+def test_a_book_in_a_rulers_only_push_path_is_pushed_aside_first():
     # On a desk larger than the arm's reach, three edges are out of reach and the lone
-    # book (which stays where it is) lies between the ruler and the fourth.
+    # book (which stays where it is) lies between the ruler and the fourth: the book is
+    # pushed aside before the push-grasp.
     scene = desk(obj("book1", "book", 0.33, 0.0, 0.0, size={"length_m": 0.21, "width_m": 0.15,
                                                              "height_m": 0.02}),
                  obj("ruler1", "ruler", 0.6, 0.0, 0.0),
                  outline=[[0.2, -0.9], [1.1, -0.9], [1.1, 0.9], [0.2, 0.9]])
     result = plan_scene(scene)
+    assert result.result.solved and result.replay.goal_reached, result.result.reason
+    plan = result.result.plan
+    push = next(i for i, s in enumerate(plan) if s.action == "push-apart")
+    assert set(plan[push].args[:2]) == {"book1", "ruler1"}
+    assert push < next(i for i, s in enumerate(plan) if s.action == "push-grasp-table-edge")
+
+
+def test_ruler_without_a_push_path_is_unsolvable_with_a_one_line_note():
+    # Three edges out of reach, the pen holder in the way to the fourth: nothing can help.
+    data = scene_to_dict(desk(obj("ruler1", "ruler", 0.6, 0.0, 0.0),
+                              outline=[[0.2, -0.9], [1.1, -0.9], [1.1, 0.9], [0.2, 0.9]]))
+    data["pen_holder"].update({"x_m": 0.3, "y_m": 0.0})
+    result = plan_scene(scene_from_dict(data))
     assert result.result.status is PlanStatus.UNSOLVABLE
-    assert any("ruler1" in note and "push path" in note for note in result.grounding.notes)
+    notes = [n for n in result.grounding.notes if n.startswith("ruler1:")]
+    assert len(notes) == 1 and "\n" not in notes[0]
+    assert "push-grasp-table-edge" in notes[0] and "behind the pen holder" in notes[0]
+    assert notes[0].count("out of reach") == 3
+    assert notes[0] in result.result.reason
 
 
 def test_time_limit_is_enforced():
@@ -92,7 +111,7 @@ def test_time_limit_is_enforced():
 def test_unknown_planner_is_an_input_error():
     from desk_tamp.errors import InputError
 
-    with pytest.raises(InputError, match="valid: pyperplan, fd"):
+    with pytest.raises(InputError, match="valid: auto, pyperplan, fd"):
         plan_scene(desk(obj("pen1", "pen", 0.5, 0.0)), planner="lama")
 
 
@@ -125,19 +144,36 @@ def test_emit_pddl_writes_a_domain_and_problem_pyperplan_reads(tmp_path, capsys)
     assert "push-grasp-book-edge" in capsys.readouterr().out
 
 
+def test_a_timed_out_subprocess_leaves_no_child_behind(tmp_path):
+    # Fast Downward's driver starts the search binary as its own child; a timeout must
+    # kill the whole group. A stand-in driver starts a long-lived child the same way.
+    import subprocess
+    import sys
+
+    from desk_tamp.symbolic.fast_downward import _run
+
+    marker = f"desk-tamp-test-child-{time.time_ns()}"
+    script = (f"import subprocess, sys, time; subprocess.Popen([sys.executable, '-c', "
+              f"'import time; time.sleep(30)', '{marker}']); time.sleep(30)")
+    assert _run([sys.executable, "-c", script], cwd=tmp_path, stdin_path=None,
+                time_limit_s=0.5) is None
+
+    def children() -> int:
+        out = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
+        return sum(marker in line for line in out.splitlines())
+
+    deadline = time.perf_counter() + 2.0
+    while children() and time.perf_counter() < deadline:
+        time.sleep(0.05)
+    assert children() == 0
+
+
 @pytest.mark.fd
 @needs_fd
-def test_fast_downward_timeout_leaves_no_search_process_behind():
-    import subprocess
-
-    def searches() -> int:
-        out = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
-        return sum("bin/downward" in line and "--search" in line for line in out.splitlines())
-
-    before = searches()
-    result = plan_scene(random_desk(80, seed=2), planner="fd", time_limit_s=1.0)
+def test_fast_downward_timeout_is_reported():
+    result = plan_scene(random_desk(80, seed=2), planner="fd", time_limit_s=0.01)
     assert result.result.status is PlanStatus.TIMEOUT
-    assert searches() <= before
+    assert "0.01 s" in result.result.reason
 
 
 def test_time_limit_survives_a_swallowed_interrupt():
