@@ -58,7 +58,7 @@ def _positive_int(text: str) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``desk-tamp`` and its subcommands."""
-    from desk_tamp.symbolic.planner import PLANNER_NAMES
+    from desk_tamp.symbolic.solve import PLANNER_CHOICES
 
     parser = _Parser(prog="desk-tamp", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -69,8 +69,10 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     plan.add_argument("--emit-pddl", metavar="DIR", type=Path,
                       help="write domain.pddl and problem.pddl into DIR")
-    plan.add_argument("--planner", choices=PLANNER_NAMES, default="pyperplan",
-                      help="symbolic planner backend (default: pyperplan, in-process)")
+    plan.add_argument("--planner", choices=PLANNER_CHOICES, default="auto",
+                      help="symbolic planner backend: auto picks pyperplan (in-process) or "
+                           "Fast Downward by the size of each independent part (default: "
+                           "auto)")
     plan.add_argument("--time-limit", type=_positive_float, default=10.0, metavar="SECONDS",
                       help="wall-time limit of the planner call (default: 10)")
     plan.add_argument("--symbolic-only", action="store_true",
@@ -119,8 +121,9 @@ def build_parser() -> argparse.ArgumentParser:
                           help="random desk sizes (default: 10 20 40 80)")
     planning.add_argument("--seeds", type=_positive_int, default=3,
                           help="random desks per size (default: 3)")
-    planning.add_argument("--planners", nargs="+", choices=PLANNER_NAMES,
-                          default=list(PLANNER_NAMES), help="backends to compare")
+    planning.add_argument("--planners", nargs="+", choices=PLANNER_CHOICES,
+                          default=list(PLANNER_CHOICES),
+                          help="backends to compare (default: auto pyperplan fd)")
     planning.add_argument("--time-limit", type=_positive_float, default=10.0, metavar="SECONDS",
                           help="planner time limit per call (default: 10)")
     planning.add_argument("--json", action="store_true", help="print the records as JSON")
@@ -190,6 +193,10 @@ def _plan_record(scene: Any, scene_plan: Any) -> dict[str, Any]:
         "planner": result.planner,
         "status": result.status.value,
         "reason": result.reason,
+        "planner_choice": scene_plan.choice,
+        "parts": [{"objects": list(p.objects), "ground_actions": p.actions,
+                   "planner": p.planner, "status": p.status.value, "time_s": p.time_s,
+                   "plan_length": p.plan_length} for p in scene_plan.parts],
         "plan_time_s": result.time_s,
         "grounding_time_s": scene_plan.grounding_time_s,
         "plan_length": len(result.plan),
@@ -249,10 +256,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 def _print_plan(scene: Any, scene_plan: Any) -> None:
     result = scene_plan.result
-    head = (f"scene {scene.name}: {len(scene.objects)} objects; {result.planner}: "
+    head = (f"scene {scene.name}: {len(scene.objects)} objects; "
             f"{result.status.value} in {1000 * result.time_s:.1f} ms "
             f"(+ grounding {1000 * scene_plan.grounding_time_s:.1f} ms)")
     print(head + (f", {len(result.plan)} actions" if result.solved else ""))
+    print(f"planner: {scene_plan.choice}")
     for i, step in enumerate(result.plan, start=1):
         print(f"{i:3d}. {step.action:<22} {' '.join(_display_args(step))}")
     for note in scene_plan.grounding.notes:

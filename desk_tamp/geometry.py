@@ -204,6 +204,45 @@ def _vertex_edge_distance(points: NDArray[np.float64], polygon: NDArray[np.float
     return float(np.sqrt(np.einsum("vek,vek->ve", off, off)).min())
 
 
+def polygon_gaps(first: list[NDArray[np.float64]], second: list[NDArray[np.float64]]
+                 ) -> NDArray[np.float64]:
+    """``polygon_distance`` of each pair ``(first[k], second[k])`` of convex polygons (m),
+    all at once: 0 where a pair overlaps, else the least vertex-to-edge distance."""
+    if not first:
+        return np.zeros(0)
+    size = max(len(p) for p in (*first, *second))
+
+    def padded(polys: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+        # Repeat the first vertex: the extra edges have zero length and no normal.
+        return np.array([np.vstack([p, np.repeat(p[:1], size - len(p), axis=0)])
+                         for p in polys])
+
+    a, b = padded(first), padded(second)  # (P, V, 2)
+
+    def separated(p: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        edge = np.roll(p, -1, axis=1) - p
+        normal = np.stack([-edge[..., 1], edge[..., 0]], axis=-1)  # (P, V, 2)
+        real = np.hypot(edge[..., 0], edge[..., 1]) > 1e-12
+        pp = np.einsum("pkd,pjd->pkj", normal, p)
+        qq = np.einsum("pkd,pjd->pkj", normal, q)
+        gap = (qq.min(axis=2) >= pp.max(axis=2)) | (qq.max(axis=2) <= pp.min(axis=2))
+        return np.any(gap & real, axis=1)
+
+    disjoint = separated(a, b) | separated(b, a)
+
+    def vertex_edge(points: NDArray[np.float64], poly: NDArray[np.float64]) -> NDArray:
+        ab = np.roll(poly, -1, axis=1) - poly  # (P, E, 2)
+        rel = points[:, :, None, :] - poly[:, None, :, :]  # (P, V, E, 2)
+        denom = np.einsum("ped,ped->pe", ab, ab)[:, None, :]
+        t = np.einsum("pved,ped->pve", rel, ab) / np.where(denom == 0.0, 1.0, denom)
+        t = np.where(denom == 0.0, 0.0, np.clip(t, 0.0, 1.0))
+        off = rel - t[..., None] * ab[:, None, :, :]
+        return np.sqrt(np.einsum("pved,pved->pve", off, off)).min(axis=(1, 2))
+
+    gaps = np.minimum(vertex_edge(a, b), vertex_edge(b, a))
+    return np.where(disjoint, gaps, 0.0)
+
+
 def convex_hull(points: ArrayLike) -> Polygon:
     """Convex hull of 2-D points as a CCW polygon."""
     from scipy.spatial import ConvexHull

@@ -1,7 +1,8 @@
-"""``desk-tamp bench planning``: symbolic plan time and length, pyperplan beside Fast Downward.
+"""``desk-tamp bench planning``: symbolic plan time and length, the planners side by side.
 
 Problems: the paper's 36 built-in scenes and seeded random desks. Each problem is
-planned ``runs`` times per backend; the median wall time of the planner call is
+planned ``runs`` times per backend (``auto``, the default, and the two it chooses
+from); the median wall time of the planning call (instantiation and search) is
 reported, with our grounding time beside it. Figures, not a pass/fail test.
 """
 
@@ -27,6 +28,7 @@ class PlanningRecord:
     grounding_time_s: float
     plan_length: int
     valid: bool
+    choice: str = ""
 
 
 def _problems(sizes: list[int], seeds: int) -> list[tuple[str, Scene]]:
@@ -57,7 +59,7 @@ def measure(
         problem=label, objects=len(scene.objects), planner=planner,
         status=last.result.status.value, plan_time_s=statistics.median(plan_times),
         grounding_time_s=statistics.median(ground_times), plan_length=len(last.result.plan),
-        valid=bool(last.replay and last.replay.goal_reached),
+        valid=bool(last.replay and last.replay.goal_reached), choice=last.choice,
     )
 
 
@@ -65,13 +67,13 @@ def _print_table(records: list[PlanningRecord], planners: list[str]) -> None:
     by_problem: dict[str, dict[str, PlanningRecord]] = {}
     for r in records:
         by_problem.setdefault(r.problem, {})[r.planner] = r
-    head = f"{'problem':<16}{'objs':>5}"
+    head = f"{'problem':<17}{'objs':>5}"
     for p in planners:
         head += f" | {p + ' ms':>13}{'len':>5}"
     print(head + f" | {'grounding ms':>12}")
     for problem, row in by_problem.items():
         first = next(iter(row.values()))
-        line = f"{problem:<16}{first.objects:>5}"
+        line = f"{problem:<17}{first.objects:>5}"
         for p in planners:
             r = row.get(p)
             if r is None or r.status != "solved":
@@ -97,8 +99,10 @@ def _summary(records: list[PlanningRecord], planners: list[str]) -> None:
                      if r.problem.startswith(f"random-{n}-")]
             solved = [r for r in mine if r.problem.startswith(f"random-{n}-")
                       and r.status == "solved"]
-            print(f"  {p:<10} random {n:>2} objects: median {1000 * statistics.median(times):.0f}"
-                  f" ms (planner + grounding), {len(solved)}/{len(times)} solved")
+            plan_only = [r.plan_time_s for r in mine if r.problem.startswith(f"random-{n}-")]
+            print(f"  {p:<10} random {n:>3} objects: median {1000 * statistics.median(times):.0f}"
+                  f" ms planner + grounding ({1000 * statistics.median(plan_only):.0f} ms "
+                  f"planner), max {1000 * max(times):.0f} ms, {len(solved)}/{len(times)} solved")
     if {"pyperplan", "fd"} <= set(planners):
         pairs: dict[str, dict[str, PlanningRecord]] = {}
         for r in records:
@@ -119,7 +123,8 @@ def run_planning_bench(
     from desk_tamp.symbolic.planner import make_planner
 
     for p in planners:
-        make_planner(p)  # fail early, in one line, if a backend is missing
+        if p != "auto":
+            make_planner(p)  # fail early, in one line, if a backend is missing
     records = []
     for label, scene in _problems(sizes, seeds):
         for p in planners:
@@ -127,7 +132,8 @@ def run_planning_bench(
             records.append(record)
             if not as_json:
                 print(f"  {label:<16} {p:<10} {record.status:<10} "
-                      f"{1000 * record.plan_time_s:9.1f} ms  length {record.plan_length}",
+                      f"{1000 * record.plan_time_s:9.1f} ms  length {record.plan_length}"
+                      + (f"  [{record.choice}]" if p == "auto" else ""),
                       file=sys.stderr, flush=True)
     if as_json:
         print(json.dumps([asdict(r) for r in records], indent=2))

@@ -598,34 +598,48 @@ def tilted_push_steps(scene: Scene, obj: SceneObject, pusher: TiltedPusher, *,
     )
 
 
-def _slide_distance(paper: SceneObject, ruler: SceneObject, u: NDArray[np.float64], *,
+def _slide_distance(sheets: list[SceneObject], ruler: SceneObject, u: NDArray[np.float64], *,
                     gap_m: float) -> float | None:
-    """The shortest slide of ``ruler`` along ``u`` leaving it ``gap_m`` off ``paper``."""
+    """The shortest slide of ``ruler`` along ``u`` leaving it ``gap_m`` off every sheet of
+    ``sheets`` (its paper, and what that paper lies on)."""
     footprint = np.asarray(ruler.footprint)
     return first_clearing_distance_m(
-        lambda d: polygon_distance(paper.footprint, footprint + d * u) >= gap_m,
-        MAX_SLIDE_M)
+        lambda d: all(polygon_distance(s.footprint, footprint + d * u) >= gap_m
+                      for s in sheets), MAX_SLIDE_M)
+
+
+def _lands_clear(scene: Scene, ruler: SceneObject, push: PlannedPush,
+                 sheets: list[SceneObject]) -> bool:
+    """Whether a ruler slid off a raised stack sweeps, at table level, past nothing on
+    the table (the push checks only the heights it starts at)."""
+    if ruler.z_m <= scene.table.top_z_m + 1e-9 or len(sheets) < 2:
+        return True
+    swept = _sweep(ruler.footprint, push.vector_m)
+    chain = {s.id for s in sheets}
+    return not any(penetration_depth(swept, o.footprint) > 0.0 for o in scene.objects
+                   if o.support == TABLE and o.id not in chain)
 
 
 def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
                     params: SeparatingPushParams = DEFAULT_SEPARATING_PUSH_PARAMS,
                     ) -> Iterator[Sketch]:
-    """Sketches for ``slide-off-paper ?r ?p``: push ruler ``?r`` sideways off paper ``?p``.
+    """Sketches for ``slide-off-paper ?r ?p ...``: push ruler ``?r`` sideways off paper ``?p``.
 
     The ruler is pushed across its long side, toward the side where its later push to
     a table edge goes (``grounding.push_paths[?r].foot_xy_m``), until its footprint is
-    ``params.slide_off_gap_m`` clear of the paper's; the pusher meets the middle of the long
-    side away from that destination (Algorithm 1's push point), fingertips half the
-    ruler's height above the paper. The other side is the alternative when the first
-    slide would leave the table, hit an object or break the later push. It ends on
-    the table, its push path re-checked by grounding the result. Two wrists each.
+    ``params.slide_off_gap_m`` clear of the paper's, and of every sheet the paper lies
+    on (a paper on a book: the ruler goes off the stack onto the table); the pusher
+    meets the middle of the long side away from that destination (Algorithm 1's push
+    point), fingertips half the ruler's height above the paper. The other side is the
+    alternative when the first slide would leave the table, hit an object or break the
+    later push. It ends on the table, its push path re-checked by grounding the result.
+    Two wrists each.
     """
     ruler = object_named(scene, step.args[0])
     paper = object_named(scene, step.args[1])
     if ruler.support != paper.id:
         raise InputError("step.args", f"{ruler.id} rests on {ruler.support}, not on {paper.id}")
-    if paper.support != TABLE:
-        raise InputError("step.args", f"{paper.id} is not on the table")
+    sheets = [scene.get(s) for s in scene.supports_chain(ruler.id) if s not in (TABLE, HOLDER)]
     side = _unit(ruler.pose.yaw_rad + math.pi / 2)
     path = grounding.push_paths.get(ruler.id)
     origin = centroid(ruler.footprint)
@@ -635,15 +649,15 @@ def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
     else:
         directions = sorted((side, -side),
                             key=lambda u: _slide_distance(
-                                paper, ruler, u, gap_m=params.slide_off_gap_m) or math.inf)
+                                sheets, ruler, u, gap_m=params.slide_off_gap_m) or math.inf)
     ranked: list[tuple[float, int, PlannedPush]] = []
     for index, u in enumerate(directions):
-        distance = _slide_distance(paper, ruler, u, gap_m=params.slide_off_gap_m)
+        distance = _slide_distance(sheets, ruler, u, gap_m=params.slide_off_gap_m)
         if distance is None:
             continue
         push = plan_push(scene, ruler, direction_rad=math.atan2(u[1], u[0]),
                          distance_m=distance, support=TABLE)
-        if push is not None:
+        if push is not None and _lands_clear(scene, ruler, push, sheets):
             ranked.append((CROWDING_COST_M if push.crowding else 0.0, index, push))
     name = pddl_name(ruler.id)
     for _, _, push in sorted(ranked, key=lambda item: item[:2]):

@@ -64,7 +64,7 @@ class TampResult:
 def plan_and_refine(
     scene: Scene,
     *,
-    planner: str = "pyperplan",
+    planner: str = "auto",
     time_limit_s: float = 10.0,
     limits: JointLimits | None = None,
     speed_fraction: float = 1.0,
@@ -94,8 +94,8 @@ def plan_and_refine(
                           time_s=time.perf_counter() - start)
 
     for _ in range(MAX_REPLANS + 1):
-        sp = plan_scene(current, planner=planner if not excluded else "pyperplan",
-                        time_limit_s=time_limit_s, excluded=frozenset(excluded))
+        sp = plan_scene(current, planner=planner, time_limit_s=time_limit_s,
+                        excluded=frozenset(excluded))
         symbolic.append(sp.result)
         if not sp.result.solved:
             if failures:

@@ -13,8 +13,10 @@ import math
 from dataclasses import dataclass
 from types import MappingProxyType
 
+import numpy as np
+
 from desk_tamp.errors import GoalError
-from desk_tamp.geometry import polygon_distance, wrap_angle
+from desk_tamp.geometry import polygon_gaps, wrap_angle
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
 from desk_tamp.symbolic.pddl import Atom, atom_text, desk_domain
 from desk_tamp.symbolic.push_paths import (
@@ -105,22 +107,21 @@ def interfering_pairs(scene: Scene) -> set[frozenset[str]]:
     """
     free = [o for o in scene.objects if o.support != HOLDER and o.kind is not Kind.PAPER]
     pairs: set[frozenset[str]] = set()
-    for i, a in enumerate(free):
-        chain_a = scene.supports_chain(a.id)
-        for b in free[i + 1:]:
-            # Bounding circles first: most pairs are far apart.
-            reach = _radius(a) + _radius(b) + NEIGHBOUR_DISTANCE_M
-            if math.dist((a.pose.x_m, a.pose.y_m), (b.pose.x_m, b.pose.y_m)) > reach:
-                continue
-            if b.id in chain_a or a.id in scene.supports_chain(b.id):
-                continue
-            if polygon_distance(a.footprint, b.footprint) < NEIGHBOUR_DISTANCE_M:
-                pairs.add(frozenset((a.id, b.id)))
-    return pairs
-
-
-def _radius(obj: SceneObject) -> float:
-    return 0.5 * math.hypot(obj.size.length_m, obj.size.width_m)
+    if len(free) < 2:
+        return pairs
+    # Bounding boxes first, all at once: most pairs are far apart.
+    lo = np.array([o.footprint.min(axis=0) for o in free])
+    hi = np.array([o.footprint.max(axis=0) for o in free])
+    box_gap = np.maximum(0.0, np.maximum(lo[:, None, :] - hi[None, :, :],
+                                         lo[None, :, :] - hi[:, None, :]))
+    close = np.hypot(box_gap[..., 0], box_gap[..., 1]) < NEIGHBOUR_DISTANCE_M
+    candidates = [(free[int(i)], free[int(j)]) for i, j in zip(*np.nonzero(np.triu(close, k=1)),
+                                                                strict=True)]
+    candidates = [(a, b) for a, b in candidates if b.id not in scene.supports_chain(a.id)
+                  and a.id not in scene.supports_chain(b.id)]
+    gaps = polygon_gaps([a.footprint for a, _ in candidates], [b.footprint for _, b in candidates])
+    return {frozenset((a.id, b.id)) for (a, b), g in zip(candidates, gaps, strict=True)
+            if g < NEIGHBOUR_DISTANCE_M}
 
 
 def default_goal(scene: Scene, stack: StackPlan) -> frozenset[Atom]:

@@ -98,7 +98,7 @@ def push_paths(scene: Scene, ruler: SceneObject) -> list[PushPath]:
     direction of the push.
     """
     ignore = {ruler.id, *scene.supports_chain(ruler.id)}
-    on_table = [o for o in scene.objects if o.support == TABLE and o.id not in ignore]
+    on_table = _Candidates([o for o in scene.objects if o.support == TABLE and o.id not in ignore])
     paths = []
     for k, foot, distance, lengthwise in _candidate_edges(scene, ruler):
         swept = _swept(ruler, foot)
@@ -115,12 +115,37 @@ def push_paths(scene: Scene, ruler: SceneObject) -> list[PushPath]:
     return paths
 
 
-def _blockers(swept: Polygon, candidates: list[SceneObject]) -> dict[str, tuple[str, ...]]:
-    """The candidates the swept footprint meets, by category (PushPath's blocker fields)."""
-    lo, hi = swept.min(axis=0), swept.max(axis=0)
-    hit = [o for o in candidates
-           if np.all(o.footprint.min(axis=0) < hi) and np.all(o.footprint.max(axis=0) > lo)
-           and penetration_depth(swept, o.footprint) > 0.0]
+class _Candidates:
+    """Objects a push may meet, with their footprints as arrays for vectorized tests."""
+
+    def __init__(self, objects: list[SceneObject]) -> None:
+        self.objects = objects
+        # Every footprint as 4 vertices (a triangle repeats its first; that edge has no
+        # normal and never separates).
+        self.vertices = np.array([np.vstack([o.footprint, o.footprint[:1]])[:4]
+                                  for o in objects]).reshape(-1, 4, 2)
+        edge = np.roll(self.vertices, -1, axis=1) - self.vertices
+        self.normals = np.stack([-edge[..., 1], edge[..., 0]], axis=-1)  # (N, 4, 2)
+        self.real = np.hypot(edge[..., 0], edge[..., 1]) > 1e-12
+
+
+def _blockers(swept: Polygon, candidates: _Candidates) -> dict[str, tuple[str, ...]]:
+    """The candidates the swept footprint meets, by category (PushPath's blocker fields).
+
+    The separating-axis test of ``penetration_depth`` (> 0: they overlap), on every
+    candidate at once: separated along an edge normal of either polygon means missed.
+    """
+    edge = np.concatenate((swept[1:], swept[:1])) - swept
+    normals = np.column_stack([-edge[:, 1], edge[:, 0]])
+    own = swept @ normals.T  # (S, E)
+    theirs = candidates.vertices @ normals.T  # (N, 4, E)
+    apart = np.any((theirs.min(axis=1) >= own.max(axis=0))
+                   | (theirs.max(axis=1) <= own.min(axis=0)), axis=1)
+    mine = np.einsum("nkd,sd->nks", candidates.normals, swept)  # (N, 4, S)
+    cand = np.einsum("nkd,njd->nkj", candidates.normals, candidates.vertices)  # (N, 4, 4)
+    gap_axis = (mine.min(axis=2) >= cand.max(axis=2)) | (mine.max(axis=2) <= cand.min(axis=2))
+    apart |= np.any(gap_axis & candidates.real, axis=1)
+    hit = [candidates.objects[int(k)] for k in np.flatnonzero(~apart)]
     return {"sheet_blockers": tuple(o.id for o in hit if o.category is Category.DEFORMABLE),
             "small_blockers": tuple(o.id for o in hit if o.category is Category.SMALL),
             "rigid_blockers": tuple(o.id for o in hit if o.category is Category.RIGID)}
@@ -152,7 +177,7 @@ def book_push_path(scene: Scene, ruler: SceneObject) -> PushPath | None:
         return None
     distance, k, foot = best
     swept = _swept(ruler, foot)
-    others = [o for o in scene.resting_on(book.id) if o.id != ruler.id]
+    others = _Candidates([o for o in scene.resting_on(book.id) if o.id != ruler.id])
     return PushPath(ruler_id=ruler.id, edge_index=k, foot_xy_m=frozen_array(foot),
                     distance_m=distance, swept_m=swept, **_blockers(swept, others),
                     holder_blocks=False, surface=book.id)

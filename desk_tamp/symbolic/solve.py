@@ -175,14 +175,15 @@ def _choice(planner: str, records: list[PartPlan], fd_available: bool) -> str:
     if not records:
         return f"{planner}: nothing to plan (the goal already holds)"
     biggest = max(records, key=lambda r: r.actions)
-    head = (f"{len(records)} part{'s' if len(records) != 1 else ''}, the largest "
-            f"{len(biggest.objects)} objects / {biggest.actions} ground actions")
-    if planner != "auto":
-        return f"{planner} ({head})"
+    size = (f"the largest {len(biggest.objects)} objects, {biggest.actions} ground "
+            "actions")
     counts: dict[str, int] = {}
     for r in records:
         counts[r.planner] = counts.get(r.planner, 0) + 1
-    used = ", ".join(f"{name} for {n}" for name, n in sorted(counts.items()))
-    why = (f"parts of {AUTO_FD_FROM_ACTIONS}+ ground actions go to fd" if fd_available
-           else "fd is not installed, so pyperplan plans every part")
-    return f"auto: {used} ({head}; {why})"
+    used = ", ".join(f"{name} for {n} part{'s' if n != 1 else ''}"
+                     for name, n in sorted(counts.items()))
+    if planner != "auto":
+        return f"{used} ({size})"
+    why = (f"fd takes parts of {AUTO_FD_FROM_ACTIONS}+ ground actions" if fd_available
+           else "fd is not installed")
+    return f"auto -> {used} ({size}; {why})"

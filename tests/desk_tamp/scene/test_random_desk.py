@@ -1,15 +1,19 @@
-"""Random desks: valid for every N from 1 to 80, deterministic per seed, a realistic mix."""
+"""Random desks: valid for every N from 1 to 200, deterministic per seed, a realistic mix;
+the coverage desks (variety) and the dense desks round the arm."""
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from functools import cache
 
+import numpy as np
 import pytest
 
 from desk_tamp.errors import SceneError
-from desk_tamp.geometry import contains_polygon, polygon_distance
+from desk_tamp.geometry import contains_polygon, foot_on_segment, polygon_distance
 from desk_tamp.scene import TABLE, Category, Kind, Scene, scene_from_dict, scene_to_dict
+from desk_tamp.scene.model import HOLDER
 from desk_tamp.scene.random_desk import MAX_RULERS, MAX_SHEETS, random_desk
 
 SIZES = (1, 5, 10, 20, 40, 80)
@@ -105,11 +109,11 @@ def test_too_many_objects_for_a_small_table():
     assert info.value.field == "n_objects" and "do not fit" in str(info.value)
 
 
-@pytest.mark.parametrize("n", [0, 81, -3, 2.5, "5", True, None])
+@pytest.mark.parametrize("n", [0, 201, -3, 2.5, "5", True, None])
 def test_bad_n_objects(n):
     with pytest.raises(SceneError) as info:
         random_desk(n, seed=0)
-    assert info.value.field == "n_objects" and "valid: 1 to 80" in str(info.value)
+    assert info.value.field == "n_objects" and "valid: 1 to 200" in str(info.value)
 
 
 @pytest.mark.parametrize("seed", [-1, 1.5, None])
@@ -117,3 +121,65 @@ def test_bad_seed(seed):
     with pytest.raises(SceneError) as info:
         random_desk(3, seed=seed)
     assert info.value.field == "seed"
+
+
+def test_the_original_seeds_give_the_original_desks():
+    # Fingerprints of desks from before the coverage features (variety, dense desks):
+    # the shared sampler must draw exactly as it did.
+    fingerprints = {(5, 0): (0.3589, 0.0538), (20, 1): (0.5161, -0.2566),
+                    (80, 2): (0.3228, -0.3381)}
+    for (n, seed), xy in fingerprints.items():
+        scene = _desk(n, seed)
+        first = scene.objects[0]
+        assert (round(first.pose.x_m, 4), round(first.pose.y_m, 4)) == xy
+
+
+@cache
+def _varied(seed: int) -> Scene:
+    return random_desk(4 + seed % 17, seed=seed, variety=True)
+
+
+def test_variety_desks_have_what_coverage_needs():
+    scenes = [_varied(s) for s in range(30)]
+    shapes = {len(s.table.outline_m) for s in scenes}
+    turned = {round(math.degrees(s.table.axis_yaw_rad)) % 90 for s in scenes}
+    assert shapes >= {4, 5, 6} and len(turned) > 3  # rotated and non-rectangular tops
+    levels = [len(s.supports_chain(o.id)) for s in scenes for o in s.objects]
+    assert max(levels) == 3  # stacks three high: book, sheet, item (or three sheets)
+    sheet_on_sheet = [o for s in scenes for o in s.objects if o.category is Category.DEFORMABLE
+                      and o.support not in (TABLE, HOLDER)]
+    assert {o.kind for o in sheet_on_sheet} == {Kind.PAPER, Kind.BOOK}
+    assert any(o.support == HOLDER for s in scenes for o in s.objects)
+    assert any(o.kind is Kind.PAPER and o.size.length_m > 0.4 for s in scenes for o in s.objects)
+
+    def near(s: Scene, shape) -> int:
+        return sum(polygon_distance(o.footprint, shape) < 0.01 for o in s.objects
+                   if o.support == TABLE)
+
+    assert sum(near(s, s.holder.footprint) for s in scenes) >= 5
+    edges = sum(1 for s in scenes for o in s.objects if o.support == TABLE
+                and min(_edge_distance(s, v) for v in o.footprint) < 0.01)
+    assert edges >= 10
+
+
+def _edge_distance(scene: Scene, point) -> float:
+    outline = scene.table.outline_m
+    return min(float(np.hypot(*(point - foot_on_segment(point, outline[k],
+                                                        outline[(k + 1) % len(outline)]))))
+               for k in range(len(outline)))
+
+
+def test_variety_desks_are_deterministic_and_valid():
+    a = random_desk(12, seed=7, variety=True)
+    assert scene_to_dict(a) == scene_to_dict(random_desk(12, seed=7, variety=True))
+    assert scene_from_dict(scene_to_dict(a)) == a
+    assert scene_to_dict(a) != scene_to_dict(random_desk(12, seed=7))
+
+
+@pytest.mark.slow
+def test_dense_desks_of_200_objects_surround_the_arm_within_reach():
+    scene = random_desk(200, seed=0)
+    assert len(scene.objects) == 200
+    outline = scene.table.outline_m
+    assert len(outline) == 8 and outline[:, 0].min() < 0.0  # the table goes round the arm
+    assert all(np.hypot(o.pose.x_m, o.pose.y_m) <= 0.85 for o in scene.objects)
