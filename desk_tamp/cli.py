@@ -56,6 +56,17 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _object_range(text: str) -> tuple[int, int]:
+    low, sep, high = text.partition("-")
+    try:
+        bounds = (int(low), int(high if sep else low))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a range A-B of object counts") from None
+    if not 1 <= bounds[0] <= bounds[1] <= 200:
+        raise argparse.ArgumentTypeError(f"must be A-B with 1 <= A <= B <= 200, got {text!r}")
+    return bounds
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``desk-tamp`` and its subcommands."""
     from desk_tamp.symbolic.solve import PLANNER_CHOICES
@@ -127,6 +138,20 @@ def build_parser() -> argparse.ArgumentParser:
     planning.add_argument("--time-limit", type=_positive_float, default=10.0, metavar="SECONDS",
                           help="planner time limit per call (default: 10)")
     planning.add_argument("--json", action="store_true", help="print the records as JSON")
+    coverage = bench_sub.add_parser("coverage", help="random varied desks: valid, solved, "
+                                                     "refined; every failure explained")
+    coverage.add_argument("--desks", type=_positive_int, default=50,
+                          help="number of random desks (default: 50)")
+    coverage.add_argument("--objects", type=_object_range, default=(1, 20), metavar="A-B",
+                          help="objects per desk, drawn uniformly from A to B (default: 1-20)")
+    coverage.add_argument("--seed", type=int, default=0, help="seed of the desks (default: 0)")
+    coverage.add_argument("--symbolic-only", action="store_true",
+                          help="plan symbolically only; skip refinement")
+    coverage.add_argument("--planner", choices=PLANNER_CHOICES, default="auto",
+                          help="symbolic planner backend (default: auto)")
+    coverage.add_argument("--time-limit", type=_positive_float, default=10.0, metavar="SECONDS",
+                          help="planner time limit per call (default: 10)")
+    coverage.add_argument("--json", action="store_true", help="print the records as JSON")
     refinement = bench_sub.add_parser("refinement",
                                       help="scene -> timed trajectories; motion time")
     refinement.add_argument("scenes", nargs="*", help="built-in scenes (default: the 36 paper "
@@ -361,6 +386,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return run_rollout_bench(names=tuple(args.scenes) or None, seed=args.seed,
                                  as_json=args.json, perception=args.perception,
                                  max_attempts=args.attempts)
+    if args.bench == "coverage":
+        if args.seed < 0:
+            raise InputError("--seed", f"{args.seed} is not valid; valid: a non-negative integer")
+        from desk_tamp.bench.coverage import run_coverage_bench
+
+        return run_coverage_bench(desks=args.desks, objects=args.objects, seed=args.seed,
+                                  planner=args.planner, time_limit_s=args.time_limit,
+                                  refine=not args.symbolic_only, as_json=args.json)
     if args.bench == "refinement":
         from desk_tamp.bench.refinement import run_refinement_bench
 

@@ -119,6 +119,16 @@
                  (not (stack-top ?to)) (stack-top ?b)
                  (not (unstacked ?b)) (in-stack ?b) (settled ?b) (neat ?b) (moved-away ?b)))
 
+  ; Pry-grasp, then pull the book onto a free spot of the table: frees the sheet under
+  ; it, or lays aside a book too large for the stack.
+  (:action pry-aside
+    :parameters (?b - book ?from - deformable ?n ?m - level)
+    :precondition (and (may-rest ?b ?from) (may-load ?from ?n) (next ?n ?m)
+                       (on ?b ?from) (unstacked ?b) (load ?b l0) (crowd ?b d0)
+                       (load ?from ?n))
+    :effect (and (not (on ?b ?from)) (on ?b table) (not (load ?from ?n)) (load ?from ?m)
+                 (settled ?b)))
+
   ; Paper grasp by bending it against the support at a long-edge midpoint, then place it
   ; on the stack aligned with the sheet below.
   (:action place-paper
@@ -148,4 +158,11 @@
   (:action reorient
     :parameters (?x - deformable)
     :precondition (and (settled ?x) (load ?x l0) (crowd ?x d0))
+    :effect (neat ?x))
+
+  ; The same push on a stacked sheet that carries only the next sheet of the stack: the
+  ; sheets above turn with it (each stays square with the one below, or is squared after).
+  (:action reorient-stack
+    :parameters (?x ?y - deformable)
+    :precondition (and (in-stack ?x) (in-stack ?y) (on ?y ?x) (load ?x l1) (crowd ?x d0))
     :effect (neat ?x)))

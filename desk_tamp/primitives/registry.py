@@ -18,6 +18,7 @@ from desk_tamp.errors import DeskTampError
 from desk_tamp.primitives import (
     contact_grasp,
     paper_grasp,
+    pry_aside,
     pry_grasp,
     push_grasp,
     reorient,
@@ -56,9 +57,11 @@ PRIMITIVE_OF_ACTION: MappingProxyType[str, tuple[PrimitiveFunction, str]] = Mapp
     "slide-off-paper": (separating_push.slide_off_paper, "separating_push"),
     "push-apart": (separating_push.push_apart, "separating_push"),
     "pry-and-stack": (pry_grasp.pry_and_stack, "pry"),
+    "pry-aside": (pry_aside.pry_aside, "pry"),
     "place-paper": (paper_grasp.place_paper, "paper"),
     "set-paper-aside": (paper_grasp.set_paper_aside, "paper"),
     "reorient": (reorient.reorient, "reorient"),
+    "reorient-stack": (reorient.reorient, "reorient"),
 })
 """PDDL action name -> (primitive function, the :class:`PrimitiveParams` field it takes)."""
 

@@ -56,7 +56,7 @@ BATCH = 25
 """Candidate poses drawn and pre-screened at once."""
 MAX_SHEETS_IN_PATH = 2
 """A ruler's push path to the table edge may wait for at most this many sheets."""
-FIXTURE_GAP_M = (0.004, 0.03)
+FIXTURE_GAP_M = (0.004, 0.02)
 """An item aimed at the holder or a table edge ends this far from it (m, uniform)."""
 STACK_OFFSET_SHARE = 0.2
 """A sheet stacked on another is offset by up to this share of the lower sheet's sides."""

@@ -222,10 +222,6 @@ def ground(scene: Scene) -> Grounding:
                 paths[obj.id] = book_path
                 pairs.update(frozenset((obj.id, b)) for b in (*book_path.small_blockers,
                                                               *book_path.rigid_blockers))
-        if (obj.category is Category.DEFORMABLE and obj.id in stack.aside
-                and obj.support != TABLE and obj.kind is Kind.BOOK):
-            notes.append(f"{obj.id}: fits on no book of the stack and lies on {obj.support}; "
-                         "no primitive lays a book aside (pry-and-stack only stacks it)")
     max_load, max_crowd = _add_counters(scene, init, pairs, stack)
     objects = [(pddl_name(o.id), pddl_type(o)) for o in scene.objects]
     objects += [(_level(k), "level") for k in range(2, max_load + 1)]
@@ -289,7 +285,7 @@ def _add_counters(scene: Scene, init: set[Atom], pairs: set[frozenset[str]],
         init.add(("crowd", name, f"d{crowd[obj.id]}"))
         if obj.support != HOLDER:
             init.add(("may-rest", name, pddl_name(obj.support)))
-            if obj.kind is Kind.PAPER or obj.category is Category.RIGID:
+            if obj.category is not Category.SMALL:
                 init.add(("may-rest", name, TABLE))
         init.update(("may-load", name, _level(k)) for k in range(1, loads[obj.id] + 1))
         if obj.category is Category.DEFORMABLE:

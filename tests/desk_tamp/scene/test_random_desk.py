@@ -153,12 +153,12 @@ def test_variety_desks_have_what_coverage_needs():
     assert any(o.kind is Kind.PAPER and o.size.length_m > 0.4 for s in scenes for o in s.objects)
 
     def near(s: Scene, shape) -> int:
-        return sum(polygon_distance(o.footprint, shape) < 0.01 for o in s.objects
+        return sum(polygon_distance(o.footprint, shape) < 0.02 for o in s.objects
                    if o.support == TABLE)
 
     assert sum(near(s, s.holder.footprint) for s in scenes) >= 5
     edges = sum(1 for s in scenes for o in s.objects if o.support == TABLE
-                and min(_edge_distance(s, v) for v in o.footprint) < 0.01)
+                and min(_edge_distance(s, v) for v in o.footprint) < 0.02)
     assert edges >= 10
 
 
