@@ -350,7 +350,7 @@ class Desk:
         z = self.get(support).top_m if support != TABLE else 0.0
         mine = {support, *(self.chain(support) if support != TABLE else ())}
         for sheet in self.overhangs:
-            if sheet.id in mine or support in self.chain(sheet.id) or sheet.id == support:
+            if sheet.id in mine:
                 continue
             if sheet.z_m < z + item.height_m and sheet.top_m > z \
                     and gap(shape, sheet.shape) < TOUCH_GAP_M:

@@ -90,9 +90,11 @@ def _chain(scene: Scene, base: SceneObject, books_total: int) -> list[SceneObjec
 
 def _joining(sheets: Sequence[SceneObject], chain: list[SceneObject]) -> tuple[set[str], set[str]]:
     """(sheets that can go onto the stack, sheets that fit nowhere on it): a sheet joins
-    when it may go onto some member; found by growing the members to a fixpoint."""
-    members = {s.id: s for s in chain}
-    rest = [s for s in sheets if s.id not in members]
+    when it may go onto the chain's top or onto a sheet that joins (everything joining
+    goes above the top); found by growing the set to a fixpoint."""
+    in_chain = {s.id for s in chain}
+    members = {chain[-1].id: chain[-1]}
+    rest = [s for s in sheets if s.id not in in_chain]
     grew = True
     while grew:
         grew = False
@@ -101,7 +103,7 @@ def _joining(sheets: Sequence[SceneObject], chain: list[SceneObject]) -> tuple[s
                 members[s.id] = s
                 rest.remove(s)
                 grew = True
-    return set(members) - {c.id for c in chain}, {s.id for s in rest}
+    return set(members) - in_chain, {s.id for s in rest}
 
 
 def plan_stack(scene: Scene, *,
@@ -134,8 +136,9 @@ def plan_stack(scene: Scene, *,
 
 
 def may_stack_pairs(scene: Scene, stack: StackPlan) -> list[tuple[str, str]]:
-    """Every (upper, lower) id pair of stack members where ``upper`` may go onto ``lower``
-    and ``upper`` is still to move."""
-    members: Mapping[str, SceneObject] = {s: scene.get(s) for s in stack.members}
-    return [(u, v) for u in sorted(stack.movers) for v in sorted(members)
-            if may_stack(members[u], members[v])]
+    """Every (upper, lower) id pair where ``upper`` is still to move onto the stack and may
+    go onto ``lower``, the stack's current top or another sheet still to move."""
+    lowers = set(stack.movers) | ({stack.top} if stack.top is not None else set())
+    sheets: Mapping[str, SceneObject] = {s: scene.get(s) for s in lowers}
+    return [(u, v) for u in sorted(stack.movers) for v in sorted(lowers)
+            if may_stack(sheets[u], sheets[v])]
