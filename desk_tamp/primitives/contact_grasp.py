@@ -72,12 +72,15 @@ DEFAULT_CONTACT_GRASP_PARAMS = ContactGraspParams()
 
 THIN_SUPPORT_M = 0.002
 """A support this thin (a sheet) is pressed through: what lies under it is touched too."""
-HOLDER_YAW_OFFSETS_RAD = tuple(math.radians(a) for a in (60.0, -60.0, 90.0, -90.0))
+HOLDER_YAW_OFFSETS_RAD = tuple(math.radians(a) for a in (60.0, -60.0, 90.0, -90.0, 150.0,
+                                                        -150.0))
 """Holder carry directions tried, relative to the tool reaching radially out over the cup.
 
 Straight out is the worst choice for a holder near the base (at (0.3, 0.36) m no IK
 branch of it is collision-free: the wrist comes over the arm's base); ±60° to ±90° off it
 is collision-free on most branches for holders near and far (checked with the FCL world).
+The last two come from the holder's other side, reaching back toward the base (for
+holders near a table corner, or crowded on the usual side).
 """
 FINGERS = "finger_*"
 """Link pattern of the four soft fingers."""

@@ -82,9 +82,10 @@ LIFT_CLEAR_M = 0.03
 LIFT_PULL_M = 0.20
 """... then rises the rest of the 0.25 m lift while moving this far back over the surface
 (for far edges, where a vertical lift leaves the arm's reach)."""
-HOLDER_YAW_OFFSETS_RAD = tuple(math.radians(a) for a in (60.0, -60.0, 90.0))
+HOLDER_YAW_OFFSETS_RAD = tuple(math.radians(a) for a in (60.0, -60.0, 90.0, -90.0, 150.0,
+                                                        -150.0))
 """Holder closing yaws tried, relative to the fingers pointing away from the robot base
-(the contact grasp's first three)."""
+(the contact grasp's), the last two coming from the holder's other side."""
 FLOOR_TOUCH_M = 0.01
 """A collision-model fingertip this close to a floor below S counts as touching it (the
 straight fingers dip through a thin book where the splayed ones stay on its top; the

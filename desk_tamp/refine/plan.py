@@ -37,7 +37,7 @@ HOME_Q_RAD = frozen_array([math.pi, -math.pi / 2, math.pi / 2, -math.pi / 2, -ma
 """Start configuration: TCP 0.27 m above the table at (0.49, 0.13) m, pointing down."""
 ROBOT_MARGIN_M = 0.005
 """Robot inflation for collision checks (m): covers OMPL's 0.01 rad checking step."""
-MAX_SKETCHES = 8
+MAX_SKETCHES = 12
 """At most this many alternatives are tried per action."""
 
 

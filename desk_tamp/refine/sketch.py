@@ -20,7 +20,7 @@ from desk_tamp.collision.allowed import NO_CONTACTS, AllowedContacts
 from desk_tamp.collision.world import DISTANCE_ERROR_ALLOWANCE_M, CollisionWorld
 from desk_tamp.motion.cartesian import plan_cartesian
 from desk_tamp.motion.clearance import CertifiedChecker
-from desk_tamp.motion.free_motion import plan_free_motion
+from desk_tamp.motion.free_motion import FreeMotionStatus, plan_free_motion
 from desk_tamp.motion.timing import time_parameterize
 from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.primitives.base import Grip, MoveTo, Sketch
@@ -28,6 +28,8 @@ from desk_tamp.robot import JointLimits, fk_tcp, ik_all_tcp
 
 FREE_MOTION_TIME_LIMIT_S = 0.5
 """OMPL budget per free motion (s)."""
+FREE_MOTION_RETRY_TIME_LIMIT_S = 2.0
+"""A free motion that ran out of its budget is planned once more with this budget (s)."""
 CARRY_SPEED_FRACTION = 0.5
 """Speed scaling of every motion while an object is held (from a "close" of a sketch that
 carries one to the next "open"): the paper's MoveIt velocity scaling of 0.5 (accelerations
@@ -66,11 +68,31 @@ def _without(world: CollisionWorld, object_id: str) -> CollisionWorld:
     return world.with_scene(dataclasses.replace(scene, objects=kept))
 
 
-def _validity(world: CollisionWorld, allowed: AllowedContacts):
-    def is_valid(q: NDArray[np.float64]) -> bool:
-        return not world.in_collision(q, allowed=allowed, stop_at_first=True).collides
+class _Validity:
+    """The validity callable of one motion: collision-free in ``world`` but for
+    ``allowed``; it keeps the last invalid configuration, to say what it hit."""
 
-    return is_valid
+    def __init__(self, world: CollisionWorld, allowed: AllowedContacts) -> None:
+        self.world, self.allowed = world, allowed
+        self.last_invalid: NDArray[np.float64] | None = None
+
+    def __call__(self, q: NDArray[np.float64]) -> bool:
+        if self.world.in_collision(q, allowed=self.allowed, stop_at_first=True).collides:
+            self.last_invalid = np.array(q, dtype=np.float64)
+            return False
+        return True
+
+    def blame(self) -> str:
+        """`` (robot link hits object, ...)`` for the last invalid configuration, or ""."""
+        if self.last_invalid is None:
+            return ""
+        report = self.world.in_collision(self.last_invalid, allowed=self.allowed)
+        hits = [f"{a} hits {b}" for a, b in report.pairs[:3]]
+        return f" ({', '.join(hits)})" if hits else ""
+
+
+def _validity(world: CollisionWorld, allowed: AllowedContacts) -> _Validity:
+    return _Validity(world, allowed)
 
 
 def path_checker(world: CollisionWorld, allowed: AllowedContacts) -> CertifiedChecker:
@@ -199,14 +221,27 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
                                       limits=limits, time_limit_s=FREE_MOTION_TIME_LIMIT_S,
                                       seed=seed, checker=checker)
             state.ompl_s.append(motion.planning_time_s)
+            if motion.status is FreeMotionStatus.TIMEOUT:
+                motion = plan_free_motion(state.q, q_goal, is_valid=checker.is_valid,
+                                          limits=limits,
+                                          time_limit_s=FREE_MOTION_RETRY_TIME_LIMIT_S,
+                                          seed=seed, checker=checker)
+                state.ompl_s.append(motion.planning_time_s)
             if not motion.solved:
-                return f"{where}: free motion {motion.status.value}: {motion.detail}"
+                blame = ""
+                if motion.status is FreeMotionStatus.GOAL_INVALID:
+                    goal_check = _validity(state.world, allowed)
+                    goal_check(np.asarray(q_goal))
+                    blame = goal_check.blame()
+                return f"{where}: free motion {motion.status.value}{blame}: {motion.detail}"
             path, kind = motion.path_rad, "free"
         else:
+            validity = _validity(state.world, allowed)
             line = plan_cartesian(fk_tcp(state.q), step.T_base_tcp, q_start=state.q,
-                                  is_valid=_validity(state.world, allowed), limits=limits)
+                                  is_valid=validity, limits=limits)
             if not line.solved:
-                return f"{where}: Cartesian move {line.status.value}: {line.detail}"
+                return (f"{where}: Cartesian move {line.status.value}{validity.blame()}: "
+                        f"{line.detail}")
             path, kind = line.path_rad, "cartesian"
         carry = CARRY_SPEED_FRACTION if state.carrying else 1.0
         timed = time_parameterize(path, limits=limits, speed_fraction=speed_fraction * carry)

@@ -1,13 +1,17 @@
 """The TAMP loop: plan symbolically, refine geometrically, replan around what fails.
 
 When an action cannot be refined (every alternative failed), the loop keeps the
-refined prefix, takes the scene that prefix leaves, and replans from there with the
-failed ground action excluded, so the symbolic layer finds another way (another
-order, a separating push first, another support) — or reports why there is none.
+refined prefix, takes the scene that prefix leaves, and replans from there. If the
+failed alternatives hit another object lying close (the refiner names what the robot
+touched), that object and the action's own are made an interfering pair, so the new
+plan pushes them apart first and tries the action again; otherwise the failed ground
+action is excluded, so the symbolic layer finds another way (another order, another
+support) — or reports why there is none.
 """
 
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import dataclass
 from enum import StrEnum
@@ -15,6 +19,7 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import NDArray
 
+from desk_tamp.geometry import polygon_distance
 from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.refine.plan import (
@@ -29,8 +34,9 @@ from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.planner import ActionKey, PlanResult
 from desk_tamp.symbolic.solve import plan_scene
 
-MAX_REPLANS = 4
+MAX_REPLANS = 8
 """Replans after refinement failures before giving up."""
+_HITS = re.compile(r"\b[\w*]+ hits ([A-Za-z][\w-]*)")
 
 
 class TampStatus(StrEnum):
@@ -84,6 +90,8 @@ def plan_and_refine(
     current = scene
     q = np.array(q_start_rad, dtype=np.float64)
     excluded: set[ActionKey] = set()
+    make_room: set[frozenset[str]] = set()
+    room_gap_m = params.separating_push.push_apart_gap_m
     actions: list[ActionRefinement] = []
     failures: list[RefinementFailure] = []
     symbolic: list[PlanResult] = []
@@ -94,8 +102,9 @@ def plan_and_refine(
                           time_s=time.perf_counter() - start)
 
     for _ in range(MAX_REPLANS + 1):
+        room = frozenset(p for p in make_room if _closer_than(current, p, room_gap_m))
         sp = plan_scene(current, planner=planner, time_limit_s=time_limit_s,
-                        excluded=frozenset(excluded))
+                        excluded=frozenset(excluded), make_room=room)
         symbolic.append(sp.result)
         if not sp.result.solved:
             if failures:
@@ -120,5 +129,33 @@ def plan_and_refine(
             return result(TampStatus.SOLVED)
         assert refined.failure is not None
         failures.append(refined.failure)
-        excluded.add(refined.failure.step.key)
+        room_for = _in_the_way(current, refined.failure, gap_m=room_gap_m) - make_room
+        if room_for:
+            # Make room: push what was in the way aside first, then try the action again.
+            make_room |= room_for
+        else:
+            excluded.add(refined.failure.step.key)
     return result(TampStatus.REFINEMENT_FAILED, failures[-1].summary() if failures else "")
+
+
+def _in_the_way(scene: Scene, failure: RefinementFailure, *,
+                gap_m: float) -> set[frozenset[str]]:
+    """Pairs (the action's first object, an object its alternatives hit) for objects
+    other than the action's own and what they rest on, closer than ``gap_m`` (the gap a
+    push-apart leaves)."""
+    if not failure.objects or failure.objects[0] not in scene:
+        return set()
+    own = set(failure.objects)
+    for oid in failure.objects:
+        if oid in scene:
+            own.update(scene.supports_chain(oid))
+    hit = {m for reason in failure.reasons for m in _HITS.findall(reason)}
+    pairs = {frozenset((failure.objects[0], h)) for h in hit if h in scene and h not in own}
+    return {p for p in pairs if _closer_than(scene, p, gap_m)}
+
+
+def _closer_than(scene: Scene, pair: frozenset[str], gap_m: float) -> bool:
+    a, b = sorted(pair)
+    if a not in scene or b not in scene:
+        return False
+    return polygon_distance(scene.get(a).footprint, scene.get(b).footprint) < gap_m

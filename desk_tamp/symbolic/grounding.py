@@ -164,6 +164,17 @@ def _checked_goal(scene: Scene, atoms: tuple[tuple[str, ...], ...]) -> frozenset
     return frozenset(goal)
 
 
+def _room_pairs(scene: Scene, make_room: frozenset[frozenset[str]]) -> set[frozenset[str]]:
+    """The ``make_room`` pairs that name two pushable objects on the desk, neither resting
+    on the other."""
+    def pushable(oid: str) -> bool:
+        return oid in scene and scene.get(oid).support != HOLDER \
+            and scene.get(oid).kind is not Kind.PAPER
+
+    return {p for p in make_room if len(p) == 2 and all(pushable(x) for x in p)
+            and not any(y in scene.supports_chain(x) for x in p for y in p)}
+
+
 def _ruler_paths(scene: Scene) -> dict[str, list[PushPath]]:
     """Candidate table-edge pushes of every ruler on the table or on a paper (any stack)."""
     out = {}
@@ -190,14 +201,20 @@ def _no_path_note(scene: Scene, ruler: SceneObject, paths: list[PushPath],
             f"cannot put it in the holder ({why})")
 
 
-def ground(scene: Scene) -> Grounding:
-    """Ground ``scene`` into problem objects, initial atoms and goal atoms."""
+def ground(scene: Scene, *, make_room: frozenset[frozenset[str]] = frozenset()) -> Grounding:
+    """Ground ``scene`` into problem objects, initial atoms and goal atoms.
+
+    ``make_room`` adds interfering pairs beyond the geometry's (ids; the TAMP loop's:
+    a refinement found one object in the way of the other's primitive); pairs naming an
+    object not on the desk, in the holder, or a paper, or resting on the other, are
+    left out.
+    """
     candidate_paths = _ruler_paths(scene)
     stack = plan_stack(scene, blocked=_blocked_counter(scene, candidate_paths))
     movers = stack.movers
     init: set[Atom] = {("load", TABLE, "many"), ("next", "many", "many"), ("moved-away", TABLE)}
     notes: list[str] = []
-    pairs = interfering_pairs(scene)
+    pairs = interfering_pairs(scene) | _room_pairs(scene, make_room)
     paths: dict[str, PushPath] = {}
 
     for obj in scene.objects:

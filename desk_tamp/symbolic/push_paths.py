@@ -212,8 +212,11 @@ def path_problem(scene: Scene, path: PushPath, movers: frozenset[str]) -> str:
 
 def choose_push_path(scene: Scene, paths: list[PushPath],
                      movers: frozenset[str]) -> PathChoice | None:
-    """The first usable path of ``paths`` (``push_paths`` order) that pushes nothing
-    aside but rulers and small items, else the first usable one; None if none is usable.
+    """The best usable path of ``paths``; None if none is usable.
+
+    Best: a sideways push (PushDirection's edges, which the push-grasp primitive can
+    carry out) before a lengthwise one, then one that pushes no book aside, then the
+    ``push_paths`` order (nearest first).
 
     Usable (:func:`path_problem`): the grasp point in reach, the pen holder not in the
     way, no paper that stays in the way, and at most MAX_WAITS sheets to wait for. Books
@@ -222,7 +225,8 @@ def choose_push_path(scene: Scene, paths: list[PushPath],
     usable = [p for p in paths if not path_problem(scene, p, movers)]
     if not usable:
         return None
-    path = next((p for p in usable if all(s in movers for s in p.sheet_blockers)), usable[0])
+    path = min(usable, key=lambda p: (p.lengthwise, not all(s in movers for s in p.sheet_blockers),
+                                      usable.index(p)))
     sheets = [s for s in path.sheet_blockers if s in movers]
     blockers = [*sheets, *path.small_blockers]
     staying_books = [s for s in path.sheet_blockers if s not in movers]
