@@ -123,10 +123,10 @@ def test_ends_in_the_holder_carrying_the_object() -> None:
         assert commands == ["open", "close", "open"]  # released in the holder
 
 
-def test_alternatives_are_two_wrists_times_four_holder_directions() -> None:
+def test_alternatives_are_two_wrists_times_six_holder_directions() -> None:
     scene = builtin_scene("C211")
     sketches = _sketches(scene, "pen1")
-    assert 2 <= len(sketches) <= 8
+    assert 2 <= len(sketches) <= 12
     grasp_yaws = set()
     holder_poses = set()
     for sketch in sketches:
@@ -138,7 +138,7 @@ def test_alternatives_are_two_wrists_times_four_holder_directions() -> None:
     assert len(grasp_yaws) == 2
     a, b = sorted(grasp_yaws)
     assert b - a == 180  # the same grasp with the wrist turned half a turn
-    assert len(holder_poses) == 4
+    assert len(holder_poses) == 6  # four on the usual side, two from the holder's other side
     assert len({s.variant for s in sketches}) == len(sketches)
 
 

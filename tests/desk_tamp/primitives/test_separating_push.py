@@ -233,7 +233,7 @@ def _slide_step(name: str) -> tuple[Scene, PlanStep, Any]:
 @pytest.mark.parametrize("name", ["C311", "C411"])
 def test_slide_off_paper_leaves_the_ruler_on_the_table_toward_its_push_path(name: str) -> None:
     scene, step, grounding = _slide_step(name)
-    ruler_id, paper_id = step.args
+    ruler_id, paper_id = step.args[:2]
     ruler, paper = scene.get(ruler_id), scene.get(paper_id)
     sketches = list(slide_off_paper(step, scene, grounding))
     assert sketches and any(ik_feasible(s) for s in sketches)
@@ -261,7 +261,7 @@ def test_slide_off_paper_leaves_the_ruler_on_the_table_toward_its_push_path(name
 @pytest.mark.parametrize("name", ["C311", "C411"])
 def test_slide_off_paper_pushes_the_far_long_side_just_above_the_paper(name: str) -> None:
     scene, step, grounding = _slide_step(name)
-    ruler_id, paper_id = step.args
+    ruler_id, paper_id = step.args[:2]
     ruler = scene.get(ruler_id)
     allowed = {(FINGERS, ruler_id), (FINGERS, paper_id), (FINGERS, TABLE)}
     pushes = [s for s in slide_off_paper(step, scene, grounding) if s.variant.startswith("slide")]
@@ -290,7 +290,7 @@ def test_slide_off_paper_pushes_the_far_long_side_just_above_the_paper(name: str
 @pytest.mark.parametrize("name", ["C311", "C411"])
 def test_slide_off_paper_first_presses_on_the_ruler_and_drags_it(name: str) -> None:
     scene, step, grounding = _slide_step(name)
-    ruler_id, paper_id = step.args
+    ruler_id, paper_id = step.args[:2]
     ruler = scene.get(ruler_id)
     sketches = list(slide_off_paper(step, scene, grounding))
     drags = [s for s in sketches if s.variant.startswith("press and drag")]
