@@ -89,10 +89,26 @@ class Sketch:
     carried: str | None = None
 
 
-class Primitive(Protocol):
-    """Turns a ground action into candidate sketches, best first (may yield none)."""
+@dataclass(frozen=True)
+class Rejection:
+    """A primitive's account of the alternatives it could not offer: why, and which
+    objects were in the way, as (object the primitive moves, object in its way) pairs.
 
-    def __call__(self, step: PlanStep, scene: Scene, grounding: Grounding) -> Iterator[Sketch]:
+    A primitive may yield one after (or instead of) its sketches; the refiner records
+    the reason, and the TAMP loop may push an object in the way aside and try again.
+    """
+
+    action: PlanStep
+    reason: str
+    in_the_way: tuple[tuple[str, str], ...] = ()
+
+
+class Primitive(Protocol):
+    """Turns a ground action into candidate sketches, best first (may yield none, or a
+    Rejection saying why not)."""
+
+    def __call__(self, step: PlanStep, scene: Scene,
+                 grounding: Grounding) -> Iterator[Sketch | Rejection]:
         """Sketches for ``step`` in ``scene``; ``grounding`` is the scene's grounding."""
         ...
 

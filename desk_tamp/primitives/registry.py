@@ -25,7 +25,7 @@ from desk_tamp.primitives import (
     separating_push,
 )
 from desk_tamp.primitives.algorithm1 import PushGraspParams
-from desk_tamp.primitives.base import Sketch
+from desk_tamp.primitives.base import Rejection, Sketch
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
@@ -48,7 +48,7 @@ class PrimitiveParams:
 DEFAULT_PRIMITIVE_PARAMS = PrimitiveParams()
 """Every primitive with the paper's parameters."""
 
-PrimitiveFunction = Callable[..., Iterator[Sketch]]
+PrimitiveFunction = Callable[..., Iterator[Sketch | Rejection]]
 
 PRIMITIVE_OF_ACTION: MappingProxyType[str, tuple[PrimitiveFunction, str]] = MappingProxyType({
     "contact-grasp": (contact_grasp.contact_grasp, "contact_grasp"),
@@ -85,7 +85,9 @@ def params_for(action: str, params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS) 
 
 
 def sketches_for(step: PlanStep, scene: Scene, grounding: Grounding, *,
-                 params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS) -> Iterator[Sketch]:
-    """The sketches of ``step`` from its primitive, called with its parameters."""
+                 params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS
+                 ) -> Iterator[Sketch | Rejection]:
+    """The sketches of ``step`` from its primitive (and any Rejection it yields), called
+    with its parameters."""
     return primitive_for(step.action)(step, scene, grounding, params=params_for(step.action,
                                                                                 params))

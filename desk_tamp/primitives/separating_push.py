@@ -64,6 +64,7 @@ from desk_tamp.primitives.base import (
     Grip,
     MoveLinear,
     MoveTo,
+    Rejection,
     Sketch,
     moved_object,
     object_named,
@@ -241,14 +242,16 @@ def spans_pusher(obj: SceneObject, u: NDArray[np.float64]) -> bool:
 
 def object_push_outcome(scene: Scene, obj: SceneObject, *, direction_rad: float,
                         distance_m: float, support: str, neighbour: str | None = None,
-                        sweep_through: Iterable[str] = ()) -> bool | None:
+                        sweep_through: Iterable[str] = (),
+                        blocked: list[str] | None = None) -> bool | None:
     """Check where ``obj`` goes when pushed, whatever pushes it; None if it is unfit.
 
     Unfit: the moved footprint leaves ``support`` (the table's outline less
     ``SUPPORT_MARGIN_M``), or the swept footprint meets the holder or an object at the
     object's heights (other than ``sweep_through`` and objects riding on it). Otherwise
     returns whether it ends within the interference distance of a third object (not
-    ``neighbour``, papers, nor its supports or riders).
+    ``neighbour``, papers, nor its supports or riders). An object the sweep meets is
+    added to ``blocked`` when given.
     """
     u = _unit(direction_rad)
     moved = np.asarray(obj.footprint) + distance_m * u
@@ -270,6 +273,8 @@ def object_push_outcome(scene: Scene, obj: SceneObject, *, direction_rad: float,
             continue
         if _z_overlap(other, obj.z_m, obj.top_z_m) \
                 and penetration_depth(swept, other.footprint) > 0.0:
+            if blocked is not None:
+                blocked.append(other.id)
             return None
         if other.kind is not Kind.PAPER and other.id != neighbour \
                 and obj.id not in scene.supports_chain(other.id) \
@@ -281,7 +286,8 @@ def object_push_outcome(scene: Scene, obj: SceneObject, *, direction_rad: float,
 
 def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_m: float,
               support: str, neighbour: str | None = None,
-              sweep_through: Iterable[str] = ()) -> PlannedPush | None:
+              sweep_through: Iterable[str] = (),
+              blocked: list[str] | None = None) -> PlannedPush | None:
     """Check a push of ``obj`` by ``distance_m`` along ``direction_rad``; None if it is unfit.
 
     Unfit includes an object narrower across the push than ``TWO_FINGER_MIN_WIDTH_M``.
@@ -292,7 +298,7 @@ def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_
     neighbour it overlaps to begin with). Objects resting on ``obj`` ride along.
     The fingertips are at ``PUSH_HEIGHT_FRACTION`` of the object's height, raised up
     to ``PUSH_HEIGHT_MAX_FRACTION`` to pass ``PUSHER_VERTICAL_CLEARANCE_M`` over a low
-    object.
+    object. Objects the push or the pusher would meet are added to ``blocked``.
     """
     u = _unit(direction_rad)
     if not spans_pusher(obj, u):
@@ -305,7 +311,8 @@ def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_
     pusher = _sweep(pusher_footprint(start, u, grow_m=PUSHER_CLEARANCE_M), end - start)
     crowding = object_push_outcome(scene, obj, direction_rad=direction_rad,
                                    distance_m=distance_m, support=support,
-                                   neighbour=neighbour, sweep_through=sweep_through)
+                                   neighbour=neighbour, sweep_through=sweep_through,
+                                   blocked=blocked)
     if crowding is None or penetration_depth(pusher, scene.holder.footprint) > 0.0:
         return None
     below = set(scene.supports_chain(obj.id)) | {support}
@@ -324,7 +331,10 @@ def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_
     # (1 µm of slack: the raised height was computed from the same top; float round-off.)
     reach = (fingertip_z - PUSHER_VERTICAL_CLEARANCE_M + 1e-6,
              fingertip_z + SOFT_GRIPPER.finger_length_m)
-    if any(_z_overlap(o, *reach) for o in under_pusher):
+    in_reach = [o.id for o in under_pusher if _z_overlap(o, *reach)]
+    if in_reach:
+        if blocked is not None:
+            blocked.extend(in_reach)
         return None
     return PlannedPush(direction_rad=wrap_angle(direction_rad), distance_m=distance_m,
                        start_xy_m=start, end_xy_m=end, fingertip_z_m=fingertip_z,
@@ -444,7 +454,7 @@ def _separating_distance(k_x: Polygon, k_y: Polygon, u: NDArray[np.float64], *,
 
 def push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                params: SeparatingPushParams = DEFAULT_SEPARATING_PUSH_PARAMS,
-               ) -> Iterator[Sketch]:
+               ) -> Iterator[Sketch | Rejection]:
     """Sketches for ``push-apart ?x ?y ...``: push ``?y`` until it is clear of ``?x``.
 
     Clear: the footprints are ``params.push_apart_gap_m`` apart, and, where one of them is a
@@ -462,25 +472,39 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
     cannot be pushed from the pen's side; separating either clears the pair). When the
     upright pusher fits nowhere (typically two small objects lying side by side 1–2 cm
     apart), the tilted single-fingertip pushes of :func:`tilted_push_apart` follow,
-    after any upright ones.
+    after any upright ones. When none is offered, a Rejection names what was in the way
+    of each pushed object.
     """
     x = object_named(scene, step.args[0])
     y = object_named(scene, step.args[1])
     if y.support == HOLDER:
         raise InputError("step.args", f"{y.id} is in the holder; it cannot be pushed")
     pair = ("interferes", pddl_name(x.id), pddl_name(y.id))
-    yield from _upright_pushes_apart(step, scene, grounding, pushed=y, other=x, pair=pair,
-                                     params=params)
-    if x.support != HOLDER:
-        yield from _upright_pushes_apart(step, scene, grounding, pushed=x, other=y, pair=pair,
-                                         params=params)
-    yield from tilted_push_apart(step, scene, grounding, params=params)
+    in_the_way: dict[tuple[str, str], None] = {}
+    offered = False
+    for pushed, other in ((y, x), (x, y)):
+        if pushed.support == HOLDER:
+            continue
+        blocked: list[str] = []
+        for sketch in _upright_pushes_apart(step, scene, grounding, pushed=pushed, other=other,
+                                            pair=pair, params=params, blocked=blocked):
+            offered = True
+            yield sketch
+        in_the_way.update(((pushed.id, b), None) for b in blocked if b not in (x.id, y.id))
+    for sketch in tilted_push_apart(step, scene, grounding, params=params):
+        offered = True
+        yield sketch
+    if not offered:
+        ways = sorted(in_the_way)
+        named = ", ".join(f"{b} (pushing {p})" for p, b in ways) or "nothing in particular"
+        yield Rejection(action=step, in_the_way=tuple(ways),
+                        reason=f"no push of {y.id} or {x.id} clears them; in the way: {named}")
 
 
 def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                           pushed: SceneObject, other: SceneObject,
                           pair: tuple[str, ...], params: SeparatingPushParams,
-                          ) -> Iterator[Sketch]:
+                          blocked: list[str] | None = None) -> Iterator[Sketch]:
     """Upright pushes of ``pushed`` away from ``other`` (see :func:`push_apart`), best first."""
     k_other, k_pushed = _keep_out(grounding, other, pushed), _keep_out(grounding, pushed, other)
     away = _closest_direction(k_other, k_pushed)
@@ -495,7 +519,8 @@ def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
         if distance is None:
             continue
         push = plan_push(scene, pushed, direction_rad=direction, distance_m=distance,
-                         support=pushed.support, neighbour=other.id, sweep_through=ignore)
+                         support=pushed.support, neighbour=other.id, sweep_through=ignore,
+                         blocked=blocked)
         if push is None:
             continue
         cost = distance + DEVIATION_COST_M_PER_RAD * abs(offset)

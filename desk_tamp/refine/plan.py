@@ -22,6 +22,7 @@ from desk_tamp.collision.world import CollisionWorld
 from desk_tamp.errors import DeskTampError
 from desk_tamp.geometry import frozen_array
 from desk_tamp.motion.trajectory import Trajectory
+from desk_tamp.primitives.base import Rejection
 from desk_tamp.primitives.registry import (
     DEFAULT_PRIMITIVE_PARAMS,
     PrimitiveParams,
@@ -67,12 +68,14 @@ class ActionRefinement:
 
 @dataclass(frozen=True)
 class RefinementFailure:
-    """Why an action could not be refined: one reason per alternative tried."""
+    """Why an action could not be refined: one reason per alternative tried, and the
+    (object moved, object in its way) pairs its primitive named."""
 
     index: int
     step: PlanStep
     objects: tuple[str, ...]
     reasons: tuple[str, ...]
+    in_the_way: tuple[tuple[str, str], ...] = ()
 
     def summary(self) -> str:
         """A one-line description."""
@@ -134,10 +137,17 @@ def refine_plan(
     for index, step in enumerate(plan):
         objects = tuple(_scene_id(current, a) for a in step_objects(step))
         reasons: list[str] = []
+        in_the_way: list[tuple[str, str]] = []
         refined = None
         try:
-            sketches = sketches_for(step, current, ground(current), params=params)
-            for tried, sketch in enumerate(sketches, start=1):
+            tried = 0
+            for item in sketches_for(step, current, ground(current), params=params):
+                if isinstance(item, Rejection):
+                    reasons.append(item.reason)
+                    in_the_way.extend(item.in_the_way)
+                    continue
+                sketch = item
+                tried += 1
                 outcome = refine_sketch(sketch, world=world, q_start_rad=q, limits=limits,
                                         speed_fraction=speed_fraction, seed=seed)
                 if outcome.ok:
@@ -156,6 +166,7 @@ def refine_plan(
             reasons.append(f"primitive error: {err}")
         if refined is None:
             return finish(RefineStatus.FAILED,
-                          RefinementFailure(index, step, objects, tuple(reasons)))
+                          RefinementFailure(index, step, objects, tuple(reasons),
+                                            tuple(in_the_way)))
         done.append(refined)
     return finish(RefineStatus.REFINED, None)

@@ -151,6 +151,9 @@ def _in_the_way(scene: Scene, failure: RefinementFailure, *,
             own.update(scene.supports_chain(oid))
     hit = {m for reason in failure.reasons for m in _HITS.findall(reason)}
     pairs = {frozenset((failure.objects[0], h)) for h in hit if h in scene and h not in own}
+    # What the primitive itself found in the way of the objects it moves.
+    pairs |= {frozenset((moved, blocker)) for moved, blocker in failure.in_the_way
+              if moved in scene and blocker in scene and blocker not in own}
     return {p for p in pairs if _closer_than(scene, p, gap_m)}
 
 

@@ -15,7 +15,7 @@ from desk_tamp.geometry import (
     penetration_depth,
     polygon_distance,
 )
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
+from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Rejection, Sketch
 from desk_tamp.primitives.drag_slide import PRESS_DEPTH_M
 from desk_tamp.primitives.separating_push import (
     APPROACH_HEIGHT_M,
@@ -52,7 +52,7 @@ FINGERS = "finger_*"
 
 def _apart(scene: Scene, x: str, y: str) -> list[Sketch]:
     step = PlanStep("push-apart", (x, y, "d1", "d0", "d1", "d0"))
-    return list(push_apart(step, scene, ground(scene)))
+    return [s for s in push_apart(step, scene, ground(scene)) if isinstance(s, Sketch)]
 
 
 @cache
@@ -208,6 +208,24 @@ def test_push_apart_never_pushes_off_the_table() -> None:
     for sketch in _apart(scene, "ruler1", "pen1"):
         assert contains_polygon(scene.table.outline_m, sketch.result_scene.get("pen1").footprint,
                                 tol_m=-SUPPORT_MARGIN_M)
+
+
+def test_push_apart_without_a_push_names_what_is_in_the_way() -> None:
+    # A pen near an eraser, boxed in by two rulers along both long sides and a book at
+    # each end: every push of either meets one of them.
+    scene = make_desk(make_obj("pen1", "pen", 0.5, 0.0, size=(0.14, 0.01, 0.01)),
+                      make_obj("eraser1", "eraser", 0.5, 0.025, size=(0.05, 0.02, 0.01)),
+                      make_obj("ruler1", "ruler", 0.5, 0.06, size=(0.20, 0.035, 0.002)),
+                      make_obj("ruler2", "ruler", 0.5, -0.03, size=(0.20, 0.035, 0.002)),
+                      make_obj("book1", "book", 0.3, 0.015, size=(0.21, 0.15, 0.02), yaw=1.5708),
+                      make_obj("book2", "book", 0.7, 0.015, size=(0.21, 0.15, 0.02), yaw=1.5708))
+    step = PlanStep("push-apart", ("pen1", "eraser1", "d1", "d0", "d1", "d0"))
+    items = list(push_apart(step, scene, ground(scene)))
+    (rejection,) = items
+    assert isinstance(rejection, Rejection) and rejection.action == step
+    assert rejection.in_the_way and all(p in ("pen1", "eraser1") for p, _ in rejection.in_the_way)
+    assert {b for _, b in rejection.in_the_way} <= {"ruler1", "ruler2", "book1", "book2"}
+    assert "in the way" in rejection.reason
 
 
 def test_push_apart_turns_aside_when_straight_away_is_blocked() -> None:
