@@ -4,9 +4,11 @@ When an action cannot be refined (every alternative failed), the loop keeps the
 refined prefix, takes the scene that prefix leaves, and replans from there. If the
 failed alternatives hit another object lying close (the refiner names what the robot
 touched), that object and the action's own are made an interfering pair, so the new
-plan pushes them apart first and tries the action again; otherwise the failed ground
-action is excluded, so the symbolic layer finds another way (another order, another
-support) — or reports why there is none.
+plan pushes them apart first and tries the action again. A push-apart that cannot be
+refined waives its pair (the grasps are then tried with the neighbour where it is;
+their own collision checks decide). Otherwise the failed ground action is excluded, so
+the symbolic layer finds another way (another order, another support) — or reports
+why there is none.
 """
 
 from __future__ import annotations
@@ -91,6 +93,7 @@ def plan_and_refine(
     q = np.array(q_start_rad, dtype=np.float64)
     excluded: set[ActionKey] = set()
     make_room: set[frozenset[str]] = set()
+    waived: set[frozenset[str]] = set()
     room_gap_m = params.separating_push.push_apart_gap_m
     actions: list[ActionRefinement] = []
     failures: list[RefinementFailure] = []
@@ -104,7 +107,8 @@ def plan_and_refine(
     for _ in range(MAX_REPLANS + 1):
         room = frozenset(p for p in make_room if _closer_than(current, p, room_gap_m))
         sp = plan_scene(current, planner=planner, time_limit_s=time_limit_s,
-                        excluded=frozenset(excluded), make_room=room)
+                        excluded=frozenset(excluded), make_room=room - waived,
+                        waived=frozenset(waived))
         symbolic.append(sp.result)
         if not sp.result.solved:
             if failures:
@@ -129,12 +133,17 @@ def plan_and_refine(
             return result(TampStatus.SOLVED)
         assert refined.failure is not None
         failures.append(refined.failure)
-        room_for = _in_the_way(current, refined.failure, gap_m=room_gap_m) - make_room
+        failure = refined.failure
+        room_for = _in_the_way(current, failure, gap_m=room_gap_m) - make_room - waived
         if room_for:
             # Make room: push what was in the way aside first, then try the action again.
             make_room |= room_for
+        elif failure.step.action == "push-apart" and len(failure.objects) >= 2:
+            # No push separates them: grasp each with the other where it is (the grasp's
+            # own collision checks decide).
+            waived.add(frozenset(failure.objects[:2]))
         else:
-            excluded.add(refined.failure.step.key)
+            excluded.add(failure.step.key)
     return result(TampStatus.REFINEMENT_FAILED, failures[-1].summary() if failures else "")
 
 

@@ -201,20 +201,22 @@ def _no_path_note(scene: Scene, ruler: SceneObject, paths: list[PushPath],
             f"cannot put it in the holder ({why})")
 
 
-def ground(scene: Scene, *, make_room: frozenset[frozenset[str]] = frozenset()) -> Grounding:
+def ground(scene: Scene, *, make_room: frozenset[frozenset[str]] = frozenset(),
+           waived: frozenset[frozenset[str]] = frozenset()) -> Grounding:
     """Ground ``scene`` into problem objects, initial atoms and goal atoms.
 
     ``make_room`` adds interfering pairs beyond the geometry's (ids; the TAMP loop's:
     a refinement found one object in the way of the other's primitive); pairs naming an
     object not on the desk, in the holder, or a paper, or resting on the other, are
-    left out.
+    left out. ``waived`` drops interfering pairs (the TAMP loop's: no push separates
+    them, so the grasps are tried with the neighbour where it is).
     """
     candidate_paths = _ruler_paths(scene)
     stack = plan_stack(scene, blocked=_blocked_counter(scene, candidate_paths))
     movers = stack.movers
     init: set[Atom] = {("load", TABLE, "many"), ("next", "many", "many"), ("moved-away", TABLE)}
     notes: list[str] = []
-    pairs = interfering_pairs(scene) | _room_pairs(scene, make_room)
+    pairs = (interfering_pairs(scene) | _room_pairs(scene, make_room)) - waived
     paths: dict[str, PushPath] = {}
 
     for obj in scene.objects:

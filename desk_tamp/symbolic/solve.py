@@ -89,19 +89,20 @@ def plan_scene(
     excluded: frozenset[ActionKey] = frozenset(),
     decompose: bool = True,
     make_room: frozenset[frozenset[str]] = frozenset(),
+    waived: frozenset[frozenset[str]] = frozenset(),
 ) -> ScenePlan:
     """Ground ``scene`` and plan for its goal; a found plan is replayed and checked.
 
     ``time_limit_s`` bounds planning (instantiation and search, s); grounding is timed
     separately. ``excluded`` lists ground actions (see ``PlanStep.key``) the plan must
     avoid. ``decompose`` False plans the whole task as one part. ``make_room`` adds
-    interfering pairs (see ``grounding.ground``).
+    interfering pairs and ``waived`` drops them (see ``grounding.ground``).
     """
     small, big = _backends(planner)
     import scipy.spatial  # noqa: F401  (loaded once here so grounding_time_s is grounding's)
 
     start = time.perf_counter()
-    grounding = ground(scene, make_room=make_room)
+    grounding = ground(scene, make_room=make_room, waived=waived)
     grounding_time_s = time.perf_counter() - start
     start = time.perf_counter()
     deadline = start + time_limit_s
