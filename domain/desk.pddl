@@ -43,6 +43,8 @@
     (crowd ?x - object ?d - degree)         ; number of interfering neighbours of ?x
     (dnext ?d ?e - degree)                  ; ?d = ?e + 1 (static)
     (interferes ?x ?y - object)             ; ?y still hinders grasping ?x (symmetric)
+    (blocks ?y ?x - object)                 ; ?y was found in the way of ?x's primitive: it
+                                            ; is pushed away, or leaves, first
     (in-holder ?x - item)                   ; ?x stands in the pen holder
     (push-ready ?r - rigid ?o1 ?o2 ?o3 - object) ; from the table, ?r can be pushed to an
                                             ; edge once ?o1 ?o2 ?o3 are moved away (static)
@@ -59,11 +61,13 @@
     (may-rest ?x - object ?s - surface)     ; ?x can ever rest on ?s (where it lies, or the
                                             ; table for a paper set aside or a ruler slid off)
     (may-load ?s - surface ?n - level)      ; ?s can ever hold ?n things (n >= 1)
-    (push-slot ?x ?y - object ?a ?c - degree)) ; ?x, ?y were within 0.04 m at the snapshot;
+    (push-slot ?x ?y - object ?a ?c - degree)  ; ?x, ?y were within 0.04 m at the snapshot;
                                             ; ?y may be pushed away from ?x when ?x has ?a
                                             ; and ?y has ?c interfering neighbours left
                                             ; (static; one direction where neither can
                                             ; carry a load)
+    (from-slot ?x ?y - object ?a - degree)) ; ?y, in the way of ?x, is dealt with when ?x
+                                            ; has ?a interfering neighbours left (static)
 
   ; Contact grasp: fingertips on the support, close while sliding under the object, then
   ; place it upright in the pen holder.
@@ -106,6 +110,13 @@
                        (interferes ?x ?y) (load ?y l0) (crowd ?x ?a) (crowd ?y ?c))
     :effect (and (not (interferes ?x ?y)) (not (interferes ?y ?x))
                  (not (crowd ?x ?a)) (crowd ?x ?b) (not (crowd ?y ?c)) (crowd ?y ?e)))
+
+  ; Separating push of something found in the way of ?x's primitive (by refinement): it is
+  ; pushed away from ?x, or, gone already (into the holder, onto the stack), left alone.
+  (:action push-apart-from
+    :parameters (?x ?y - object ?a ?b - degree)
+    :precondition (and (from-slot ?x ?y ?a) (dnext ?a ?b) (blocks ?y ?x) (crowd ?x ?a))
+    :effect (and (not (blocks ?y ?x)) (not (crowd ?x ?a)) (crowd ?x ?b)))
 
   ; Pry-grasp: lever the book up at its spine, pull it onto the top of the stack.
   (:action pry-and-stack

@@ -56,6 +56,7 @@ PRIMITIVE_OF_ACTION: MappingProxyType[str, tuple[PrimitiveFunction, str]] = Mapp
     "push-grasp-book-edge": (push_grasp.push_grasp_book_edge, "push_grasp"),
     "slide-off-paper": (separating_push.slide_off_paper, "separating_push"),
     "push-apart": (separating_push.push_apart, "separating_push"),
+    "push-apart-from": (separating_push.push_apart_from, "separating_push"),
     "pry-and-stack": (pry_grasp.pry_and_stack, "pry"),
     "pry-aside": (pry_aside.pry_aside, "pry"),
     "place-paper": (paper_grasp.place_paper, "paper"),

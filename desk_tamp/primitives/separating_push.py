@@ -501,6 +501,26 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                         reason=f"no push of {y.id} or {x.id} clears them; in the way: {named}")
 
 
+def push_apart_from(step: PlanStep, scene: Scene, grounding: Grounding, *,
+                    params: SeparatingPushParams = DEFAULT_SEPARATING_PUSH_PARAMS,
+                    ) -> Iterator[Sketch | Rejection]:
+    """Sketches for ``push-apart-from ?x ?y ...``: ``?y`` was found in the way of ``?x``.
+
+    When ``?y`` has gone (into the holder, or onto something else that moved) or lies
+    ``params.push_apart_gap_m`` clear of ``?x`` already, one sketch without steps; else
+    the sketches of :func:`push_apart` for the pair.
+    """
+    x = object_named(scene, step.args[0])
+    y = object_named(scene, step.args[1])
+    gone = y.support == HOLDER or x.support == HOLDER
+    if gone or polygon_distance(x.footprint, y.footprint) >= params.push_apart_gap_m:
+        yield Sketch(action=step, variant=f"{y.id} is clear of {x.id} already: no push",
+                     steps=(), result_scene=scene)
+        return
+    yield from push_apart(PlanStep("push-apart", (x.id.lower(), y.id.lower(), *step.args[2:])),
+                          scene, grounding, params=params)
+
+
 def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                           pushed: SceneObject, other: SceneObject,
                           pair: tuple[str, ...], params: SeparatingPushParams,

@@ -3,8 +3,9 @@
 When an action cannot be refined (every alternative failed), the loop keeps the
 refined prefix, takes the scene that prefix leaves, and replans from there. If the
 failed alternatives hit another object lying close (the refiner names what the robot
-touched), that object and the action's own are made an interfering pair, so the new
-plan pushes them apart first and tries the action again. A push-apart that cannot be
+touched, and a primitive names what blocked its pushes), that object is marked in the
+way of the action's own (``push-apart-from``): the new plan pushes it away first, or
+moves it elsewhere first, and tries the action again. A push-apart that cannot be
 refined waives its pair (the grasps are then tried with the neighbour where it is;
 their own collision checks decide). Otherwise the failed ground action is excluded, so
 the symbolic layer finds another way (another order, another support) — or reports
@@ -92,7 +93,7 @@ def plan_and_refine(
     current = scene
     q = np.array(q_start_rad, dtype=np.float64)
     excluded: set[ActionKey] = set()
-    make_room: set[frozenset[str]] = set()
+    make_room: set[tuple[str, str]] = set()
     waived: set[frozenset[str]] = set()
     room_gap_m = params.separating_push.push_apart_gap_m
     actions: list[ActionRefinement] = []
@@ -105,9 +106,10 @@ def plan_and_refine(
                           time_s=time.perf_counter() - start)
 
     for _ in range(MAX_REPLANS + 1):
-        room = frozenset(p for p in make_room if _closer_than(current, p, room_gap_m))
+        room = frozenset(p for p in make_room if _closer_than(current, p, room_gap_m)
+                         and frozenset(p) not in waived)
         sp = plan_scene(current, planner=planner, time_limit_s=time_limit_s,
-                        excluded=frozenset(excluded), make_room=room - waived,
+                        excluded=frozenset(excluded), make_room=room,
                         waived=frozenset(waived))
         symbolic.append(sp.result)
         if not sp.result.solved:
@@ -134,11 +136,12 @@ def plan_and_refine(
         assert refined.failure is not None
         failures.append(refined.failure)
         failure = refined.failure
-        room_for = _in_the_way(current, failure, gap_m=room_gap_m) - make_room - waived
+        room_for = {p for p in _in_the_way(current, failure, gap_m=room_gap_m) - make_room
+                    if frozenset(p) not in waived}
         if room_for:
             # Make room: push what was in the way aside first, then try the action again.
             make_room |= room_for
-        elif failure.step.action == "push-apart" and len(failure.objects) >= 2:
+        elif failure.step.action.startswith("push-apart") and len(failure.objects) >= 2:
             # No push separates them: grasp each with the other where it is (the grasp's
             # own collision checks decide).
             waived.add(frozenset(failure.objects[:2]))
@@ -148,10 +151,11 @@ def plan_and_refine(
 
 
 def _in_the_way(scene: Scene, failure: RefinementFailure, *,
-                gap_m: float) -> set[frozenset[str]]:
+                gap_m: float) -> set[tuple[str, str]]:
     """Pairs (the action's first object, an object its alternatives hit) for objects
-    other than the action's own and what they rest on, closer than ``gap_m`` (the gap a
-    push-apart leaves)."""
+    other than the action's own and what they rest on, and the primitive's own (object
+    it moves, object in that one's way), closer than ``gap_m`` (the gap a push-apart
+    leaves)."""
     if not failure.objects or failure.objects[0] not in scene:
         return set()
     own = set(failure.objects)
@@ -159,14 +163,14 @@ def _in_the_way(scene: Scene, failure: RefinementFailure, *,
         if oid in scene:
             own.update(scene.supports_chain(oid))
     hit = {m for reason in failure.reasons for m in _HITS.findall(reason)}
-    pairs = {frozenset((failure.objects[0], h)) for h in hit if h in scene and h not in own}
+    pairs = {(failure.objects[0], h) for h in hit if h in scene and h not in own}
     # What the primitive itself found in the way of the objects it moves.
-    pairs |= {frozenset((moved, blocker)) for moved, blocker in failure.in_the_way
+    pairs |= {(moved, blocker) for moved, blocker in failure.in_the_way
               if moved in scene and blocker in scene and blocker not in own}
     return {p for p in pairs if _closer_than(scene, p, gap_m)}
 
 
-def _closer_than(scene: Scene, pair: frozenset[str], gap_m: float) -> bool:
+def _closer_than(scene: Scene, pair: tuple[str, str] | frozenset[str], gap_m: float) -> bool:
     a, b = sorted(pair)
     if a not in scene or b not in scene:
         return False

@@ -164,15 +164,21 @@ def _checked_goal(scene: Scene, atoms: tuple[tuple[str, ...], ...]) -> frozenset
     return frozenset(goal)
 
 
-def _room_pairs(scene: Scene, make_room: frozenset[frozenset[str]]) -> set[frozenset[str]]:
+RoomPair = tuple[str, str]
+"""(x, y): y was found in the way of x's primitive (scene ids)."""
+
+
+def _room_pairs(scene: Scene, make_room: frozenset[RoomPair],
+                pairs: set[frozenset[str]]) -> list[RoomPair]:
     """The ``make_room`` pairs that name two pushable objects on the desk, neither resting
-    on the other."""
+    on the other, and not already an interfering pair (sorted)."""
     def pushable(oid: str) -> bool:
         return oid in scene and scene.get(oid).support != HOLDER \
             and scene.get(oid).kind is not Kind.PAPER
 
-    return {p for p in make_room if len(p) == 2 and all(pushable(x) for x in p)
-            and not any(y in scene.supports_chain(x) for x in p for y in p)}
+    return sorted((x, y) for x, y in make_room if x != y and pushable(x) and pushable(y)
+                  and y not in scene.supports_chain(x) and x not in scene.supports_chain(y)
+                  and frozenset((x, y)) not in pairs)
 
 
 def _ruler_paths(scene: Scene) -> dict[str, list[PushPath]]:
@@ -201,22 +207,23 @@ def _no_path_note(scene: Scene, ruler: SceneObject, paths: list[PushPath],
             f"cannot put it in the holder ({why})")
 
 
-def ground(scene: Scene, *, make_room: frozenset[frozenset[str]] = frozenset(),
+def ground(scene: Scene, *, make_room: frozenset[RoomPair] = frozenset(),
            waived: frozenset[frozenset[str]] = frozenset()) -> Grounding:
     """Ground ``scene`` into problem objects, initial atoms and goal atoms.
 
-    ``make_room`` adds interfering pairs beyond the geometry's (ids; the TAMP loop's:
-    a refinement found one object in the way of the other's primitive); pairs naming an
-    object not on the desk, in the holder, or a paper, or resting on the other, are
-    left out. ``waived`` drops interfering pairs (the TAMP loop's: no push separates
-    them, so the grasps are tried with the neighbour where it is).
+    ``make_room`` pairs (x, y) say y was found in the way of x's primitive (the TAMP
+    loop's, from refinement): x then waits for y to be pushed away from it or to leave
+    (``push-apart-from``); pairs naming an object not on the desk, in the holder, or a
+    paper, or resting on the other, are left out. ``waived`` drops interfering pairs
+    (the TAMP loop's: no push separates them, so the grasps are tried with the
+    neighbour where it is).
     """
     candidate_paths = _ruler_paths(scene)
     stack = plan_stack(scene, blocked=_blocked_counter(scene, candidate_paths))
     movers = stack.movers
     init: set[Atom] = {("load", TABLE, "many"), ("next", "many", "many"), ("moved-away", TABLE)}
     notes: list[str] = []
-    pairs = (interfering_pairs(scene) | _room_pairs(scene, make_room)) - waived
+    pairs = interfering_pairs(scene) - waived
     paths: dict[str, PushPath] = {}
 
     for obj in scene.objects:
@@ -241,7 +248,8 @@ def ground(scene: Scene, *, make_room: frozenset[frozenset[str]] = frozenset(),
                 paths[obj.id] = book_path
                 pairs.update(frozenset((obj.id, b)) for b in (*book_path.small_blockers,
                                                               *book_path.rigid_blockers))
-    max_load, max_crowd = _add_counters(scene, init, pairs, stack)
+    max_load, max_crowd = _add_counters(scene, init, pairs, stack,
+                                        blockers=_room_pairs(scene, make_room, pairs))
     objects = [(pddl_name(o.id), pddl_type(o)) for o in scene.objects]
     objects += [(_level(k), "level") for k in range(2, max_load + 1)]
     objects += [(f"d{k}", "degree") for k in range(1, max_crowd + 1)]
@@ -275,9 +283,10 @@ def separation_order(scene: Scene, pairs: set[frozenset[str]]) -> list[tuple[str
 
 
 def _add_counters(scene: Scene, init: set[Atom], pairs: set[frozenset[str]],
-                  stack: StackPlan) -> tuple[int, int]:
+                  stack: StackPlan, *, blockers: list[RoomPair]) -> tuple[int, int]:
     """Loads, crowds, their static bounds, and the stack's atoms, into ``init``; returns
-    the highest load and crowd levels used."""
+    the highest load and crowd levels used. ``blockers`` (x, y) count toward x's crowd
+    only; they are dealt with before x's interfering pairs (nothing can stop them)."""
     loads = {o.id: len(scene.resting_on(o.id)) for o in scene.objects}
     max_load = max([1, *(loads[o.id] for o in scene.objects if o.category is Category.DEFORMABLE)])
     crowd = {o.id: 0 for o in scene.objects}
@@ -286,7 +295,13 @@ def _add_counters(scene: Scene, init: set[Atom], pairs: set[frozenset[str]],
         crowd[b] += 1
         init.add(("interferes", pddl_name(a), pddl_name(b)))
         init.add(("interferes", pddl_name(b), pddl_name(a)))
+    for x, y in blockers:
+        crowd[x] += 1
+        init.add(("blocks", pddl_name(y), pddl_name(x)))
     left = dict(crowd)
+    for x, y in blockers:
+        init.add(("from-slot", pddl_name(x), pddl_name(y), f"d{left[x]}"))
+        left[x] -= 1
     for a, b in separation_order(scene, pairs):
         slot_a, slot_b = f"d{left[a]}", f"d{left[b]}"
         # One push direction suffices unless one of them can carry a load (a book):

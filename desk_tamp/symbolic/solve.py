@@ -88,7 +88,7 @@ def plan_scene(
     time_limit_s: float = DEFAULT_TIME_LIMIT_S,
     excluded: frozenset[ActionKey] = frozenset(),
     decompose: bool = True,
-    make_room: frozenset[frozenset[str]] = frozenset(),
+    make_room: frozenset[tuple[str, str]] = frozenset(),
     waived: frozenset[frozenset[str]] = frozenset(),
 ) -> ScenePlan:
     """Ground ``scene`` and plan for its goal; a found plan is replayed and checked.
@@ -96,7 +96,8 @@ def plan_scene(
     ``time_limit_s`` bounds planning (instantiation and search, s); grounding is timed
     separately. ``excluded`` lists ground actions (see ``PlanStep.key``) the plan must
     avoid. ``decompose`` False plans the whole task as one part. ``make_room`` adds
-    interfering pairs and ``waived`` drops them (see ``grounding.ground``).
+    blockers (x, y): y in the way of x; ``waived`` drops interfering pairs (see
+    ``grounding.ground``).
     """
     small, big = _backends(planner)
     import scipy.spatial  # noqa: F401  (loaded once here so grounding_time_s is grounding's)

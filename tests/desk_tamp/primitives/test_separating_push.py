@@ -435,3 +435,13 @@ def test_sweep_hits_a_prism_only_when_the_swept_points_enter_it():
     assert not sweep_hits(point, np.array([0.04, 0.0, 0.0]), box)
     assert not sweep_hits(point + np.array([0.0, 0.0, 0.01]), np.array([0.2, 0.0, 0.0]), box)
     assert sweep_hits(np.array([[0.05, 0.05, -0.02]]), np.array([0.0, 0.0, 0.05]), box)
+
+
+def test_push_apart_from_an_object_gone_to_the_holder_moves_nothing() -> None:
+    from desk_tamp.primitives.separating_push import push_apart_from
+
+    scene = make_desk(make_obj("pen1", "pen", 0.5, 0.0, size=(0.14, 0.01, 0.01)),
+                      make_obj("pen2", "pen", 0.3, 0.36, size=(0.14, 0.01, 0.01), on="holder"))
+    step = PlanStep("push-apart-from", ("pen1", "pen2", "d1", "d0"))
+    (sketch,) = list(push_apart_from(step, scene, ground(scene)))
+    assert sketch.steps == () and sketch.result_scene == scene

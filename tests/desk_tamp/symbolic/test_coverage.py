@@ -220,3 +220,18 @@ def test_random_coverage_desks_plan_symbolically(seed):
     n, desk_seed = desk_specs(desks=50, objects=(1, 20), seed=0)[seed]
     outcome = run_desk(seed, n, desk_seed, planner="auto", time_limit_s=10.0, refine=False)
     assert outcome.stage == "symbolic", outcome.failure
+
+
+def test_an_object_found_in_the_way_is_dealt_with_before_the_grasp():
+    # Refinement found eraser1 in the way of pen1's grasp (5 cm apart: no interference by
+    # the 4 cm rule): the plan deals with it first, by a push or by grasping it first.
+    scene = desk(obj("pen1", "pen", 0.5, 0.0, 0.0), obj("eraser1", "eraser", 0.5, 0.056, 0.0))
+    result = plan_scene(scene, make_room=frozenset({("pen1", "eraser1")}))
+    assert result.result.solved and result.replay.goal_reached
+    plan = result.result.plan
+    assert index_of(plan, "push-apart-from", "pen1", "eraser1") < index_of(plan, "contact-grasp",
+                                                                            "pen1")
+    waived = plan_scene(desk(obj("pen1", "pen", 0.5, 0.0, 0.0),
+                             obj("pen2", "pen", 0.5, 0.025, 0.0)),
+                        waived=frozenset({frozenset({"pen1", "pen2"})}))
+    assert "push-apart" not in _actions(waived.result.plan)
