@@ -53,6 +53,7 @@ from desk_tamp.primitives.base import (
     Grip,
     MoveLinear,
     MoveTo,
+    Rejection,
     Sketch,
     SketchStep,
     moved_object,
@@ -60,6 +61,7 @@ from desk_tamp.primitives.base import (
     top_down,
     wrist_turn_rad,
 )
+from desk_tamp.primitives.contact_grasp import THIN_SUPPORT_M
 from desk_tamp.scene.model import (
     BASE_KEEPOUT_M,
     HOLDER,
@@ -158,27 +160,46 @@ def place_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
                               f"{paper.kind} {paper.id!r} onto {target.kind} {target.id!r}")
     place = Pose2D(target.pose.x_m, target.pose.y_m, target.pose.yaw_rad)
     result = moved_object(scene, paper.id, pose=place, support=target.id, z_m=target.top_z_m)
+    pressed = sheets_pressed_through(scene, paper.support,
+                                     fingertip_z_m=paper.top_z_m - params.press_depth_m)
+    through = sheets_pressed_through(scene, target.id,
+                                     fingertip_z_m=target.top_z_m + paper.size.height_m)
     for grasp in paper_grasps(paper, grasp_position_m=params.grasp_position_m):
         yield Sketch(action=step,
                      variant=f"{_grasp_name(paper, grasp, params)}, centred on {target.id}",
                      steps=paper_steps(paper, grasp, place=place, support_id=target.id,
-                                       support_top_z_m=target.top_z_m, params=params),
+                                       support_top_z_m=target.top_z_m, params=params,
+                                       pressed_through=pressed, place_through=through),
                      result_scene=result, carried=paper.id)
 
 
 def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding, *,
-                    params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS) -> Iterator[Sketch]:
+                    params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS,
+                    ) -> Iterator[Sketch | Rejection]:
     """Sketches for ``set-paper-aside ?p ?from ?n ?m``: sheet ?p back onto the table.
 
     Spots from :func:`aside_spots` (nearest first); the long edge nearer the base with
-    both wrists at every spot, then the other edge. Yields nothing without a free spot.
+    both wrists at every spot, then the other edge. Without a free spot (also on a grid
+    half as coarse) it yields a Rejection saying so.
     """
     del grounding
     paper = object_named(scene, step.args[0])
     if paper.kind is not Kind.PAPER:
         raise PaperGraspError(f"set-paper-aside moves a paper; {paper.id!r} is a {paper.kind}")
     spots = aside_spots(scene, paper, grasp_position_m=params.grasp_position_m)
+    if not spots:
+        # Wider: the same search on a grid half as coarse (finds gaps the grid straddled).
+        spots = aside_spots(scene, paper, grasp_position_m=params.grasp_position_m,
+                            grid_step_m=ASIDE_GRID_STEP_M / 2)
+    if not spots:
+        yield Rejection(action=step, reason=(
+            f"no free table spot for {paper.id} ({paper.size.length_m * 1000:.0f} x "
+            f"{paper.size.width_m * 1000:.0f} mm, square with the desk, "
+            f"{ASIDE_CLEARANCE_M * 1000:.0f} mm clear of everything, in reach)"))
+        return
     grasps = paper_grasps(paper, grasp_position_m=params.grasp_position_m)
+    pressed = sheets_pressed_through(scene, paper.support,
+                                     fingertip_z_m=paper.top_z_m - params.press_depth_m)
     # The best edge's two wrists at every spot first, then the other edge: the refiner
     # tries only the first few alternatives, and the spot matters more than the edge.
     for grasp_group in (grasps[:2], grasps[2:]):
@@ -191,14 +212,15 @@ def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding, *,
                                       f"({spot.x_m:.3f}, {spot.y_m:.3f})"),
                              steps=paper_steps(paper, grasp, place=spot, support_id=TABLE,
                                                support_top_z_m=scene.table.top_z_m,
-                                               params=params),
+                                               params=params, pressed_through=pressed),
                              result_scene=result, carried=paper.id)
 
 
 def aside_spots(scene: Scene, paper: SceneObject, *,
                 grasp_position_m: float = DEFAULT_PAPER_GRASP_PARAMS.grasp_position_m,
-                ) -> list[Pose2D]:
-    """Up to ``ASIDE_SPOTS`` free table spots for ``paper``, nearest its current centre first.
+                grid_step_m: float = ASIDE_GRID_STEP_M) -> list[Pose2D]:
+    """Up to ``ASIDE_SPOTS`` free table spots for ``paper``, nearest its current centre first,
+    on a grid of ``grid_step_m`` (m).
 
     A spot's footprint (yaw square with the desk, the choice nearer the sheet's yaw
     first) lies on the table at least ``ASIDE_EDGE_MARGIN_M`` in from its edge, at least
@@ -215,8 +237,8 @@ def aside_spots(scene: Scene, paper: SceneObject, *,
               if o.id != paper.id and o.support != HOLDER]
     others.append(scene.holder.footprint)
     lo, hi = table.outline_m.min(axis=0), table.outline_m.max(axis=0)
-    xs = np.arange(lo[0], hi[0] + 1e-9, ASIDE_GRID_STEP_M)
-    ys = np.arange(lo[1], hi[1] + 1e-9, ASIDE_GRID_STEP_M)
+    xs = np.arange(lo[0], hi[0] + 1e-9, grid_step_m)
+    ys = np.arange(lo[1], hi[1] + 1e-9, grid_step_m)
     candidates: list[tuple[float, int, Pose2D]] = []
     local = rectangle(paper.size.length_m, paper.size.width_m)
     # Every grasp point of the laid-down sheet must be in reach, not just its centre.
@@ -248,12 +270,17 @@ def _spot_ok(footprint: NDArray[np.float64], outline: NDArray[np.float64],
 
 def paper_steps(paper: SceneObject, grasp: PaperGrasp, *, place: Pose2D, support_id: str,
                 support_top_z_m: float,
-                params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS) -> tuple[SketchStep, ...]:
+                params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS,
+                pressed_through: tuple[str, ...] = (),
+                place_through: tuple[str, ...] = ()) -> tuple[SketchStep, ...]:
     """Grasp ``paper`` with ``grasp``, carry it, release it at ``place`` on ``support_id``.
 
     The sheet turns with the wrist by the smaller rotation taking its yaw to
     ``place.yaw_rad`` (mod 180°); the TCP goes where the grasp point lands when the
     sheet's centre is at ``place``. ``support_top_z_m`` is the new support's top (m).
+    ``pressed_through`` and ``place_through``: what lies under the sheet's support, and
+    under the new support, close enough below the fingertips to be touched through the
+    sheets (:func:`sheets_pressed_through`).
     """
     turn = wrap_angle(2.0 * (place.yaw_rad - paper.pose.yaw_rad)) / 2.0
     c, s = math.cos(turn), math.sin(turn)
@@ -272,9 +299,11 @@ def paper_steps(paper: SceneObject, grasp: PaperGrasp, *, place: Pose2D, support
     T_away = top_down(x_m=px, y_m=py, z_m=support_top_z_m + p.approach_height_m,
                       yaw_rad=place_yaw)
     fingers = "finger_*"
-    at_grasp = AllowedContacts.of((fingers, paper.id), (fingers, paper.support))
+    at_grasp = AllowedContacts.of((fingers, paper.id), (fingers, paper.support),
+                                  *((fingers, s) for s in pressed_through))
     holding = AllowedContacts.of((fingers, paper.id))
-    at_place = AllowedContacts.of((fingers, paper.id), (fingers, support_id))
+    at_place = AllowedContacts.of((fingers, paper.id), (fingers, support_id),
+                                  *((fingers, s) for s in place_through))
     return (
         Grip("open", label="open over the sheet"),
         MoveTo(T_above, label="above the paper grasp point"),
@@ -286,6 +315,29 @@ def paper_steps(paper: SceneObject, grasp: PaperGrasp, *, place: Pose2D, support
         Grip("open", label="release the sheet"),
         MoveLinear(T_away, label="withdraw up", allowed=at_place),
     )
+
+
+def sheets_pressed_through(scene: Scene, support_id: str, *,
+                           fingertip_z_m: float) -> tuple[str, ...]:
+    """What lies under ``support_id`` within ``THIN_SUPPORT_M`` below fingertips at
+    ``fingertip_z_m`` (m): the sheets, book or table pressed on through a thin stack.
+
+    Fingertips pressing on a sheet that lies on other sheets touch, within the collision
+    margin, whatever those 0.1 mm sheets lie on; this is the contact grasp's rule
+    (:func:`~desk_tamp.primitives.contact_grasp.pressed_surfaces`) applied under the
+    sheet's support.
+    """
+    if support_id in (TABLE, HOLDER):
+        return ()
+    below: list[str] = []
+    for surface in scene.supports_chain(support_id):
+        if surface == HOLDER:
+            break
+        top = scene.table.top_z_m if surface == TABLE else scene.get(surface).top_z_m
+        if fingertip_z_m - top > THIN_SUPPORT_M:
+            break
+        below.append(surface)
+    return tuple(below)
 
 
 def _grasp_name(paper: SceneObject, grasp: PaperGrasp, params: PaperGraspParams) -> str:

@@ -184,6 +184,8 @@ def reorient(step: PlanStep, scene: Scene, grounding: Grounding, *,
                      result_scene=result)
         return
     arcs = push_arcs(obj, rotation, params=params)
+    # reorient-stack: the sheets above ride along, and the pusher at the edge may touch them.
+    riders = tuple(o.id for o in scene.objects if obj.id in scene.supports_chain(o.id))
     for extra_turn in (0.0, math.pi / 2):
         for rank, arc in enumerate(arcs):
             mid = arc.point(arc.waypoint_angles_rad[params.arc_waypoints // 2])
@@ -198,7 +200,7 @@ def reorient(step: PlanStep, scene: Scene, grounding: Grounding, *,
                          f"{math.degrees(params.sweep_factor * rotation):+.1f}°)"
                          + (", wrist turned 90°" if extra_turn else "")),
                 steps=_push_steps(obj, arc, yaw_rad=yaw,
-                                  approach_height_m=params.approach_height_m),
+                                  approach_height_m=params.approach_height_m, riders=riders),
                 result_scene=result,
             )
 
@@ -215,8 +217,9 @@ def push_height_m(obj: SceneObject) -> float:
 
 
 def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float,
-                approach_height_m: float) -> tuple[SketchStep, ...]:
-    """Relax, come down beside the edge, push along the arc, go back up."""
+                approach_height_m: float, riders: tuple[str, ...] = ()) -> tuple[SketchStep, ...]:
+    """Relax, come down beside the edge, push along the arc, go back up (``riders``:
+    what lies on ``obj`` and turns with it, which the pushing fingers may touch)."""
     z_push = push_height_m(obj)
 
     def pose(angle_rad: float, z_m: float) -> NDArray[np.float64]:
@@ -225,7 +228,8 @@ def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float,
 
     fingers = "finger_*"
     beside = AllowedContacts.of((fingers, obj.support))
-    pushing = AllowedContacts.of((fingers, obj.id), (fingers, obj.support))
+    pushing = AllowedContacts.of((fingers, obj.id), (fingers, obj.support),
+                                 *((fingers, r) for r in riders))
     last = arc.waypoint_angles_rad[-1]
     steps: list[SketchStep] = [
         Grip("relax", label="straighten the fingers into a pusher"),

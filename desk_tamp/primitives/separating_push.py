@@ -644,6 +644,11 @@ def tilted_push_steps(scene: Scene, obj: SceneObject, pusher: TiltedPusher, *,
     )
 
 
+def _rotated(u: NDArray[np.float64], turn_rad: float) -> NDArray[np.float64]:
+    c, s = math.cos(turn_rad), math.sin(turn_rad)
+    return np.array([c * u[0] - s * u[1], s * u[0] + c * u[1]])
+
+
 def _slide_distance(sheets: list[SceneObject], ruler: SceneObject, u: NDArray[np.float64], *,
                     gap_m: float) -> float | None:
     """The shortest slide of ``ruler`` along ``u`` leaving it ``gap_m`` off every sheet of
@@ -696,6 +701,12 @@ def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
         directions = sorted((side, -side),
                             key=lambda u: _slide_distance(
                                 sheets, ruler, u, gap_m=params.slide_off_gap_m) or math.inf)
+    # Wider alternatives when neither side works (the table edge or an object there, or
+    # a slide that breaks the later push): 45° off each side, then along the ruler.
+    along = _unit(ruler.pose.yaw_rad)
+    directions += [_rotated(u, turn) for u in directions[:2] for turn in (math.pi / 4,
+                                                                          -math.pi / 4)]
+    directions += [along, -along]
     ranked: list[tuple[float, int, PlannedPush]] = []
     for index, u in enumerate(directions):
         distance = _slide_distance(sheets, ruler, u, gap_m=params.slide_off_gap_m)

@@ -267,9 +267,13 @@ def test_slide_off_paper_leaves_the_ruler_on_the_table_toward_its_push_path(name
         assert sketch.result_scene.get(paper_id) == paper
         assert sketch.carried is None
         shift = moved.pose.xy - ruler.pose.xy
-        assert abs(float(shift @ across)) == pytest.approx(float(np.hypot(*shift)))  # sideways
+        # Sideways, or (the wider alternatives) 45° off a side, or along the ruler.
+        off_side = math.degrees(math.acos(min(1.0, abs(float(shift @ across))
+                                              / float(np.hypot(*shift)))))
+        assert min(abs(off_side - a) for a in (0.0, 45.0, 90.0)) < 1e-6
         toward = float(shift @ (foot - ruler.pose.xy)) > 0.0
-        if index < 2:  # the preferred slide (two wrists) goes toward the push path's foot
+        if index < 2:  # the preferred slide (two wrists) goes sideways toward the foot
+            assert off_side < 1e-6
             assert toward
             assert np.hypot(*(foot - moved.pose.xy)) < np.hypot(*(foot - ruler.pose.xy))
     assert any(float((s.result_scene.get(ruler_id).pose.xy - ruler.pose.xy)
@@ -282,7 +286,14 @@ def test_slide_off_paper_pushes_the_far_long_side_just_above_the_paper(name: str
     ruler_id, paper_id = step.args[:2]
     ruler = scene.get(ruler_id)
     allowed = {(FINGERS, ruler_id), (FINGERS, paper_id), (FINGERS, TABLE)}
-    pushes = [s for s in slide_off_paper(step, scene, grounding) if s.variant.startswith("slide")]
+    across = np.array([-math.sin(ruler.pose.yaw_rad), math.cos(ruler.pose.yaw_rad)])
+
+    def sideways(sketch) -> bool:  # the first alternatives; the wider ones come after
+        shift = sketch.result_scene.get(ruler_id).pose.xy - ruler.pose.xy
+        return abs(float(shift @ across)) == pytest.approx(float(np.hypot(*shift)))
+
+    pushes = [s for s in slide_off_paper(step, scene, grounding)
+              if s.variant.startswith("slide") and sideways(s)]
     assert pushes
     for sketch in pushes:
         above, down, push, lift = _parts(sketch)
@@ -344,9 +355,10 @@ def test_slide_off_paper_goes_the_other_way_when_an_object_is_in_the_way() -> No
     step = PlanStep("slide-off-paper", ("ruler1", "paper1"))
     sketches = list(slide_off_paper(step, scene, grounding))
     assert sketches
+    first = sketches[0].result_scene.get("ruler1")  # the other side, sideways
+    assert float((first.pose.xy - ruler.pose.xy) @ (foot - ruler.pose.xy)) < 0.0
     for sketch in sketches:
         moved = sketch.result_scene.get("ruler1")
-        assert float((moved.pose.xy - ruler.pose.xy) @ (foot - ruler.pose.xy)) < 0.0
         swept_end = moved.footprint
         assert penetration_depth(swept_end, scene.get("eraser1").footprint) == 0.0
 
