@@ -106,20 +106,26 @@ def push_paths(scene: Scene, ruler: SceneObject) -> list[PushPath]:
     """
     ignore = {ruler.id, *scene.supports_chain(ruler.id)}
     on_table = _Candidates([o for o in scene.objects if o.support == TABLE and o.id not in ignore])
+    # A sheet something rests on stays flat under its load where the fingers come down
+    # behind the ruler; only in the ruler's own sweep does it block.
+    loaded = {o.support for o in scene.objects}
     paths = []
     for k, foot, distance, lengthwise in _candidate_edges(scene, ruler):
         swept = _swept(ruler, foot)
+        forward = _swept(ruler, foot, hand=False)
+        ahead = _blockers(forward, on_table)
+        blockers = {field: tuple(i for i in hits if i in ahead[field] or i not in loaded)
+                    for field, hits in _blockers(swept, on_table).items()}
         paths.append(PushPath(
             ruler_id=ruler.id,
             edge_index=k,
             foot_xy_m=frozen_array(foot),
             distance_m=distance,
             swept_m=swept,
-            **_blockers(swept, on_table),
+            **blockers,
             # The holder blocks what the ruler sweeps; the hand behind it is above the
             # cup's height or not, which refinement decides (it may come from the side).
-            holder_blocks=penetration_depth(_swept(ruler, foot, hand=False),
-                                            scene.holder.footprint) > 0.0,
+            holder_blocks=penetration_depth(forward, scene.holder.footprint) > 0.0,
             lengthwise=lengthwise,
         ))
     return paths
