@@ -30,10 +30,6 @@ from desk_tamp.scene.model import TABLE, UR5E_REACH_M, Category, Kind, Scene, Sc
 
 PUSH_OVERHANG_M = 0.015
 """How far the ruler's leading side is pushed past the edge so the fingers can get under it."""
-PUSH_HAND_BEHIND_M = 2 * 0.0473
-"""How far behind the ruler's trailing side the hand's fingers come down: the pushing
-fingertip is the paper's 0.0473 m from the TCP, the opposite fingers as far beyond it
-(Algorithm 1's ``FINGERTIP_LATERAL_M``, which imports this module's overhang)."""
 MAX_WAITS = 3
 """A push path may wait for at most this many objects to move away (the domain's slots)."""
 
@@ -82,9 +78,7 @@ def _candidate_edges(
     return sorted(found, key=lambda item: (item[3], item[2]))
 
 
-def _swept(ruler: SceneObject, foot: np.ndarray, *, hand: bool = True) -> Polygon:
-    """The footprint swept by the push, and (``hand``) behind the ruler the hand's
-    (``PUSH_HAND_BEHIND_M``), where the fingers come down."""
+def _swept(ruler: SceneObject, foot: np.ndarray) -> Polygon:
     direction = foot - ruler.pose.xy
     length = float(np.hypot(*direction))
     if length < 1e-9:
@@ -93,8 +87,7 @@ def _swept(ruler: SceneObject, foot: np.ndarray, *, hand: bool = True) -> Polygo
     lead = float(np.max((ruler.footprint - ruler.pose.xy) @ unit))
     travel = max(0.0, length - lead + PUSH_OVERHANG_M)
     end = ruler.footprint + travel * unit
-    start = ruler.footprint - (PUSH_HAND_BEHIND_M if hand else 0.0) * unit
-    return convex_hull(np.vstack([start, end]))
+    return convex_hull(np.vstack([ruler.footprint, end]))
 
 
 def push_paths(scene: Scene, ruler: SceneObject) -> list[PushPath]:
@@ -106,26 +99,17 @@ def push_paths(scene: Scene, ruler: SceneObject) -> list[PushPath]:
     """
     ignore = {ruler.id, *scene.supports_chain(ruler.id)}
     on_table = _Candidates([o for o in scene.objects if o.support == TABLE and o.id not in ignore])
-    # A sheet something rests on stays flat under its load where the fingers come down
-    # behind the ruler; only in the ruler's own sweep does it block.
-    loaded = {o.support for o in scene.objects}
     paths = []
     for k, foot, distance, lengthwise in _candidate_edges(scene, ruler):
         swept = _swept(ruler, foot)
-        forward = _swept(ruler, foot, hand=False)
-        ahead = _blockers(forward, on_table)
-        blockers = {field: tuple(i for i in hits if i in ahead[field] or i not in loaded)
-                    for field, hits in _blockers(swept, on_table).items()}
         paths.append(PushPath(
             ruler_id=ruler.id,
             edge_index=k,
             foot_xy_m=frozen_array(foot),
             distance_m=distance,
             swept_m=swept,
-            **blockers,
-            # The holder blocks what the ruler sweeps; the hand behind it is above the
-            # cup's height or not, which refinement decides (it may come from the side).
-            holder_blocks=penetration_depth(forward, scene.holder.footprint) > 0.0,
+            **_blockers(swept, on_table),
+            holder_blocks=penetration_depth(swept, scene.holder.footprint) > 0.0,
             lengthwise=lengthwise,
         ))
     return paths
