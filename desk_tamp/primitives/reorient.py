@@ -59,6 +59,7 @@ from desk_tamp.primitives.base import (
     top_down,
     wrist_turn_rad,
 )
+from desk_tamp.primitives.paper_grasp import sheets_pressed_through
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
@@ -186,6 +187,8 @@ def reorient(step: PlanStep, scene: Scene, grounding: Grounding, *,
     arcs = push_arcs(obj, rotation, params=params)
     # reorient-stack: the sheets above ride along, and the pusher at the edge may touch them.
     riders = tuple(o.id for o in scene.objects if obj.id in scene.supports_chain(o.id))
+    # Beside a sheet lying on sheets the fingertips touch what those lie on (0.1 mm below).
+    under = sheets_pressed_through(scene, obj.support, fingertip_z_m=push_height_m(obj))
     for extra_turn in (0.0, math.pi / 2):
         for rank, arc in enumerate(arcs):
             mid = arc.point(arc.waypoint_angles_rad[params.arc_waypoints // 2])
@@ -200,7 +203,8 @@ def reorient(step: PlanStep, scene: Scene, grounding: Grounding, *,
                          f"{math.degrees(params.sweep_factor * rotation):+.1f}°)"
                          + (", wrist turned 90°" if extra_turn else "")),
                 steps=_push_steps(obj, arc, yaw_rad=yaw,
-                                  approach_height_m=params.approach_height_m, riders=riders),
+                                  approach_height_m=params.approach_height_m, riders=riders,
+                                  under=under),
                 result_scene=result,
             )
 
@@ -217,9 +221,12 @@ def push_height_m(obj: SceneObject) -> float:
 
 
 def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float,
-                approach_height_m: float, riders: tuple[str, ...] = ()) -> tuple[SketchStep, ...]:
+                approach_height_m: float, riders: tuple[str, ...] = (),
+                under: tuple[str, ...] = ()) -> tuple[SketchStep, ...]:
     """Relax, come down beside the edge, push along the arc, go back up (``riders``:
-    what lies on ``obj`` and turns with it, which the pushing fingers may touch)."""
+    what lies on ``obj`` and turns with it, which the pushing fingers may touch;
+    ``under``: what lies under ``obj``'s support within ``THIN_SUPPORT_M``, touched
+    through that sheet)."""
     z_push = push_height_m(obj)
 
     def pose(angle_rad: float, z_m: float) -> NDArray[np.float64]:
@@ -227,9 +234,8 @@ def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float,
         return top_down(x_m=x, y_m=y, z_m=z_m, yaw_rad=yaw_rad)
 
     fingers = "finger_*"
-    beside = AllowedContacts.of((fingers, obj.support))
-    pushing = AllowedContacts.of((fingers, obj.id), (fingers, obj.support),
-                                 *((fingers, r) for r in riders))
+    beside = AllowedContacts.of((fingers, obj.support), *((fingers, u) for u in under))
+    pushing = beside | AllowedContacts.of((fingers, obj.id), *((fingers, r) for r in riders))
     last = arc.waypoint_angles_rad[-1]
     steps: list[SketchStep] = [
         Grip("relax", label="straighten the fingers into a pusher"),
