@@ -340,6 +340,23 @@ def sheets_pressed_through(scene: Scene, support_id: str, *,
     return tuple(below)
 
 
+def beneath_sheets(scene: Scene, support_id: str) -> tuple[str, ...]:
+    """What lies under ``support_id`` while it is a sheet thinner than ``THIN_SUPPORT_M``:
+    fingers allowed to touch the sheet touch, within the collision margin, whatever the
+    0.1 mm sheets lie on (the next sheet, a book or the table)."""
+    below: list[str] = []
+    current = support_id
+    while current not in (TABLE, HOLDER):
+        sheet = scene.get(current)
+        if sheet.kind is not Kind.PAPER or sheet.size.height_m > THIN_SUPPORT_M:
+            break
+        current = sheet.support
+        if current == HOLDER:
+            break
+        below.append(current)
+    return tuple(below)
+
+
 def _grasp_name(paper: SceneObject, grasp: PaperGrasp, params: PaperGraspParams) -> str:
     c, s = math.cos(paper.pose.yaw_rad), math.sin(paper.pose.yaw_rad)
     side = "+y" if float(grasp.edge_normal_xy @ np.array([-s, c])) > 0 else "-y"

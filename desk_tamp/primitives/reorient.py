@@ -59,7 +59,7 @@ from desk_tamp.primitives.base import (
     top_down,
     wrist_turn_rad,
 )
-from desk_tamp.primitives.paper_grasp import sheets_pressed_through
+from desk_tamp.primitives.paper_grasp import beneath_sheets
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
@@ -187,8 +187,8 @@ def reorient(step: PlanStep, scene: Scene, grounding: Grounding, *,
     arcs = push_arcs(obj, rotation, params=params)
     # reorient-stack: the sheets above ride along, and the pusher at the edge may touch them.
     riders = tuple(o.id for o in scene.objects if obj.id in scene.supports_chain(o.id))
-    # Beside a sheet lying on sheets the fingertips touch what those lie on (0.1 mm below).
-    under = sheets_pressed_through(scene, obj.support, fingertip_z_m=push_height_m(obj))
+    # Beside an object lying on sheets the fingertips touch what those lie on (0.1 mm below).
+    under = beneath_sheets(scene, obj.support)
     for extra_turn in (0.0, math.pi / 2):
         for rank, arc in enumerate(arcs):
             mid = arc.point(arc.waypoint_angles_rad[params.arc_waypoints // 2])
@@ -225,8 +225,8 @@ def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float,
                 under: tuple[str, ...] = ()) -> tuple[SketchStep, ...]:
     """Relax, come down beside the edge, push along the arc, go back up (``riders``:
     what lies on ``obj`` and turns with it, which the pushing fingers may touch;
-    ``under``: what lies under ``obj``'s support within ``THIN_SUPPORT_M``, touched
-    through that sheet)."""
+    ``under``: what lies under ``obj``'s support when that is a sheet, touched through it;
+    :func:`~desk_tamp.primitives.paper_grasp.beneath_sheets`)."""
     z_push = push_height_m(obj)
 
     def pose(angle_rad: float, z_m: float) -> NDArray[np.float64]:
