@@ -234,8 +234,10 @@ def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float,
         return top_down(x_m=x, y_m=y, z_m=z_m, yaw_rad=yaw_rad)
 
     fingers = "finger_*"
-    beside = AllowedContacts.of((fingers, obj.support), *((fingers, u) for u in under))
-    pushing = beside | AllowedContacts.of((fingers, obj.id), *((fingers, r) for r in riders))
+    # A rider overhanging the pushed edge is met on the way down too; it turns with the stack.
+    beside = AllowedContacts.of((fingers, obj.support), *((fingers, u) for u in under),
+                                *((fingers, r) for r in riders))
+    pushing = beside | AllowedContacts.of((fingers, obj.id))
     last = arc.waypoint_angles_rad[-1]
     steps: list[SketchStep] = [
         Grip("relax", label="straighten the fingers into a pusher"),
