@@ -6,8 +6,9 @@ failed alternatives hit another object lying close (the refiner names what the r
 touched, and a primitive names what blocked its pushes), that object is marked in the
 way of the action's own (``push-apart-from``): the new plan pushes it away first, or
 moves it elsewhere first, and tries the action again. A push-apart that cannot be
-refined waives its pair (the grasps are then tried with the neighbour where it is;
-their own collision checks decide). Otherwise the failed ground action is excluded, so
+refined is excluded first (another order, another push); only when no plan avoids it
+is its pair waived (the grasps are then tried with the neighbour where it is; their
+own collision checks decide). Otherwise the failed ground action is excluded, so
 the symbolic layer finds another way (another order, another support) — or reports
 why there is none.
 """
@@ -95,6 +96,7 @@ def plan_and_refine(
     excluded: set[ActionKey] = set()
     make_room: set[tuple[str, str]] = set()
     waived: set[frozenset[str]] = set()
+    untried_waivers: set[frozenset[str]] = set()
     room_gap_m = params.separating_push.push_apart_gap_m
     actions: list[ActionRefinement] = []
     failures: list[RefinementFailure] = []
@@ -113,6 +115,12 @@ def plan_and_refine(
                         waived=frozenset(waived))
         symbolic.append(sp.result)
         if not sp.result.solved:
+            pending = untried_waivers - waived
+            if pending:
+                # No plan without the push-aparts that failed: grasp those pairs as they
+                # lie instead (the grasps' own collision checks decide).
+                waived |= pending
+                continue
             if failures:
                 return result(TampStatus.REFINEMENT_FAILED,
                               f"{failures[-1].summary()}; no other plan avoids the failed "
@@ -142,9 +150,10 @@ def plan_and_refine(
             # Make room: push what was in the way aside first, then try the action again.
             make_room |= room_for
         elif failure.step.action.startswith("push-apart") and len(failure.objects) >= 2:
-            # No push separates them: grasp each with the other where it is (the grasp's
-            # own collision checks decide).
-            waived.add(frozenset(failure.objects[:2]))
+            # No push separates them: plan another way without this push first; when there
+            # is none, grasp each with the other where it is (``untried_waivers``).
+            excluded.add(failure.step.key)
+            untried_waivers.add(frozenset(failure.objects[:2]))
         else:
             excluded.add(failure.step.key)
     return result(TampStatus.REFINEMENT_FAILED, failures[-1].summary() if failures else "")

@@ -262,7 +262,7 @@ def ground(scene: Scene, *, make_room: frozenset[RoomPair] = frozenset(),
 
 def separation_order(scene: Scene, pairs: set[frozenset[str]]) -> list[tuple[str, str]]:
     """The fixed order in which interfering pairs are pushed apart, each pair as (first,
-    second) in scene order.
+    second) in name order (not the order the scene lists them in).
 
     Pairs without a book come first: a push needs the pushed object to carry nothing,
     and only books carry things, so these can always go at once. Then pairs of two
@@ -270,7 +270,7 @@ def separation_order(scene: Scene, pairs: set[frozenset[str]]) -> list[tuple[str
     lower's): a book is unloaded by moving what lies on it, and whatever lies on a book
     is higher than it, so the pairs that moving it needs come before.
     """
-    index = {o.id: i for i, o in enumerate(scene.objects)}
+    index = {oid: i for i, oid in enumerate(sorted(o.id for o in scene.objects))}
     level = {o.id: len(scene.supports_chain(o.id)) for o in scene.objects}
 
     def key(pair: tuple[str, str]) -> tuple:

@@ -52,7 +52,8 @@ def build_task(domain: Domain, *, objects: tuple[tuple[str, str], ...], init: fr
 
 
 def split(task: GroundTask) -> tuple[GroundTask, ...]:
-    """Independent parts of ``task``, in the order of their first object.
+    """Independent parts of ``task``, ordered by their alphabetically first object (so
+    the concatenated plan does not depend on the order the scene lists its objects in).
 
     Objects are joined when they appear together in a ground action; each part gets the
     actions, initial atoms and goal atoms that name its objects. Atoms naming no desk
@@ -79,7 +80,7 @@ def split(task: GroundTask) -> tuple[GroundTask, ...]:
         return None
 
     roots = sorted({find(i) for i in range(len(task.objects))}, key=lambda r: min(
-        i for i in range(len(task.objects)) if find(i) == r))
+        name for i, name in enumerate(task.objects) if find(i) == r))
     shared = frozenset(a for a in task.init if part_of(a) is None)
     parts = []
     for root in roots:

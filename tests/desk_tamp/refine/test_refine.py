@@ -109,5 +109,7 @@ def test_an_unrefinable_desk_reports_which_action_failed_and_why():
     result = plan_and_refine(scene_from_dict(data))
     assert result.status is TampStatus.REFINEMENT_FAILED
     assert result.failures and all("pen1" in f.objects for f in result.failures)
-    assert len(result.symbolic) == len(result.failures) + 1  # replanned after each failure
-    assert "push-apart" in result.reason and "no other plan" in result.reason
+    # Replanned after each failure (and once more with the unpushable pairs waived).
+    assert len(result.symbolic) >= len(result.failures) + 1
+    assert any(f.step.action.startswith("push-apart") for f in result.failures)
+    assert "no other plan" in result.reason
