@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any, NoReturn
 
+from desk_tamp.cli_args import seed
 from desk_tamp.errors import DeskTampError, InputError
 from desk_tamp.quiet_stdout import QuietStdout
 
@@ -93,17 +94,23 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--speed", type=_fraction, default=1.0, metavar="FRACTION",
                       help="scale of the joint velocity limits, 0 < f <= 1 (acceleration by "
                            "f²; default: 1)")
-    plan.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
+    plan.add_argument("--seed", type=seed, default=0, help="seed of the motion planner")
+    plan.add_argument("--show", metavar="FILE.png", type=Path,
+                      help="draw the desk and the plan's numbered actions (top-down) to FILE.png")
 
-    run = sub.add_parser("run", help="plan, refine and execute a desk in pybullet; judge it")
+    run = sub.add_parser("run", help="plan, refine and execute a desk in pybullet or on the "
+                                     "UR5e; judge it")
     run.add_argument("scene", nargs="?", default=None,
                      help="scene file or built-in name (default: the demo desk)")
-    run.add_argument("--seed", type=int, default=0,
+    run.add_argument("--seed", type=seed, default=0,
                      help="seed of the motion planner and the world's random parts")
     run.add_argument("--json", action="store_true", help="machine-readable record on stdout")
     run.add_argument("--gui", action="store_true", help="show the pybullet GUI (needs a display)")
     run.add_argument("--video", metavar="FILE", type=Path,
                      help="record the rollout to FILE.mp4 or FILE.gif")
+    run.add_argument("--report", metavar="DIR", type=Path,
+                     help="write a Markdown report with images (plan, before/after each "
+                          "action, timeline) into DIR")
     run.add_argument("--perception", action="store_true",
                      help="plan from the desk camera's RGB-D image (rendered, with D415 noise) "
                           "instead of the simulated state")
@@ -114,6 +121,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="tries per ground action with state feedback: a failed action is "
                           "recovered from by observing again and replanning (default: 3; "
                           "1 stops at the first failure)")
+    from desk_tamp.cli_hardware import add_hardware_run_arguments
+
+    add_hardware_run_arguments(run)
 
     from desk_tamp.cli_perceive import add_bench_perception_arguments, add_perceive_arguments
 
@@ -156,18 +166,19 @@ def build_parser() -> argparse.ArgumentParser:
                                       help="scene -> timed trajectories; motion time")
     refinement.add_argument("scenes", nargs="*", help="built-in scenes (default: the 36 paper "
                                                       "scenes)")
-    refinement.add_argument("--seed", type=int, default=0, help="seed of the motion planner")
+    refinement.add_argument("--seed", type=seed, default=0, help="seed of the motion planner")
     rollout = bench_sub.add_parser("rollout", help="pybullet rollouts: verdict, wall time, "
                                                    "real-time factor")
     rollout.add_argument("scenes", nargs="*", help="built-in scenes (default: C211 C221 C331 "
                                                    "C351 demo)")
-    rollout.add_argument("--seed", type=int, default=0, help="seed of the rollouts")
+    rollout.add_argument("--seed", type=seed, default=0, help="seed of the rollouts")
     rollout.add_argument("--json", action="store_true", help="print the records as JSON")
     rollout.add_argument("--perception", action="store_true",
                          help="plan from the rendered desk camera, as run --perception")
     rollout.add_argument("--attempts", type=_positive_int, default=3, metavar="N",
                          help="tries per ground action, as run --attempts (default: 3)")
     from desk_tamp.cli_experiments import (
+        add_bench_faults_arguments,
         add_bench_primitives_arguments,
         add_bench_scenes_arguments,
     )
@@ -176,6 +187,17 @@ def build_parser() -> argparse.ArgumentParser:
         "scenes", help="the 36 paper scenes x seeds, perturbed, beside the paper's table"))
     add_bench_primitives_arguments(bench_sub.add_parser(
         "primitives", help="the paper's primitive studies in physics, beside its numbers"))
+    add_bench_faults_arguments(bench_sub.add_parser(
+        "faults", help="scenes under injected faults, with and without recovery, "
+                       "verdicts cross-checked"))
+    hardware_loop = bench_sub.add_parser(
+        "hardware-loop", help="servo-loop jitter against the pybullet RobotLink; pre-flight "
+                              "time per trajectory")
+    hardware_loop.add_argument("scene", nargs="?", default="C511",
+                               help="built-in scene whose whole plan is streamed (default: "
+                                    "C511)")
+    hardware_loop.add_argument("--seed", type=seed, default=0, help="seed of the motion planner")
+    hardware_loop.add_argument("--json", action="store_true", help="print the record as JSON")
     bench_perception = bench_sub.add_parser("perception",
                                             help="perception time and per-class accuracy")
     add_bench_perception_arguments(bench_perception)
@@ -229,6 +251,7 @@ def _plan_record(scene: Any, scene_plan: Any) -> dict[str, Any]:
                   "objects": _display_args(s)} for s in result.plan],
         "valid": scene_plan.replay.goal_reached if scene_plan.replay else None,
         "notes": list(scene_plan.grounding.notes),
+        "cut_by_time_limit": result.cut_by_time_limit,
     }
 
 
@@ -253,6 +276,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
         raise InputError("--out", "needs refinement; drop --symbolic-only")
     if args.out is not None and args.out.is_dir():
         raise InputError("--out", f"{str(args.out)!r} is a directory; give a file name")
+    if args.show is not None:
+        from desk_tamp.viz.plan_picture import check_show_path
+
+        check_show_path(args.show)
     scene_plan = plan_scene(scene, planner=args.planner, time_limit_s=args.time_limit)
     if args.emit_pddl is not None:
         _write_pddl(args.emit_pddl, scene_plan.grounding.problem_pddl())
@@ -268,6 +295,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         record["refinement"] = _refinement_record(tamp)
         if args.out is not None and tamp.status.value == "solved":
             tamp.trajectory().save(args.out)
+    if args.show is not None:
+        record["picture"] = _show_plan(args.show, scene, scene_plan, tamp)
     if args.json:
         print(json.dumps(record, indent=2))
     else:
@@ -277,6 +306,28 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if not symbolic_ok:
         return EXIT_NO_PLAN
     return EXIT_OK if tamp is None or tamp.status.value == "solved" else EXIT_NO_PLAN
+
+
+def _show_plan(path: Path, scene: Any, scene_plan: Any, tamp: Any) -> str:
+    """Draw the plan (refined actions with their sketches when refined) to ``path``."""
+    from desk_tamp.viz.plan_picture import PlannedAction, draw_plan
+
+    if tamp is not None:
+        actions = [PlannedAction(a.step, a.sketch) for a in tamp.actions]
+        title = f"scene {scene.name}: refinement {tamp.status.value}, {len(actions)} actions"
+        if tamp.status.value != "solved":
+            title += f"\n{tamp.reason[:90]}"
+    else:
+        actions = [PlannedAction(step) for step in scene_plan.result.plan]
+        title = f"scene {scene.name}: {scene_plan.result.status.value}, {len(actions)} " \
+                "actions (symbolic)"
+    stack = scene_plan.grounding.stack
+    order = [o for o in (stack.base, *stack.stacked) if o is not None]
+    order += [a for action in actions for a in action.step.args if a in stack.movers]
+    goal = scene_plan.grounding.goal
+    draw_plan(scene, actions, path=path, goal=goal, stack_order=list(dict.fromkeys(order)),
+              title=title)
+    return str(path)
 
 
 def _print_plan(scene: Any, scene_plan: Any) -> None:
@@ -308,6 +359,7 @@ def _refinement_record(tamp: Any) -> dict[str, Any]:
                      "alternatives_tried": a.sketches_tried} for a in tamp.actions],
         "failures": [f.summary() for f in tamp.failures],
         "replans": len(tamp.symbolic) - 1,
+        "cut_by_time_limit": tamp.cut_by_time_limit,
     }
 
 
@@ -325,14 +377,22 @@ def _print_refinement(tamp: Any) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """``desk-tamp run``: plan, refine, execute in pybullet, print each action and the verdict."""
+    """``desk-tamp run``: plan, refine, execute (pybullet or the UR5e), print each action
+    and the verdict."""
+    from desk_tamp.cli_hardware import check_run_options, cmd_run_ur5e, preflight_for
+
     scene = resolve_scene(args.scene)
+    check_run_options(args)
+    if args.executor == "ur5e":
+        return cmd_run_ur5e(args, scene)
     if args.video is not None and args.video.suffix.lower() not in (".mp4", ".gif"):
         raise InputError("--video", f"{str(args.video)!r} has no video extension; valid: "
                                     "FILE.mp4 or FILE.gif")
+    preflight = preflight_for(args, scene, behind_base=args.perception)
     with QuietStdout():
-        from desk_tamp.sim.report import ProgressDisplay, print_rollout, rollout_record
-        from desk_tamp.sim.rollout import Feedback, rollout
+        from desk_tamp.execution.loop import Feedback, RolloutStatus
+        from desk_tamp.execution.report import ProgressDisplay, print_rollout, rollout_record
+        from desk_tamp.sim.rollout import rollout
 
     observe = None
     if args.perception:
@@ -344,12 +404,15 @@ def cmd_run(args: argparse.Namespace) -> int:
                          feedback=Feedback(args.feedback), observe=observe,
                          clear_view=args.perception,
                          observation=PERCEPTION_OBSERVATION if args.perception else "",
-                         max_attempts=args.attempts,
+                         max_attempts=args.attempts, speed_fraction=preflight.speed_fraction,
+                         workspace=preflight.workspace, report_dir=args.report,
                          on_event=ProgressDisplay(sys.stderr))
     if args.json:
         print(json.dumps(rollout_record(result), indent=2))
     else:
         print_rollout(result)
+    if result.status is RolloutStatus.REFUSED:
+        return EXIT_BAD_INPUT
     return EXIT_OK if result.tidy else EXIT_NO_PLAN
 
 
@@ -365,14 +428,27 @@ def cmd_scenes(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """``desk-tamp bench ...``: run a benchmark and print its figures."""
-    if args.bench in ("scenes", "primitives"):
-        from desk_tamp.cli_experiments import cmd_bench_primitives, cmd_bench_scenes
+    if args.bench in ("scenes", "primitives", "faults"):
+        from desk_tamp.cli_experiments import (
+            cmd_bench_faults,
+            cmd_bench_primitives,
+            cmd_bench_scenes,
+        )
 
-        return cmd_bench_scenes(args) if args.bench == "scenes" else cmd_bench_primitives(args)
+        return {"scenes": cmd_bench_scenes, "primitives": cmd_bench_primitives,
+                "faults": cmd_bench_faults}[args.bench](args)
     if args.bench == "perception":
         from desk_tamp.cli_perceive import cmd_bench_perception
 
         return cmd_bench_perception(args)
+    if args.bench == "hardware-loop":
+        from desk_tamp.bench.hardware_loop import run_hardware_loop_bench
+        from desk_tamp.scene.builtin import BUILTIN_NAMES
+
+        if args.scene not in BUILTIN_NAMES:
+            raise InputError("scene", f"{args.scene!r} is not a built-in scene; see "
+                                      "'desk-tamp scenes'")
+        return run_hardware_loop_bench(name=args.scene, seed=args.seed, as_json=args.json)
     if args.bench in ("refinement", "rollout"):
         from desk_tamp.scene.builtin import BUILTIN_NAMES
 

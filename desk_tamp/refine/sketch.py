@@ -17,28 +17,40 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.allowed import NO_CONTACTS, AllowedContacts
+from desk_tamp.collision.robot_geometry import ChainKinematics
 from desk_tamp.collision.world import DISTANCE_ERROR_ALLOWANCE_M, CollisionWorld
 from desk_tamp.motion.cartesian import plan_cartesian
 from desk_tamp.motion.clearance import CertifiedChecker
-from desk_tamp.motion.free_motion import FreeMotionStatus, plan_free_motion
-from desk_tamp.motion.timing import time_parameterize
+from desk_tamp.motion.free_motion import DEFAULT_TIME_LIMIT_S, plan_free_motion
+from desk_tamp.motion.timing import TimingResult, time_parameterize
 from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.primitives.base import Grip, MoveTo, Sketch
+from desk_tamp.refine.workspace_bound import PLANNING_MARGIN_M, bounded_checker, leaves_box
 from desk_tamp.robot import JointLimits, fk_tcp, ik_all_tcp
+from desk_tamp.safety.workspace import Workspace
 
-FREE_MOTION_TIME_LIMIT_S = 0.5
-"""OMPL budget per free motion (s)."""
-FREE_MOTION_RETRY_TIME_LIMIT_S = 2.0
-"""A free motion that ran out of its budget is planned once more with this budget (s)."""
+FREE_MOTION_TIME_LIMIT_S = DEFAULT_TIME_LIMIT_S
+"""Wall-clock safety net per free motion (s); OMPL's check budgets decide the result
+(:mod:`desk_tamp.motion.free_motion`), also for the replans inside the workspace box."""
+BOUNDED_REPLAN_SEEDS = 3
+"""Seeds (the motion's seed + 0, 1, 2) on which a free motion is planned again inside the
+workspace box, each with the usual check budget: the box narrows the space RRTConnect
+samples (goals lie within 1-4 cm of its sides at the table edge), and its runs vary more
+from seed to seed than with the budget. Measured on C311's ruler carry: the first seed
+exhausted 4000 checks inside the shrunk box and inside the box (the motion left the box
+by 0.1 mm and pre-flight refused it), and 16,000 checks on that seed did not connect."""
 
 
 @dataclass(frozen=True)
 class SketchTiming:
-    """Where the time of one sketch's refinement went (s)."""
+    """Where the time of one sketch's refinement went (s), and whether a wall-clock
+    safety net cut any of its free motions (``cut_by_time_limit``: then the outcome
+    depends on the machine's speed)."""
 
     ompl_s: tuple[float, ...] = ()
     toppra_s: tuple[float, ...] = ()
     total_s: float = 0.0
+    cut_by_time_limit: bool = False
 
 
 @dataclass(frozen=True)
@@ -138,6 +150,7 @@ class _Progress:
     ompl_s: list[float]
     toppra_s: list[float]
     carrying: bool = False
+    cut: bool = False
 
 
 def refine_sketch(
@@ -148,13 +161,16 @@ def refine_sketch(
     limits: JointLimits,
     speed_fraction: float,
     seed: int | None,
+    workspace: Workspace | None = None,
 ) -> SketchOutcome:
     """Turn ``sketch`` into a timed trajectory starting at ``q_start_rad`` (rad).
 
     ``world`` is the collision world of the scene before the sketch; ``speed_fraction``
     scales the joint limits (0 < f ≤ 1); ``seed`` makes OMPL repeatable. Each free
     motion's goal is tried on every IK branch, nearest first, together with the straight
-    moves that follow it, until one branch carries the whole stretch.
+    moves that follow it, until one branch carries the whole stretch. With a
+    ``workspace``, a free motion that leaves it is planned again inside it
+    (:mod:`desk_tamp.refine.workspace_bound`).
     """
     start = time.perf_counter()
     state = _Progress(world=world, q=np.asarray(q_start_rad, dtype=np.float64),
@@ -163,7 +179,7 @@ def refine_sketch(
 
     def timing() -> SketchTiming:
         return SketchTiming(tuple(state.ompl_s), tuple(state.toppra_s),
-                            time.perf_counter() - start)
+                            time.perf_counter() - start, cut_by_time_limit=state.cut)
 
     for first, chunk in _chunks(sketch.steps):
         head = chunk[0]
@@ -176,8 +192,9 @@ def refine_sketch(
         for q_goal in goals:
             trial = dataclasses.replace(state)
             reason = _run_chunk(chunk, first, q_goal, trial, sketch=sketch, limits=limits,
-                                speed_fraction=speed_fraction, seed=seed)
+                                speed_fraction=speed_fraction, seed=seed, workspace=workspace)
             state.ompl_s, state.toppra_s = trial.ompl_s, trial.toppra_s
+            state.cut = trial.cut
             if not reason:
                 state = trial
                 break
@@ -193,7 +210,7 @@ def refine_sketch(
 
 def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, state: _Progress,
                *, sketch: Sketch, limits: JointLimits, speed_fraction: float,
-               seed: int | None) -> str:
+               seed: int | None, workspace: Workspace | None) -> str:
     """Refine one stretch of steps into ``state``; returns "" or why it failed."""
     state.ompl_s = list(state.ompl_s)
     state.toppra_s = list(state.toppra_s)
@@ -209,27 +226,19 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
                 state.world = _without(state.world, sketch.carried)
             continue
         allowed = step.allowed | state.previous_allowed
+        carry = sketch.carry_speed_fraction if state.carrying else 1.0
         if isinstance(step, MoveTo):
             assert q_goal is not None
-            checker = path_checker(state.world, allowed)
-            motion = plan_free_motion(state.q, q_goal, is_valid=checker.is_valid,
-                                      limits=limits, time_limit_s=FREE_MOTION_TIME_LIMIT_S,
-                                      seed=seed, checker=checker)
-            state.ompl_s.append(motion.planning_time_s)
-            if motion.status is FreeMotionStatus.TIMEOUT:
-                motion = plan_free_motion(state.q, q_goal, is_valid=checker.is_valid,
-                                          limits=limits,
-                                          time_limit_s=FREE_MOTION_RETRY_TIME_LIMIT_S,
-                                          seed=seed, checker=checker)
-                state.ompl_s.append(motion.planning_time_s)
-            if not motion.solved:
-                blame = ""
-                if motion.status is FreeMotionStatus.GOAL_INVALID:
-                    goal_check = _validity(state.world, allowed)
-                    goal_check(np.asarray(q_goal))
-                    blame = goal_check.blame()
-                return f"{where}: free motion {motion.status.value}{blame}: {motion.detail}"
-            path, kind = motion.path_rad, "free"
+            cuts: list[bool] = []
+            moved = plan_free_motion_in(state.world, allowed, state.q, q_goal, limits=limits,
+                                        speed_fraction=speed_fraction * carry, seed=seed,
+                                        workspace=workspace, ompl_s=state.ompl_s,
+                                        toppra_s=state.toppra_s, cuts=cuts)
+            state.cut = state.cut or any(cuts)
+            if isinstance(moved, str):
+                return f"{where}: {moved}"
+            path, timed = moved
+            kind = "free"
         else:
             validity = _validity(state.world, allowed)
             line = plan_cartesian(fk_tcp(state.q), step.T_base_tcp, q_start=state.q,
@@ -238,13 +247,77 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
                 return (f"{where}: Cartesian move {line.status.value}{validity.blame()}: "
                         f"{line.detail}")
             path, kind = line.path_rad, "cartesian"
-        carry = sketch.carry_speed_fraction if state.carrying else 1.0
-        timed = time_parameterize(path, limits=limits, speed_fraction=speed_fraction * carry)
-        state.toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
-        if not timed.ok or timed.segment is None:
-            return f"{where}: timing {timed.status.value}: {timed.detail}"
+            timed = time_parameterize(path, limits=limits,
+                                      speed_fraction=speed_fraction * carry)
+            state.toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
+            if not timed.ok or timed.segment is None:
+                return f"{where}: timing {timed.status.value}: {timed.detail}"
         state.trajectory = state.trajectory.then_segment(timed.segment, kind=kind,
                                                          label=step.label)
         state.q = np.array(path[-1])
         state.previous_allowed = step.allowed
     return ""
+
+
+def plan_free_motion_in(world: CollisionWorld, allowed: AllowedContacts,
+                        q_start: NDArray[np.float64], q_goal: NDArray[np.float64], *,
+                        limits: JointLimits, speed_fraction: float, seed: int | None,
+                        workspace: Workspace | None, ompl_s: list[float],
+                        toppra_s: list[float], cuts: list[bool] | None = None,
+                        ) -> tuple[NDArray[np.float64], TimingResult] | str:
+    """A timed free motion ``(path, timing)`` from ``q_start`` to ``q_goal`` (rad), or why not.
+
+    Planned against collisions; if ``workspace`` is given and the timed motion leaves
+    it, planned again inside the box shrunk by the planning margin, then inside the box
+    itself, until a timed motion stays in the box. When none does it says so (the
+    pre-flight check would refuse the motion; the caller tries the goal's next IK
+    branch). Appends the OMPL and TOPP-RA times (s) to ``ompl_s``/``toppra_s`` and, per OMPL
+    call, whether its wall-clock safety net cut it to ``cuts``.
+    """
+
+    def plan(checker: CertifiedChecker, seed_offset: int = 0
+             ) -> tuple[NDArray[np.float64], TimingResult] | str:
+        motion = plan_free_motion(q_start, q_goal, is_valid=checker.is_valid, limits=limits,
+                                  time_limit_s=FREE_MOTION_TIME_LIMIT_S, checker=checker,
+                                  seed=None if seed is None else seed + seed_offset)
+        ompl_s.append(motion.planning_time_s)
+        if cuts is not None:
+            cuts.append(motion.cut_by_time_limit)
+        if not motion.solved:
+            return f"free motion {motion.status.value}: {motion.detail}"
+        timed = time_parameterize(motion.path_rad, limits=limits, speed_fraction=speed_fraction)
+        toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
+        if not timed.ok or timed.segment is None:
+            return f"timing {timed.status.value}: {timed.detail}"
+        return motion.path_rad, timed
+
+    checker = path_checker(world, allowed)
+    planned = plan(checker)
+    if workspace is None or isinstance(planned, str):
+        return planned
+    chain = ChainKinematics.ur5e()
+    ends = np.stack([q_start, q_goal])
+    if leaves_box(ends, workspace, chain=chain):
+        return planned  # an end outside the box: no motion inside exists
+    assert planned[1].segment is not None
+    if not leaves_box(planned[1].segment.q_rad, workspace, chain=chain):
+        return planned
+    # Inside the shrunk box first (room for the spline's deviation), then the box itself
+    # (a narrow passage by the table edge), each on a few seeds, kept only if its timed
+    # motion stays in.
+    for margin_m in (PLANNING_MARGIN_M, 0.0):
+        box = workspace.shrunk(margin_m)
+        if leaves_box(ends, box, chain=chain):
+            continue
+        inside = bounded_checker(checker, box, chain=chain)
+        for offset in range(BOUNDED_REPLAN_SEEDS):
+            bounded = plan(inside, offset)
+            if isinstance(bounded, str) or bounded[1].segment is None:
+                continue
+            if not leaves_box(bounded[1].segment.q_rad, workspace, chain=chain):
+                return bounded
+    # Pre-flight would refuse it: the caller tries the goal's next IK branch.
+    return ("free motion leaves the workspace box and none planned inside it stays in "
+            f"({BOUNDED_REPLAN_SEEDS} seeds, the box shrunk {PLANNING_MARGIN_M * 100:.0f} cm "
+            "and not)")
+

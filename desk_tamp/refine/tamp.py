@@ -34,6 +34,7 @@ from desk_tamp.refine.plan import (
     refine_plan,
 )
 from desk_tamp.robot import JointLimits
+from desk_tamp.safety.workspace import Workspace
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.planner import ActionKey, PlanResult
 from desk_tamp.symbolic.solve import plan_scene
@@ -62,6 +63,9 @@ class TampResult:
     scene: Scene
     reason: str
     time_s: float
+    cut_by_time_limit: bool = False
+    """True when a wall-clock safety net (the planner's limit, a free motion's) cut any
+    call of this loop: the result then depends on the machine's speed and load."""
 
     def trajectory(self) -> Trajectory:
         """All actions' trajectories joined on one clock."""
@@ -82,6 +86,7 @@ def plan_and_refine(
     q_start_rad: NDArray[np.float64] = HOME_Q_RAD,
     horizon: int | None = None,
     params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS,
+    workspace: Workspace | None = None,
 ) -> TampResult:
     """Plan ``scene`` and refine the plan into timed trajectories, replanning on failure.
 
@@ -89,6 +94,7 @@ def plan_and_refine(
     actions of the symbolic plan are refined (a closed-loop executor replans after each
     action anyway); SOLVED then means those k refined, and ``symbolic[-1].plan`` holds
     the whole plan. ``params`` are the primitives' parameters (the paper's by default).
+    Free motions keep the hand inside ``workspace`` (default: the scene's default box).
     """
     start = time.perf_counter()
     current = scene
@@ -101,11 +107,13 @@ def plan_and_refine(
     actions: list[ActionRefinement] = []
     failures: list[RefinementFailure] = []
     symbolic: list[PlanResult] = []
+    cut = False
 
     def result(status: TampStatus, reason: str = "") -> TampResult:
         return TampResult(status=status, actions=tuple(actions), failures=tuple(failures),
                           symbolic=tuple(symbolic), scene=current, reason=reason,
-                          time_s=time.perf_counter() - start)
+                          time_s=time.perf_counter() - start,
+                          cut_by_time_limit=cut or any(r.cut_by_time_limit for r in symbolic))
 
     for _ in range(MAX_REPLANS + 1):
         room = frozenset(p for p in make_room if _closer_than(current, p, room_gap_m)
@@ -129,14 +137,15 @@ def plan_and_refine(
         todo = sp.result.plan
         if horizon is not None:
             todo = todo[:max(0, horizon - len(actions))]
-        refined = refine_plan(current, todo, limits=limits,
-                              speed_fraction=speed_fraction, seed=seed, q_start_rad=q,
-                              params=params)
+        refined = refine_plan(current, todo, limits=limits, speed_fraction=speed_fraction,
+                              seed=seed, q_start_rad=q, params=params,
+                              workspace=workspace or Workspace.around(scene))
+        cut = cut or refined.cut_by_time_limit
         offset = len(actions)
         actions.extend(
             ActionRefinement(index=offset + a.index, step=a.step, variant=a.variant,
                              trajectory=a.trajectory, sketches_tried=a.sketches_tried,
-                             timing=a.timing)
+                             timing=a.timing, sketch=a.sketch)
             for a in refined.actions)
         current, q = refined.scene, np.array(refined.q_end_rad)
         if refined.status is RefineStatus.REFINED:

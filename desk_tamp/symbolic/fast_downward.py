@@ -99,7 +99,8 @@ class FastDownwardPlanner:
         elapsed = time.perf_counter() - start
         if ran is None:
             return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,
-                              time_s=elapsed, reason=f"no plan within the {time_limit_s:g} s limit")
+                              time_s=elapsed, reason=f"no plan within the {time_limit_s:g} s limit",
+                              cut_by_time_limit=True)
         code, stdout, stderr = ran
         if code in _SOLVED:
             lines = plan_file.read_text().splitlines()
@@ -112,7 +113,8 @@ class FastDownwardPlanner:
                                                      f"unsolvable (exit {code})")
         if code in _OUT_OF_TIME:
             return PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=self.name,
-                              time_s=elapsed, reason="Fast Downward ran out of time")
+                              time_s=elapsed, reason="Fast Downward ran out of time",
+                              cut_by_time_limit=True)
         tail = (stderr or stdout).strip().splitlines()[-1:] or ["no output"]
         raise PlannerUnavailableError(f"Fast Downward failed with exit {code}: {tail[0]}")
 

@@ -65,9 +65,10 @@ def ruler_kind(scene: Scene) -> str | None:
 
 
 def scene_trials(*, names: Sequence[str] = PAPER_SCENES, seeds: int = 5, base_seed: int = 0,
-                 xy_m: float = DEFAULT_XY_M, yaw_rad: float = DEFAULT_YAW_RAD
-                 ) -> list[TrialSpec]:
-    """The trial specs: each scene in ``names`` x ``seeds`` perturbed copies (m, rad noise)."""
+                 xy_m: float = DEFAULT_XY_M, yaw_rad: float = DEFAULT_YAW_RAD,
+                 max_attempts: int = 1) -> list[TrialSpec]:
+    """The trial specs: each scene in ``names`` x ``seeds`` perturbed copies (m, rad noise),
+    rolled out with ``max_attempts`` tries per ground action (1: the paper's counting)."""
     specs = []
     for name in names:
         base = builtin_scene(name)
@@ -79,7 +80,7 @@ def scene_trials(*, names: Sequence[str] = PAPER_SCENES, seeds: int = 5, base_se
                 scene_json=json.dumps(scene_to_dict(p.scene), sort_keys=True), seed=seed,
                 labels=(("scene", name), ("combination", combination_of(name)),
                         ("ruler", ruler_kind(base))),
-                perturbation=json.dumps(p.record(), sort_keys=True)))
+                perturbation=json.dumps(p.record(), sort_keys=True), max_attempts=max_attempts))
     return specs
 
 
@@ -141,10 +142,43 @@ def action_table(records: Sequence[Record]) -> Table:
             done[name] += 1
             ok[name] += a["status"] == "succeeded"
     rows = tuple((name, n, pct(ok[name], n)) for name, n in sorted(done.items()))
+    attempts = sorted({r.get("spec", {}).get("max_attempts", 1) for r in records})
+    note = ("Trials run one attempt per action, as the paper counts (`--attempts 1`; "
+            "`desk-tamp run` recovers by default), so each failure ends a trial."
+            if attempts == [1] else
+            f"Trials run up to {'/'.join(map(str, attempts))} attempts per action "
+            "(`--attempts`): a failed action is recovered from by observing again and "
+            "replanning, and every failed attempt is counted here.")
     return Table("Executed actions by primitive and object kind",
-                 ("action (object kind)", "executed", "succeeded"), rows,
-                 "Trials run one attempt per action, as the paper counts (`max_attempts=1`; "
-                 "`desk-tamp run` recovers by default), so each failure ends a trial.")
+                 ("action (object kind)", "executed", "succeeded"), rows, note)
+
+
+PLACE_TOL_M = 0.005
+"""A paper placement is exact within this of the planned centre (m; the issue's 5 mm)."""
+PLACE_TOL_DEG = 3.0
+"""... and this of the planned yaw (deg)."""
+
+
+def paper_place_table(records: Sequence[Record]) -> Table:
+    """place-paper executions: succeeded (the judge), and exact (the read-back sheet within
+    PLACE_TOL_M and PLACE_TOL_DEG of the planned pose, whatever the judge said)."""
+    acts = [a for r in records if _ok(r) for a in r["actions"] if a["action"] == "place-paper"]
+    measured = [a for a in acts if "placement_error_m" in a]
+    exact = [a for a in measured if a["placement_error_m"] <= PLACE_TOL_M
+             and a["placement_error_deg"] <= PLACE_TOL_DEG]
+    judged = [a for a in acts if a["status"] == "succeeded"]
+    both = [a for a in exact if a["status"] == "succeeded"]
+    errors = sorted(a["placement_error_m"] * 1000 for a in measured)
+    rows = (("executions", len(acts)), ("succeeded (judge)", pct(len(judged), len(acts))),
+            (f"within {PLACE_TOL_M * 1000:g} mm and {PLACE_TOL_DEG:g}° of the planned pose",
+             pct(len(exact), len(measured))),
+            ("both", pct(len(both), len(acts))),
+            ("centre error median / p90 (mm)",
+             f"{errors[len(errors) // 2]:.1f} / {errors[int(0.9 * (len(errors) - 1))]:.1f}"
+             if errors else "-"))
+    return Table("Paper placements (place-paper)", ("figure", "simulation"), rows,
+                 "Planned pose: centred on the target sheet or book, square with it; "
+                 "measured from the simulator right after each place-paper.")
 
 
 def combination_table(records: Sequence[Record]) -> Table:
@@ -243,7 +277,8 @@ def failure_table(records: Sequence[Record]) -> Table:
 def scene_tables(records: Sequence[Record]) -> list[Table]:
     """Every table of the whole-task benchmark, from its records."""
     return [combination_table(records), summary_table(records), metrics_table(records),
-            failure_table(records), action_table(records), scene_table(records)]
+            failure_table(records), action_table(records), paper_place_table(records),
+            scene_table(records)]
 
 
 def write_scene_report(records: Sequence[Record], out_dir: str | Path, *,

@@ -32,13 +32,16 @@ from typing import Any
 
 import numpy as np
 
+from desk_tamp.execution.loop import RolloutEvent
+from desk_tamp.execution.report import rollout_record
 from desk_tamp.geometry import Pose2D
 from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, PrimitiveParams
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
+from desk_tamp.sim.experiments.faults import FaultInjector, Faults
+from desk_tamp.sim.experiments.fingerprint import platform_fingerprint
 from desk_tamp.sim.readback import read_state
-from desk_tamp.sim.report import rollout_record
-from desk_tamp.sim.rollout import GROUND_TRUTH, RolloutEvent, rollout
+from desk_tamp.sim.rollout import GROUND_TRUTH, rollout
 from desk_tamp.sim.world import SimWorld
 
 LIFT_DETECT_M = 0.05
@@ -55,7 +58,8 @@ class Overrides:
     grasp_depth_factor: float | None = None
     """Contact grasp depth below the object's top, in object heights."""
     paper_grasp_position_m: float | None = None
-    """Paper grasp position: from the long edge inward to the TCP (m)."""
+    """Paper grasp position: from the long edge inward to where the inner open fingertip
+    touches down (m)."""
     pry_angle_deg: float | None = None
     """Prying angle (deg) instead of asin(thickness / 0.095 m)."""
 
@@ -83,7 +87,9 @@ class TrialSpec:
     ``scene_json`` is the (already perturbed) scene file text; ``seed`` seeds the
     rollout; ``target`` is the object the study is about (tracked, and offset by
     ``grasp_offset_m`` = (along its length, along its width) in m, in its own frame);
-    ``perturbation`` records how the scene was perturbed.
+    ``perturbation`` records how the scene was perturbed; ``max_attempts`` bounds the
+    tries per ground action (1, as the paper's tables count: a failed step fails the
+    trial; more lets the rollout recover).
     """
 
     study: str
@@ -95,10 +101,17 @@ class TrialSpec:
     target: str | None = None
     grasp_offset_m: tuple[float, float] = (0.0, 0.0)
     perturbation: str = "{}"
+    max_attempts: int = 1
+    faults: Faults | None = None
+    """Faults to inject (:mod:`.faults`); None: a plain trial, no hooks, no cross-check."""
 
     def record(self) -> dict[str, Any]:
         """The spec as JSON-ready data (what a stored record is compared against)."""
         return json.loads(json.dumps(dataclasses.asdict(self)))
+
+
+TRIAL_MODULES = ("faults.py", "crosscheck.py", "perturb.py", "trial.py")
+"""Modules of ``desk_tamp.sim.experiments`` that change what a trial does or records."""
 
 
 def code_fingerprint() -> str:
@@ -106,7 +119,8 @@ def code_fingerprint() -> str:
 
     Stored in each record, so a report can say when its records come from different
     versions of the code (a sweep resumed after the physics changed). This experiment
-    harness itself (``desk_tamp.sim.experiments``) is left out: reporting changes no trial.
+    harness itself (``desk_tamp.sim.experiments``) is left out, reporting changes no
+    trial, except the modules that act on a trial (:data:`TRIAL_MODULES`).
     """
     import desk_tamp
     import desk_tamp.sim
@@ -115,7 +129,8 @@ def code_fingerprint() -> str:
     roots = {Path(desk_tamp.__file__).parent, Path(desk_tamp.sim.__file__).parent}
     for root in sorted(roots):
         for path in sorted(root.rglob("*.py")):
-            if path.relative_to(root).parts[0] == "experiments":
+            parts = path.relative_to(root).parts
+            if parts[0] == "experiments" and parts[-1] not in TRIAL_MODULES:
                 continue
             digest.update(str(path.relative_to(root)).encode("utf-8"))
             digest.update(path.read_bytes())
@@ -145,6 +160,9 @@ class _Tracker:
         self.world: SimWorld | None = None
         self.start_z_m: float | None = None
         self.max_rise_m: dict[int, float] = {}
+        self._planned: dict[int, tuple[str, Pose2D]] = {}
+        #: Per place-paper action index: (centre error m, yaw error rad) after it.
+        self.placement_errors: dict[int, tuple[float, float]] = {}
 
     def observe(self, world: SimWorld) -> Scene:
         self.world = world
@@ -165,12 +183,30 @@ class _Tracker:
         return float(np.mean(zs))
 
     def on_event(self, event: RolloutEvent) -> None:
+        self._track_paper_place(event)
         if event.stage != "action" or self.start_z_m is None:
             return
         z = self._z_m()
         if z is not None:
             rise = z - self.start_z_m
             self.max_rise_m[event.index] = max(self.max_rise_m.get(event.index, -math.inf), rise)
+
+
+    def _track_paper_place(self, event: RolloutEvent) -> None:
+        """For every place-paper: the sheet's read-back pose after the action against the
+        planned one (centred on the target with its yaw, as read back before it)."""
+        if self.world is None or not event.text.startswith("place-paper "):
+            return
+        args = event.text.split()[1:]
+        if event.stage == "action" and event.index not in self._planned:
+            state = read_state(self.world)
+            self._planned[event.index] = (args[0], state.get(args[2]).pose)
+        elif event.stage == "done" and event.index in self._planned:
+            sheet, planned = self._planned[event.index]
+            pose = read_state(self.world).get(sheet).pose
+            turn = (pose.yaw_rad - planned.yaw_rad + math.pi / 2) % math.pi - math.pi / 2
+            self.placement_errors[event.index] = (
+                math.hypot(pose.x_m - planned.x_m, pose.y_m - planned.y_m), abs(turn))
 
 
 def classify(record: dict[str, Any], *, target: str | None) -> str:
@@ -197,11 +233,15 @@ def classify(record: dict[str, Any], *, target: str | None) -> str:
     return "other"
 
 
-def run_trial(spec: TrialSpec) -> dict[str, Any]:
-    """Roll out ``spec`` (pybullet DIRECT) and return its JSON-ready record.
+def run_trial(spec: TrialSpec, *, report_dir: Path | None = None) -> dict[str, Any]:
+    """Roll out ``spec`` (pybullet DIRECT) and return its JSON-ready record; with
+    ``report_dir`` also write the rollout report there (:mod:`desk_tamp.sim.rollout_report`).
 
-    The record is :func:`desk_tamp.sim.report.rollout_record` plus ``spec``, ``study``,
-    ``key``, ``labels``, each action's ``target_max_rise_m`` (m), the ``outcome``
+    The record is :func:`desk_tamp.execution.report.rollout_record` plus ``spec``, ``study``,
+    ``key``, ``labels``, each action's ``target_max_rise_m`` (m), each place-paper's
+    ``placement_error_m`` and ``placement_error_deg`` (the sheet's read-back centre and
+    yaw after it against the planned pose: centred on its target, square with it), the
+    ``outcome``
     (:func:`classify`), the OCRTOC-style ``scene_score`` (fraction of objects whose goal
     atoms hold), ``placements`` (objects whose goal atoms hold at the end) and ``code``
     (:func:`code_fingerprint`).
@@ -214,18 +254,31 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     if any(spec.grasp_offset_m):
         observation += (f", {spec.target} observed offset by ({spec.grasp_offset_m[0]:+.4f}, "
                         f"{spec.grasp_offset_m[1]:+.4f}) m in its own frame")
-    # One attempt per action, as the paper's tables count: a failed step fails the trial.
-    result = rollout(scene, seed=spec.seed, observe=tracker.observe,
-                     observation=observation, max_attempts=1, on_event=tracker.on_event,
-                     params=spec.overrides.primitive_params())
+    injector: FaultInjector | None = None
+    observe = tracker.observe
+    if spec.faults is not None:
+        injector = FaultInjector(spec.faults, scene_name=scene.name, seed=spec.seed)
+        observe = injector.observer(tracker.observe)
+        if spec.faults.noise:
+            observation += ", poses observed with Gaussian noise (3 mm, 2°)"
+    result = rollout(scene, seed=spec.seed, observe=observe,
+                     observation=observation, max_attempts=spec.max_attempts,
+                     on_event=tracker.on_event, params=spec.overrides.primitive_params(),
+                     hooks=injector, report_dir=report_dir)
     record = rollout_record(result)
+    if injector is not None:
+        record["injected"] = injector.record()
     for action in record["actions"]:
         rise = tracker.max_rise_m.get(action["index"])
         action["target_max_rise_m"] = rise if rise is None or math.isfinite(rise) else None
+        if action["index"] in tracker.placement_errors:
+            error_m, error_rad = tracker.placement_errors[action["index"]]
+            action["placement_error_m"] = error_m
+            action["placement_error_deg"] = math.degrees(error_rad)
     met = [o["goal_met"] for o in record["objects"]]
     record.update(
         study=spec.study, key=spec.key, labels=dict(spec.labels), spec=spec.record(),
         outcome=classify(record, target=spec.target),
         scene_score=sum(met) / len(met) if met else 1.0, placements=sum(met), code=code,
-        trial_wall_s=time.perf_counter() - start)
+        platform=platform_fingerprint(), trial_wall_s=time.perf_counter() - start)
     return record
