@@ -57,9 +57,20 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _object_range(text: str) -> tuple[int, int]:
+    low, sep, high = text.partition("-")
+    try:
+        bounds = (int(low), int(high if sep else low))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a range A-B of object counts") from None
+    if not 1 <= bounds[0] <= bounds[1] <= 200:
+        raise argparse.ArgumentTypeError(f"must be A-B with 1 <= A <= B <= 200, got {text!r}")
+    return bounds
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``desk-tamp`` and its subcommands."""
-    from desk_tamp.symbolic.planner import PLANNER_NAMES
+    from desk_tamp.symbolic.solve import PLANNER_CHOICES
 
     parser = _Parser(prog="desk-tamp", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -70,8 +81,10 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     plan.add_argument("--emit-pddl", metavar="DIR", type=Path,
                       help="write domain.pddl and problem.pddl into DIR")
-    plan.add_argument("--planner", choices=PLANNER_NAMES, default="pyperplan",
-                      help="symbolic planner backend (default: pyperplan, in-process)")
+    plan.add_argument("--planner", choices=PLANNER_CHOICES, default="auto",
+                      help="symbolic planner backend: auto picks pyperplan (in-process) or "
+                           "Fast Downward by the size of each independent part (default: "
+                           "auto)")
     plan.add_argument("--time-limit", type=_positive_float, default=10.0, metavar="SECONDS",
                       help="wall-time limit of the planner call (default: 10)")
     plan.add_argument("--symbolic-only", action="store_true",
@@ -134,11 +147,26 @@ def build_parser() -> argparse.ArgumentParser:
                           help="random desk sizes (default: 10 20 40 80)")
     planning.add_argument("--seeds", type=_positive_int, default=3,
                           help="random desks per size (default: 3)")
-    planning.add_argument("--planners", nargs="+", choices=PLANNER_NAMES,
-                          default=list(PLANNER_NAMES), help="backends to compare")
+    planning.add_argument("--planners", nargs="+", choices=PLANNER_CHOICES,
+                          default=list(PLANNER_CHOICES),
+                          help="backends to compare (default: auto pyperplan fd)")
     planning.add_argument("--time-limit", type=_positive_float, default=10.0, metavar="SECONDS",
                           help="planner time limit per call (default: 10)")
     planning.add_argument("--json", action="store_true", help="print the records as JSON")
+    coverage = bench_sub.add_parser("coverage", help="random varied desks: valid, solved, "
+                                                     "refined; every failure explained")
+    coverage.add_argument("--desks", type=_positive_int, default=50,
+                          help="number of random desks (default: 50)")
+    coverage.add_argument("--objects", type=_object_range, default=(1, 20), metavar="A-B",
+                          help="objects per desk, drawn uniformly from A to B (default: 1-20)")
+    coverage.add_argument("--seed", type=int, default=0, help="seed of the desks (default: 0)")
+    coverage.add_argument("--symbolic-only", action="store_true",
+                          help="plan symbolically only; skip refinement")
+    coverage.add_argument("--planner", choices=PLANNER_CHOICES, default="auto",
+                          help="symbolic planner backend (default: auto)")
+    coverage.add_argument("--time-limit", type=_positive_float, default=10.0, metavar="SECONDS",
+                          help="planner time limit per call (default: 10)")
+    coverage.add_argument("--json", action="store_true", help="print the records as JSON")
     refinement = bench_sub.add_parser("refinement",
                                       help="scene -> timed trajectories; motion time")
     refinement.add_argument("scenes", nargs="*", help="built-in scenes (default: the 36 paper "
@@ -217,6 +245,10 @@ def _plan_record(scene: Any, scene_plan: Any) -> dict[str, Any]:
         "planner": result.planner,
         "status": result.status.value,
         "reason": result.reason,
+        "planner_choice": scene_plan.choice,
+        "parts": [{"objects": list(p.objects), "ground_actions": p.actions,
+                   "planner": p.planner, "status": p.status.value, "time_s": p.time_s,
+                   "plan_length": p.plan_length} for p in scene_plan.parts],
         "plan_time_s": result.time_s,
         "grounding_time_s": scene_plan.grounding_time_s,
         "plan_length": len(result.plan),
@@ -305,10 +337,11 @@ def _show_plan(path: Path, scene: Any, scene_plan: Any, tamp: Any) -> str:
 
 def _print_plan(scene: Any, scene_plan: Any) -> None:
     result = scene_plan.result
-    head = (f"scene {scene.name}: {len(scene.objects)} objects; {result.planner}: "
+    head = (f"scene {scene.name}: {len(scene.objects)} objects; "
             f"{result.status.value} in {1000 * result.time_s:.1f} ms "
             f"(+ grounding {1000 * scene_plan.grounding_time_s:.1f} ms)")
     print(head + (f", {len(result.plan)} actions" if result.solved else ""))
+    print(f"planner: {scene_plan.choice}")
     for i, step in enumerate(result.plan, start=1):
         print(f"{i:3d}. {step.action:<22} {' '.join(_display_args(step))}")
     for note in scene_plan.grounding.notes:
@@ -434,6 +467,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return run_rollout_bench(names=tuple(args.scenes) or None, seed=args.seed,
                                  as_json=args.json, perception=args.perception,
                                  max_attempts=args.attempts)
+    if args.bench == "coverage":
+        if args.seed < 0:
+            raise InputError("--seed", f"{args.seed} is not valid; valid: a non-negative integer")
+        from desk_tamp.bench.coverage import run_coverage_bench
+
+        return run_coverage_bench(desks=args.desks, objects=args.objects, seed=args.seed,
+                                  planner=args.planner, time_limit_s=args.time_limit,
+                                  refine=not args.symbolic_only, as_json=args.json)
     if args.bench == "refinement":
         from desk_tamp.bench.refinement import run_refinement_bench
 

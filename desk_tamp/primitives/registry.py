@@ -18,13 +18,14 @@ from desk_tamp.errors import DeskTampError
 from desk_tamp.primitives import (
     contact_grasp,
     paper_grasp,
+    pry_aside,
     pry_grasp,
     push_grasp,
     reorient,
     separating_push,
 )
 from desk_tamp.primitives.algorithm1 import PushGraspParams
-from desk_tamp.primitives.base import Sketch
+from desk_tamp.primitives.base import Rejection, Sketch
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
@@ -47,7 +48,7 @@ class PrimitiveParams:
 DEFAULT_PRIMITIVE_PARAMS = PrimitiveParams()
 """Every primitive with the paper's parameters."""
 
-PrimitiveFunction = Callable[..., Iterator[Sketch]]
+PrimitiveFunction = Callable[..., Iterator[Sketch | Rejection]]
 
 PRIMITIVE_OF_ACTION: MappingProxyType[str, tuple[PrimitiveFunction, str]] = MappingProxyType({
     "contact-grasp": (contact_grasp.contact_grasp, "contact_grasp"),
@@ -55,10 +56,13 @@ PRIMITIVE_OF_ACTION: MappingProxyType[str, tuple[PrimitiveFunction, str]] = Mapp
     "push-grasp-book-edge": (push_grasp.push_grasp_book_edge, "push_grasp"),
     "slide-off-paper": (separating_push.slide_off_paper, "separating_push"),
     "push-apart": (separating_push.push_apart, "separating_push"),
+    "push-apart-from": (separating_push.push_apart_from, "separating_push"),
     "pry-and-stack": (pry_grasp.pry_and_stack, "pry"),
+    "pry-aside": (pry_aside.pry_aside, "pry"),
     "place-paper": (paper_grasp.place_paper, "paper"),
     "set-paper-aside": (paper_grasp.set_paper_aside, "paper"),
     "reorient": (reorient.reorient, "reorient"),
+    "reorient-stack": (reorient.reorient, "reorient"),
 })
 """PDDL action name -> (primitive function, the :class:`PrimitiveParams` field it takes)."""
 
@@ -82,7 +86,9 @@ def params_for(action: str, params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS) 
 
 
 def sketches_for(step: PlanStep, scene: Scene, grounding: Grounding, *,
-                 params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS) -> Iterator[Sketch]:
-    """The sketches of ``step`` from its primitive, called with its parameters."""
+                 params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS
+                 ) -> Iterator[Sketch | Rejection]:
+    """The sketches of ``step`` from its primitive (and any Rejection it yields), called
+    with its parameters."""
     return primitive_for(step.action)(step, scene, grounding, params=params_for(step.action,
                                                                                 params))

@@ -59,6 +59,7 @@ from desk_tamp.primitives.base import (
     top_down,
     wrist_turn_rad,
 )
+from desk_tamp.primitives.paper_grasp import beneath_sheets
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
@@ -184,6 +185,10 @@ def reorient(step: PlanStep, scene: Scene, grounding: Grounding, *,
                      result_scene=result)
         return
     arcs = push_arcs(obj, rotation, params=params)
+    # reorient-stack: the sheets above ride along, and the pusher at the edge may touch them.
+    riders = tuple(o.id for o in scene.objects if obj.id in scene.supports_chain(o.id))
+    # Beside an object lying on sheets the fingertips touch what those lie on (0.1 mm below).
+    under = beneath_sheets(scene, obj.support)
     for extra_turn in (0.0, math.pi / 2):
         for rank, arc in enumerate(arcs):
             mid = arc.point(arc.waypoint_angles_rad[params.arc_waypoints // 2])
@@ -198,7 +203,8 @@ def reorient(step: PlanStep, scene: Scene, grounding: Grounding, *,
                          f"{math.degrees(params.sweep_factor * rotation):+.1f}°)"
                          + (", wrist turned 90°" if extra_turn else "")),
                 steps=_push_steps(obj, arc, yaw_rad=yaw,
-                                  approach_height_m=params.approach_height_m),
+                                  approach_height_m=params.approach_height_m, riders=riders,
+                                  under=under),
                 result_scene=result,
             )
 
@@ -215,8 +221,12 @@ def push_height_m(obj: SceneObject) -> float:
 
 
 def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float,
-                approach_height_m: float) -> tuple[SketchStep, ...]:
-    """Relax, come down beside the edge, push along the arc, go back up."""
+                approach_height_m: float, riders: tuple[str, ...] = (),
+                under: tuple[str, ...] = ()) -> tuple[SketchStep, ...]:
+    """Relax, come down beside the edge, push along the arc, go back up (``riders``:
+    what lies on ``obj`` and turns with it, which the pushing fingers may touch;
+    ``under``: what lies under ``obj``'s support when that is a sheet, touched through it;
+    :func:`~desk_tamp.primitives.paper_grasp.beneath_sheets`)."""
     z_push = push_height_m(obj)
 
     def pose(angle_rad: float, z_m: float) -> NDArray[np.float64]:
@@ -224,8 +234,10 @@ def _push_steps(obj: SceneObject, arc: PushArc, *, yaw_rad: float,
         return top_down(x_m=x, y_m=y, z_m=z_m, yaw_rad=yaw_rad)
 
     fingers = "finger_*"
-    beside = AllowedContacts.of((fingers, obj.support))
-    pushing = AllowedContacts.of((fingers, obj.id), (fingers, obj.support))
+    # A rider overhanging the pushed edge is met on the way down too; it turns with the stack.
+    beside = AllowedContacts.of((fingers, obj.support), *((fingers, u) for u in under),
+                                *((fingers, r) for r in riders))
+    pushing = beside | AllowedContacts.of((fingers, obj.id))
     last = arc.waypoint_angles_rad[-1]
     steps: list[SketchStep] = [
         Grip("relax", label="straighten the fingers into a pusher"),

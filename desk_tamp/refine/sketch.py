@@ -75,11 +75,31 @@ def _without(world: CollisionWorld, object_id: str) -> CollisionWorld:
     return world.with_scene(dataclasses.replace(scene, objects=kept))
 
 
-def _validity(world: CollisionWorld, allowed: AllowedContacts):
-    def is_valid(q: NDArray[np.float64]) -> bool:
-        return not world.in_collision(q, allowed=allowed, stop_at_first=True).collides
+class _Validity:
+    """The validity callable of one motion: collision-free in ``world`` but for
+    ``allowed``; it keeps the last invalid configuration, to say what it hit."""
 
-    return is_valid
+    def __init__(self, world: CollisionWorld, allowed: AllowedContacts) -> None:
+        self.world, self.allowed = world, allowed
+        self.last_invalid: NDArray[np.float64] | None = None
+
+    def __call__(self, q: NDArray[np.float64]) -> bool:
+        if self.world.in_collision(q, allowed=self.allowed, stop_at_first=True).collides:
+            self.last_invalid = np.array(q, dtype=np.float64)
+            return False
+        return True
+
+    def blame(self) -> str:
+        """`` (robot link hits object, ...)`` for the last invalid configuration, or ""."""
+        if self.last_invalid is None:
+            return ""
+        report = self.world.in_collision(self.last_invalid, allowed=self.allowed)
+        hits = [f"{a} hits {b}" for a, b in report.pairs[:3]]
+        return f" ({', '.join(hits)})" if hits else ""
+
+
+def _validity(world: CollisionWorld, allowed: AllowedContacts) -> _Validity:
+    return _Validity(world, allowed)
 
 
 def path_checker(world: CollisionWorld, allowed: AllowedContacts) -> CertifiedChecker:
@@ -220,10 +240,12 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
             path, timed = moved
             kind = "free"
         else:
+            validity = _validity(state.world, allowed)
             line = plan_cartesian(fk_tcp(state.q), step.T_base_tcp, q_start=state.q,
-                                  is_valid=_validity(state.world, allowed), limits=limits)
+                                  is_valid=validity, limits=limits)
             if not line.solved:
-                return f"{where}: Cartesian move {line.status.value}: {line.detail}"
+                return (f"{where}: Cartesian move {line.status.value}{validity.blame()}: "
+                        f"{line.detail}")
             path, kind = line.path_rad, "cartesian"
             timed = time_parameterize(path, limits=limits,
                                       speed_fraction=speed_fraction * carry)

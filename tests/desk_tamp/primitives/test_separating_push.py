@@ -15,7 +15,7 @@ from desk_tamp.geometry import (
     penetration_depth,
     polygon_distance,
 )
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
+from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Rejection, Sketch
 from desk_tamp.primitives.drag_slide import PRESS_DEPTH_M
 from desk_tamp.primitives.separating_push import (
     APPROACH_HEIGHT_M,
@@ -52,7 +52,7 @@ FINGERS = "finger_*"
 
 def _apart(scene: Scene, x: str, y: str) -> list[Sketch]:
     step = PlanStep("push-apart", (x, y, "d1", "d0", "d1", "d0"))
-    return list(push_apart(step, scene, ground(scene)))
+    return [s for s in push_apart(step, scene, ground(scene)) if isinstance(s, Sketch)]
 
 
 @cache
@@ -210,6 +210,24 @@ def test_push_apart_never_pushes_off_the_table() -> None:
                                 tol_m=-SUPPORT_MARGIN_M)
 
 
+def test_push_apart_without_a_push_names_what_is_in_the_way() -> None:
+    # A pen near an eraser, boxed in by two rulers along both long sides and a book at
+    # each end: every push of either meets one of them.
+    scene = make_desk(make_obj("pen1", "pen", 0.5, 0.0, size=(0.14, 0.01, 0.01)),
+                      make_obj("eraser1", "eraser", 0.5, 0.025, size=(0.05, 0.02, 0.01)),
+                      make_obj("ruler1", "ruler", 0.5, 0.06, size=(0.20, 0.035, 0.002)),
+                      make_obj("ruler2", "ruler", 0.5, -0.03, size=(0.20, 0.035, 0.002)),
+                      make_obj("book1", "book", 0.3, 0.015, size=(0.21, 0.15, 0.02), yaw=1.5708),
+                      make_obj("book2", "book", 0.7, 0.015, size=(0.21, 0.15, 0.02), yaw=1.5708))
+    step = PlanStep("push-apart", ("pen1", "eraser1", "d1", "d0", "d1", "d0"))
+    items = list(push_apart(step, scene, ground(scene)))
+    (rejection,) = items
+    assert isinstance(rejection, Rejection) and rejection.action == step
+    assert rejection.in_the_way and all(p in ("pen1", "eraser1") for p, _ in rejection.in_the_way)
+    assert {b for _, b in rejection.in_the_way} <= {"ruler1", "ruler2", "book1", "book2"}
+    assert "in the way" in rejection.reason
+
+
 def test_push_apart_turns_aside_when_straight_away_is_blocked() -> None:
     # Books 2 cm apart: no room for the pusher between them, so the push goes round.
     scene, sketches = _builtin_apart("C222", "book1", "book2")
@@ -233,7 +251,7 @@ def _slide_step(name: str) -> tuple[Scene, PlanStep, Any]:
 @pytest.mark.parametrize("name", ["C311", "C411"])
 def test_slide_off_paper_leaves_the_ruler_on_the_table_toward_its_push_path(name: str) -> None:
     scene, step, grounding = _slide_step(name)
-    ruler_id, paper_id = step.args
+    ruler_id, paper_id = step.args[:2]
     ruler, paper = scene.get(ruler_id), scene.get(paper_id)
     sketches = list(slide_off_paper(step, scene, grounding))
     assert sketches and any(ik_feasible(s) for s in sketches)
@@ -249,9 +267,13 @@ def test_slide_off_paper_leaves_the_ruler_on_the_table_toward_its_push_path(name
         assert sketch.result_scene.get(paper_id) == paper
         assert sketch.carried is None
         shift = moved.pose.xy - ruler.pose.xy
-        assert abs(float(shift @ across)) == pytest.approx(float(np.hypot(*shift)))  # sideways
+        # Sideways, or (the wider alternatives) 45° off a side, or along the ruler.
+        off_side = math.degrees(math.acos(min(1.0, abs(float(shift @ across))
+                                              / float(np.hypot(*shift)))))
+        assert min(abs(off_side - a) for a in (0.0, 45.0, 90.0)) < 1e-6
         toward = float(shift @ (foot - ruler.pose.xy)) > 0.0
-        if index < 2:  # the preferred slide (two wrists) goes toward the push path's foot
+        if index < 2:  # the preferred slide (two wrists) goes sideways toward the foot
+            assert off_side < 1e-6
             assert toward
             assert np.hypot(*(foot - moved.pose.xy)) < np.hypot(*(foot - ruler.pose.xy))
     assert any(float((s.result_scene.get(ruler_id).pose.xy - ruler.pose.xy)
@@ -261,10 +283,17 @@ def test_slide_off_paper_leaves_the_ruler_on_the_table_toward_its_push_path(name
 @pytest.mark.parametrize("name", ["C311", "C411"])
 def test_slide_off_paper_pushes_the_far_long_side_just_above_the_paper(name: str) -> None:
     scene, step, grounding = _slide_step(name)
-    ruler_id, paper_id = step.args
+    ruler_id, paper_id = step.args[:2]
     ruler = scene.get(ruler_id)
     allowed = {(FINGERS, ruler_id), (FINGERS, paper_id), (FINGERS, TABLE)}
-    pushes = [s for s in slide_off_paper(step, scene, grounding) if s.variant.startswith("slide")]
+    across = np.array([-math.sin(ruler.pose.yaw_rad), math.cos(ruler.pose.yaw_rad)])
+
+    def sideways(sketch) -> bool:  # the first alternatives; the wider ones come after
+        shift = sketch.result_scene.get(ruler_id).pose.xy - ruler.pose.xy
+        return abs(float(shift @ across)) == pytest.approx(float(np.hypot(*shift)))
+
+    pushes = [s for s in slide_off_paper(step, scene, grounding)
+              if s.variant.startswith("slide") and sideways(s)]
     assert pushes
     for sketch in pushes:
         above, down, push, lift = _parts(sketch)
@@ -290,7 +319,7 @@ def test_slide_off_paper_pushes_the_far_long_side_just_above_the_paper(name: str
 @pytest.mark.parametrize("name", ["C311", "C411"])
 def test_slide_off_paper_first_presses_on_the_ruler_and_drags_it(name: str) -> None:
     scene, step, grounding = _slide_step(name)
-    ruler_id, paper_id = step.args
+    ruler_id, paper_id = step.args[:2]
     ruler = scene.get(ruler_id)
     sketches = list(slide_off_paper(step, scene, grounding))
     drags = [s for s in sketches if s.variant.startswith("press and drag")]
@@ -326,9 +355,10 @@ def test_slide_off_paper_goes_the_other_way_when_an_object_is_in_the_way() -> No
     step = PlanStep("slide-off-paper", ("ruler1", "paper1"))
     sketches = list(slide_off_paper(step, scene, grounding))
     assert sketches
+    first = sketches[0].result_scene.get("ruler1")  # the other side, sideways
+    assert float((first.pose.xy - ruler.pose.xy) @ (foot - ruler.pose.xy)) < 0.0
     for sketch in sketches:
         moved = sketch.result_scene.get("ruler1")
-        assert float((moved.pose.xy - ruler.pose.xy) @ (foot - ruler.pose.xy)) < 0.0
         swept_end = moved.footprint
         assert penetration_depth(swept_end, scene.get("eraser1").footprint) == 0.0
 
@@ -417,3 +447,13 @@ def test_sweep_hits_a_prism_only_when_the_swept_points_enter_it():
     assert not sweep_hits(point, np.array([0.04, 0.0, 0.0]), box)
     assert not sweep_hits(point + np.array([0.0, 0.0, 0.01]), np.array([0.2, 0.0, 0.0]), box)
     assert sweep_hits(np.array([[0.05, 0.05, -0.02]]), np.array([0.0, 0.0, 0.05]), box)
+
+
+def test_push_apart_from_an_object_gone_to_the_holder_moves_nothing() -> None:
+    from desk_tamp.primitives.separating_push import push_apart_from
+
+    scene = make_desk(make_obj("pen1", "pen", 0.5, 0.0, size=(0.14, 0.01, 0.01)),
+                      make_obj("pen2", "pen", 0.3, 0.36, size=(0.14, 0.01, 0.01), on="holder"))
+    step = PlanStep("push-apart-from", ("pen1", "pen2", "d1", "d0"))
+    (sketch,) = list(push_apart_from(step, scene, ground(scene)))
+    assert sketch.steps == () and sketch.result_scene == scene
