@@ -69,8 +69,10 @@ class ScenePlan:
     choice: str = ""
 
 
-def _backends(name: str) -> tuple[TaskPlanner, TaskPlanner | None]:
+def _backends(name: str | TaskPlanner) -> tuple[TaskPlanner, TaskPlanner | None]:
     """(planner for small parts, planner for big parts or None when the same)."""
+    if not isinstance(name, str):
+        return name, None
     if name not in PLANNER_CHOICES:
         raise InputError("--planner", f"unknown planner {name!r}; valid: "
                                       f"{', '.join(PLANNER_CHOICES)}")
@@ -84,7 +86,7 @@ def _backends(name: str) -> tuple[TaskPlanner, TaskPlanner | None]:
 def plan_scene(
     scene: Scene,
     *,
-    planner: str = "auto",
+    planner: str | TaskPlanner = "auto",
     time_limit_s: float = DEFAULT_TIME_LIMIT_S,
     excluded: frozenset[ActionKey] = frozenset(),
     decompose: bool = True,
@@ -93,13 +95,16 @@ def plan_scene(
 ) -> ScenePlan:
     """Ground ``scene`` and plan for its goal; a found plan is replayed and checked.
 
-    ``time_limit_s`` bounds planning (instantiation and search, s); grounding is timed
+    ``planner`` is a name from ``PLANNER_CHOICES`` or a backend object, which then
+    plans every part. ``time_limit_s`` bounds planning (instantiation and search, s);
+    grounding is timed
     separately. ``excluded`` lists ground actions (see ``PlanStep.key``) the plan must
     avoid. ``decompose`` False plans the whole task as one part. ``make_room`` adds
     blockers (x, y): y in the way of x; ``waived`` drops interfering pairs (see
     ``grounding.ground``).
     """
     small, big = _backends(planner)
+    label_name = planner if isinstance(planner, str) else small.name
     import scipy.spatial  # noqa: F401  (loaded once here so grounding_time_s is grounding's)
 
     start = time.perf_counter()
@@ -109,9 +114,11 @@ def plan_scene(
     deadline = start + time_limit_s
     records: list[PartPlan] = []
     steps: list[PlanStep] = []
+    expanded: list[int | None] = []
     failed: PlanResult | None = None
     timeout = PlanResult(status=PlanStatus.TIMEOUT, plan=(), planner=small.name, time_s=0.0,
-                         reason=f"no plan within the {time_limit_s:g} s limit")
+                         reason=f"no plan within the {time_limit_s:g} s limit",
+                         cut_by_time_limit=True)
     try:
         task = build_task(desk_domain(), objects=grounding.objects, init=grounding.init,
                           goal=grounding.goal, excluded=excluded, deadline_s=deadline)
@@ -143,23 +150,25 @@ def plan_scene(
                                            f"{_names(part.objects)})")
             break
         steps.extend(outcome.plan)
+        expanded.append(outcome.expanded)
     elapsed = time.perf_counter() - start
     used = sorted({r.planner for r in records}) or [small.name]
-    label = planner if planner != "auto" else "auto: " + "+".join(used)
+    label = label_name if label_name != "auto" else "auto: " + "+".join(used)
     if failed is not None:
         result = PlanResult(status=failed.status, plan=(), planner=label, time_s=elapsed,
-                            reason=failed.reason)
+                            reason=failed.reason, expanded=failed.expanded,
+                            cut_by_time_limit=failed.cut_by_time_limit)
     else:
         result = PlanResult(status=PlanStatus.SOLVED, plan=tuple(steps), planner=label,
                             time_s=elapsed,
-                            expanded=None)
+                            expanded=sum(expanded) if None not in expanded else None)
     checked = None
     if result.solved:
         checked = replay(result.plan, init=grounding.init, goal=grounding.goal,
                          objects=grounding.objects)
     return ScenePlan(grounding=grounding, result=result, replay=checked,
                      grounding_time_s=grounding_time_s, parts=tuple(records),
-                     choice=_choice(planner, records, big is not None))
+                     choice=_choice(label_name, records, big is not None))
 
 
 def _names(objects: tuple[str, ...]) -> str:

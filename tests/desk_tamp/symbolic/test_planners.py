@@ -111,17 +111,20 @@ def test_time_limit_is_enforced():
 
 def test_the_evaluation_budget_decides_whatever_the_clock():
     """The search stops after the same number of heuristic evaluations with a generous and a
-    tight (but sufficient) time limit; a solved plan is the same either way."""
+    tight (but sufficient) time limit; a solved plan is the same either way. The planner
+    object plans the task as one part (``decompose=False``), as one search."""
     from desk_tamp.symbolic.pyperplan_backend import PyperplanPlanner
 
-    scene = random_desk(20, seed=0)  # needs ~170 evaluations
-    short = [plan_scene(scene, planner=PyperplanPlanner(max_evaluations=60), time_limit_s=t)
+    scene = random_desk(20, seed=0)  # needs ~170 evaluations as one part (73 in parts)
+    short = [plan_scene(scene, planner=PyperplanPlanner(max_evaluations=60), time_limit_s=t,
+                        decompose=False)
              for t in (60.0, 5.0)]
     for r in short:
         assert r.result.status is PlanStatus.BUDGET_EXHAUSTED, r.result.reason
         assert not r.result.cut_by_time_limit and r.result.expanded == 60
         assert "60 heuristic evaluations" in r.result.reason
-    solved = [plan_scene(scene, planner=PyperplanPlanner(), time_limit_s=t) for t in (60.0, 5.0)]
+    solved = [plan_scene(scene, planner=PyperplanPlanner(), time_limit_s=t, decompose=False)
+              for t in (60.0, 5.0)]
     assert all(r.result.solved and not r.result.cut_by_time_limit for r in solved)
     assert solved[0].result.plan == solved[1].result.plan
     assert solved[0].result.expanded == solved[1].result.expanded
