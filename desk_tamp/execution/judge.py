@@ -12,6 +12,7 @@ planner's bookkeeping and follow from those.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import StrEnum
@@ -26,8 +27,13 @@ PHYSICAL_PREDICATES = frozenset({"on", "in-holder", "interferes", "neat"})
 
 
 def observed_atoms(scene: Scene) -> frozenset[Atom]:
-    """The physical atoms of ``scene``'s grounding (what the state shows)."""
-    return frozenset(a for a in ground(scene).init if a[0] in PHYSICAL_PREDICATES)
+    """The physical atoms of ``scene``'s grounding (what the state shows).
+
+    The scene's goal override plays no part: an object it names may have left the
+    observed scene (fallen off the table), which is for the verdict to say.
+    """
+    shown = ground(dataclasses.replace(scene, goal=None))
+    return frozenset(a for a in shown.init if a[0] in PHYSICAL_PREDICATES)
 
 
 def expected_effects(step: PlanStep) -> tuple[frozenset[Atom], frozenset[Atom]]:
@@ -146,7 +152,8 @@ def judge(original: Scene, final: Scene, *, off_table: Iterable[str] = ()) -> Ve
     fail every goal atom that names them.
     """
     goal = ground(original).goal
-    state = ground(final).init if final.objects else frozenset()
+    state = (ground(dataclasses.replace(final, goal=None)).init if final.objects
+             else frozenset())
     missing_atoms = sorted(a for a in goal if a not in state)
     stack = plan_stack(final)
     stacked = frozenset(stack.stacked) if len(stack.stacked) > 1 else frozenset()

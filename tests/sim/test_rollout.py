@@ -24,8 +24,13 @@ from desk_tamp.sim.rollout_video import CAPTION_SHARE
 
 @pytest.mark.slow
 def test_without_friction_the_grasp_fails_and_the_rollout_says_so():
-    """Grasps hold by friction alone: with the objects' friction at zero the pen escapes."""
-    result = rollout(builtin_scene("C211"), config=SimConfig(object_friction_scale=0.0))
+    """Grasps hold by friction alone: with the objects' friction at zero the pen escapes.
+
+    The goal is C211's pen1 in the holder alone, so the grasp is the first action (the whole
+    goal's plan reorients paper1 first, parts in name order, and without friction that
+    sheet does not follow the fingertip either)."""
+    scene = dataclasses.replace(builtin_scene("C211"), goal=(("in-holder", "pen1"),))
+    result = rollout(scene, config=SimConfig(object_friction_scale=0.0))
     assert result.status is RolloutStatus.ACTION_FAILED
     assert not result.tidy
     first = result.actions[0]
@@ -37,13 +42,14 @@ def test_without_friction_the_grasp_fails_and_the_rollout_says_so():
     assert "not recoverable" in result.reason
 
 
-def misplaced_once(target: str, offset_m: float):
-    """An observer that sees ``target`` ``offset_m`` sideways the first time, then the truth."""
+def misplaced_once(target: str, offset_m: float, *, at_call: int = 0):
+    """An observer that sees ``target`` ``offset_m`` sideways on its ``at_call``-th call
+    (from 0), the truth on every other."""
     calls = itertools.count()
 
     def observe(world):
         scene = read_state(world).scene
-        if next(calls):
+        if next(calls) != at_call:
             return scene
         objects = []
         for o in scene.objects:
@@ -58,12 +64,25 @@ def misplaced_once(target: str, offset_m: float):
     return observe
 
 
+def first_action_on(scene, target: str) -> int:
+    """The index (from 0) of the first action on ``target`` in ``scene``'s symbolic plan: the
+    closed loop observes the desk once before each action, so that look is call ``index``."""
+    from desk_tamp.symbolic.solve import plan_scene
+
+    plan = plan_scene(scene).result.plan
+    return next(i for i, step in enumerate(plan) if target in step.args)
+
+
 @pytest.mark.slow
 def test_a_failed_grasp_is_observed_again_and_replanned():
     """A grasp planned 7 cm beside the pen misses; the desk is observed again, it is re-planned
     from where the pen really is, and the rollout ends tidy with the failure on record."""
-    result = rollout(builtin_scene("C211"), observe=misplaced_once("pen1", 0.07))
-    first, second = result.actions[:2]
+    scene = builtin_scene("C211")
+    k = first_action_on(scene, "pen1")
+    result = rollout(scene, observe=misplaced_once("pen1", 0.07, at_call=k))
+    assert all(a.status is ActionStatus.SUCCEEDED for a in result.actions[:k])
+    first, second = result.actions[k:k + 2]
+    assert first.step.action == "contact-grasp"
     assert first.status is ActionStatus.FAILED and "pen1" in str(first.step)
     assert second.step == first.step and second.status is ActionStatus.SUCCEEDED
     assert result.tidy and result.failed_actions == 1
@@ -75,9 +94,11 @@ def test_a_failed_grasp_is_observed_again_and_replanned():
 
 @pytest.mark.slow
 def test_one_attempt_per_action_stops_at_the_first_failure():
-    result = rollout(builtin_scene("C211"), observe=misplaced_once("pen1", 0.07),
-                     max_attempts=1)
-    assert result.status is RolloutStatus.ACTION_FAILED and len(result.actions) == 1
+    scene = builtin_scene("C211")
+    k = first_action_on(scene, "pen1")
+    result = rollout(scene, observe=misplaced_once("pen1", 0.07, at_call=k), max_attempts=1)
+    assert result.status is RolloutStatus.ACTION_FAILED and len(result.actions) == k + 1
+    assert result.actions[-1].status is ActionStatus.FAILED
     assert result.failed_actions == 1
 
 
@@ -112,7 +133,9 @@ def test_run_json_record(capfd):
     record = json.loads(out)  # stdout holds nothing but the record (no pybullet banner)
     assert record["scene"] == "C211"
     assert code == (0 if record["tidy"] else 1)
-    assert record["actions"] and record["actions"][0]["action"] == "contact-grasp"
+    # C211's plan: reorient paper1, then the pens' contact grasps (parts in name order).
+    done = [(a["action"], a["objects"][0]) for a in record["actions"]]
+    assert done[0] == ("reorient", "paper1") and ("contact-grasp", "pen1") in done
     assert record["sim_time_s"] > 0 and record["real_time_factor"] > 0
     assert record["failed_actions"] == sum(a["status"] == "failed" for a in record["actions"])
     assert {o["id"] for o in record["objects"]} == {"paper1", "pen1", "pen2"}
