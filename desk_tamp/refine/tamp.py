@@ -41,7 +41,8 @@ from desk_tamp.symbolic.planner import ActionKey, PlanResult
 from desk_tamp.symbolic.solve import plan_scene
 
 MAX_REPLANS = 8
-"""Replans after refinement failures before giving up."""
+"""Refinement failures replanned around before giving up (replans that refine nothing,
+a waiver or a make-room that left the plan as it was, do not count)."""
 _HITS = re.compile(r"\b[\w*]+ hits ([A-Za-z][\w-]*)")
 
 
@@ -117,7 +118,17 @@ def plan_and_refine(
                           time_s=time.perf_counter() - start,
                           cut_by_time_limit=cut or any(r.cut_by_time_limit for r in symbolic))
 
-    for _ in range(MAX_REPLANS + 1):
+    def give_up_on(failure: RefinementFailure) -> None:
+        if failure.step.action.startswith("push-apart") and len(failure.objects) >= 2:
+            # No push separates them: plan another way without this push first; when there
+            # is none, grasp each with the other where it is (``untried_waivers``).
+            excluded.add(failure.step.key)
+            untried_waivers.add(frozenset(failure.objects[:2]))
+        else:
+            excluded.add(failure.step.key)
+
+    made_room_for: RefinementFailure | None = None
+    while len(failures) <= MAX_REPLANS:
         room = frozenset(p for p in make_room if _closer_than(current, p, room_gap_m)
                          and frozenset(p) not in waived)
         sp = plan_scene(current, planner=planner, time_limit_s=time_limit_s,
@@ -137,6 +148,12 @@ def plan_and_refine(
                               f"actions ({sp.result.reason})")
             return result(TampStatus.NO_SYMBOLIC_PLAN, sp.result.reason)
         todo = sp.result.plan
+        if made_room_for is not None and todo and todo[0].key == made_room_for.step.key:
+            # Making room changed nothing before the failed action: it stays unrefinable.
+            give_up_on(made_room_for)
+            made_room_for = None
+            continue
+        made_room_for = None
         if horizon is not None:
             todo = todo[:max(0, horizon - len(actions))]
         refined = refine_plan(current, todo, limits=limits, speed_fraction=speed_fraction,
@@ -160,13 +177,9 @@ def plan_and_refine(
         if room_for:
             # Make room: push what was in the way aside first, then try the action again.
             make_room |= room_for
-        elif failure.step.action.startswith("push-apart") and len(failure.objects) >= 2:
-            # No push separates them: plan another way without this push first; when there
-            # is none, grasp each with the other where it is (``untried_waivers``).
-            excluded.add(failure.step.key)
-            untried_waivers.add(frozenset(failure.objects[:2]))
+            made_room_for = failure
         else:
-            excluded.add(failure.step.key)
+            give_up_on(failure)
     return result(TampStatus.REFINEMENT_FAILED, failures[-1].summary() if failures else "")
 
 

@@ -2,7 +2,8 @@
 
 The scene is grounded (``grounding``), its ground actions instantiated by reachability
 (``instantiate``) and the task cut into parts that share no object (``task.split``).
-Each part is planned alone, by the backend ``planner`` names; ``auto`` (the default)
+Each part is planned alone, small items' parts first (the paper's order, ``PART_ORDER``),
+by the backend ``planner`` names; ``auto`` (the default)
 picks by size: pyperplan in-process for parts of fewer than ``AUTO_FD_FROM_ACTIONS``
 ground actions, Fast Downward's search for bigger ones (pyperplan when Fast Downward is
 not installed). The parts' plans are concatenated and the concatenation is replayed on
@@ -95,13 +96,13 @@ def plan_scene(
 ) -> ScenePlan:
     """Ground ``scene`` and plan for its goal; a found plan is replayed and checked.
 
-    ``planner`` is a name from ``PLANNER_CHOICES`` or a backend object, which then
-    plans every part. ``time_limit_s`` bounds planning (instantiation and search, s);
-    grounding is timed
-    separately. ``excluded`` lists ground actions (see ``PlanStep.key``) the plan must
-    avoid. ``decompose`` False plans the whole task as one part. ``make_room`` adds
-    blockers (x, y): y in the way of x; ``waived`` drops interfering pairs (see
-    ``grounding.ground``).
+    Independent parts are planned in the paper's order (``PART_ORDER``: small items
+    first), then by name. ``planner`` is a name from ``PLANNER_CHOICES`` or a backend
+    object, which then plans every part. ``time_limit_s`` bounds planning (instantiation
+    and search, s); grounding is timed separately. ``excluded`` lists ground actions (see
+    ``PlanStep.key``) the plan must avoid. ``decompose`` False plans the whole task as one
+    part. ``make_room`` adds blockers (x, y): y in the way of x; ``waived`` drops
+    interfering pairs (see ``grounding.ground``).
     """
     small, big = _backends(planner)
     label_name = planner if isinstance(planner, str) else small.name
@@ -122,7 +123,7 @@ def plan_scene(
     try:
         task = build_task(desk_domain(), objects=grounding.objects, init=grounding.init,
                           goal=grounding.goal, excluded=excluded, deadline_s=deadline)
-        parts = split(task) if decompose else (task,)
+        parts = _in_paper_order(split(task), grounding) if decompose else (task,)
     except DeadlineExceededError:
         parts, failed = (), timeout
     for part in parts:
@@ -169,6 +170,26 @@ def plan_scene(
     return ScenePlan(grounding=grounding, result=result, replay=checked,
                      grounding_time_s=grounding_time_s, parts=tuple(records),
                      choice=_choice(label_name, records, big is not None))
+
+
+PART_ORDER = {"small": 0, "rigid": 1}
+"""Rank of a part by the PDDL type of its objects (its lowest rank counts; sheets and books
+rank 2): the paper's order, Sec. "Task planning": "the process begins with small objects,
+including pens, erasers, and lead cases"; rulers and triangles come before independent
+sheets and books (those parts share nothing with them, so either order is valid)."""
+
+
+def _in_paper_order(parts: tuple[GroundTask, ...], grounding: Grounding,
+                    ) -> tuple[GroundTask, ...]:
+    """``parts`` (in name order, ``task.split``) stably sorted by ``PART_ORDER``: parts
+    with a small item first. The order depends on the objects' types and names only,
+    never on the order the scene lists them in."""
+    kind = dict(grounding.objects)
+
+    def rank(part: GroundTask) -> int:
+        return min((PART_ORDER.get(kind.get(o, ""), 2) for o in part.objects), default=2)
+
+    return tuple(sorted(parts, key=rank))
 
 
 def _names(objects: tuple[str, ...]) -> str:

@@ -24,13 +24,8 @@ from desk_tamp.sim.rollout_video import CAPTION_SHARE
 
 @pytest.mark.slow
 def test_without_friction_the_grasp_fails_and_the_rollout_says_so():
-    """Grasps hold by friction alone: with the objects' friction at zero the pen escapes.
-
-    The goal is C211's pen1 in the holder alone, so the grasp is the first action (the whole
-    goal's plan reorients paper1 first, parts in name order, and without friction that
-    sheet does not follow the fingertip either)."""
-    scene = dataclasses.replace(builtin_scene("C211"), goal=(("in-holder", "pen1"),))
-    result = rollout(scene, config=SimConfig(object_friction_scale=0.0))
+    """Grasps hold by friction alone: with the objects' friction at zero the pen escapes."""
+    result = rollout(builtin_scene("C211"), config=SimConfig(object_friction_scale=0.0))
     assert result.status is RolloutStatus.ACTION_FAILED
     assert not result.tidy
     first = result.actions[0]
@@ -133,9 +128,7 @@ def test_run_json_record(capfd):
     record = json.loads(out)  # stdout holds nothing but the record (no pybullet banner)
     assert record["scene"] == "C211"
     assert code == (0 if record["tidy"] else 1)
-    # C211's plan: reorient paper1, then the pens' contact grasps (parts in name order).
-    done = [(a["action"], a["objects"][0]) for a in record["actions"]]
-    assert done[0] == ("reorient", "paper1") and ("contact-grasp", "pen1") in done
+    assert record["actions"] and record["actions"][0]["action"] == "contact-grasp"
     assert record["sim_time_s"] > 0 and record["real_time_factor"] > 0
     assert record["failed_actions"] == sum(a["status"] == "failed" for a in record["actions"])
     assert {o["id"] for o in record["objects"]} == {"paper1", "pen1", "pen2"}
