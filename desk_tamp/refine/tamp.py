@@ -188,13 +188,19 @@ def _in_the_way(scene: Scene, failure: RefinementFailure, *,
     """Pairs (the action's first object, an object its alternatives hit) for objects
     other than the action's own and what they rest on, and the primitive's own (object
     it moves, object in that one's way), closer than ``gap_m`` (the gap a push-apart
-    leaves)."""
+    leaves). What rests on the objects it moves (a ruler on a pushed book) is not in
+    their way."""
     if not failure.objects or failure.objects[0] not in scene:
         return set()
     own = set(failure.objects)
     for oid in failure.objects:
         if oid in scene:
             own.update(scene.supports_chain(oid))
+    # What rests on the objects the action moves (a push-apart's pair, else its first)
+    # rides with them: no push sets it apart from them.
+    pushed = failure.step.action.startswith("push-apart")
+    carried = set(failure.objects[:2] if pushed else failure.objects[:1])
+    own.update(o.id for o in scene.objects if carried & set(scene.supports_chain(o.id)))
     hit = {m for reason in failure.reasons for m in _HITS.findall(reason)}
     pairs = {(failure.objects[0], h) for h in hit if h in scene and h not in own}
     # What the primitive itself found in the way of the objects it moves.
