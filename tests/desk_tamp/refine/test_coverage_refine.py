@@ -1,9 +1,10 @@
-"""Refinement coverage in CI: 10 seeded random varied desks, planned and refined end to end.
+"""Refinement coverage in CI: 5 seeded random varied desks, planned and refined end to end.
 
-The CI share of ``desk-tamp bench coverage`` (without ``--symbolic-only``): small desks
-(1-8 objects) keep its runtime to a few minutes. Every desk either refines, or fails with
-a reason that names the action, its objects and why; and at least ``REFINED_AT_LEAST``
-of the 10 refine (the share measured on this branch; the issue's target is 98 %).
+The CI share of ``desk-tamp bench coverage`` (without ``--symbolic-only``): the first 5
+desks of ``--desks 10 --objects 1-8 --seed 0`` (1-7 objects), ~40 s on a loaded 2-core
+machine (the 10 took ~6 min, one desk alone 2 min). Every desk either refines, or fails
+with a reason that names the action, its objects and why; and at least
+``REFINED_AT_LEAST`` of the 5 refine (the issue's target is 98 %).
 """
 
 from __future__ import annotations
@@ -12,12 +13,13 @@ import pytest
 
 from desk_tamp.bench.coverage import desk_specs, run_desk
 
-DESKS = desk_specs(desks=10, objects=(1, 8), seed=0)
-REFINED_AT_LEAST = 6
-"""Measured on this branch: 6 of these 10 refine. The four others: three contact grasps
-of an item beside the pen holder whose contents rise above it (the hand or upper arm
-hits the holder in every holder direction and wrist), and an A3 sheet with no free
-table spot to be laid aside on (``set-paper-aside`` says so)."""
+DESKS = desk_specs(desks=5, objects=(1, 8), seed=0)
+REFINED_AT_LEAST = 3
+"""Measured on this branch: desks 2, 3 and 4 (3, 1 and 2 objects) refine. The two others
+fail with their reason, so both branches of the test are exercised: desk 0, an A3 sheet
+with no free table spot to be laid aside on (``set-paper-aside`` says so); desk 1, the
+contact grasp of pen2, 3 cm from the pen holder, which already holds pen3 (its collision
+model rises to its contents): no wrist or holder direction passes the validity check."""
 
 
 @pytest.fixture(scope="module")
