@@ -68,6 +68,7 @@ from desk_tamp.primitives.base import (
     Grip,
     MoveLinear,
     MoveTo,
+    Rejection,
     Sketch,
     SketchStep,
     moved_object,
@@ -75,6 +76,7 @@ from desk_tamp.primitives.base import (
     top_down,
     wrist_turn_rad,
 )
+from desk_tamp.primitives.contact_grasp import THIN_SUPPORT_M
 from desk_tamp.robot.gripper import SOFT_GRIPPER, SoftGripper
 from desk_tamp.scene.model import (
     BASE_KEEPOUT_M,
@@ -227,17 +229,28 @@ def place_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
 
 
 def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding, *,
-                    params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS) -> Iterator[Sketch]:
+                    params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS,
+                    ) -> Iterator[Sketch | Rejection]:
     """Sketches for ``set-paper-aside ?p ?from ?n ?m``: sheet ?p back onto the table.
 
     Spots from :func:`aside_spots` (nearest first); the long edge nearer the base with
-    both wrists at every spot, then the other edge. Yields nothing without a free spot.
+    both wrists at every spot, then the other edge. Without a free spot (also on a grid
+    half as coarse) it yields a Rejection saying so.
     """
     del grounding
     paper = object_named(scene, step.args[0])
     if paper.kind is not Kind.PAPER:
         raise PaperGraspError(f"set-paper-aside moves a paper; {paper.id!r} is a {paper.kind}")
     spots = aside_spots(scene, paper, params=params)
+    if not spots:
+        # Wider: the same search on a grid half as coarse (finds gaps the grid straddled).
+        spots = aside_spots(scene, paper, params=params, grid_step_m=ASIDE_GRID_STEP_M / 2)
+    if not spots:
+        yield Rejection(action=step, reason=(
+            f"no free table spot for {paper.id} ({paper.size.length_m * 1000:.0f} x "
+            f"{paper.size.width_m * 1000:.0f} mm, square with the desk, "
+            f"{ASIDE_CLEARANCE_M * 1000:.0f} mm clear of everything, in reach)"))
+        return
     grasps = paper_grasps(paper, params=params)
     # The best edge's two wrists at every spot first, then the other edge: the refiner
     # tries only the first few alternatives, and the spot matters more than the edge.
@@ -255,7 +268,8 @@ def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding, *,
 
 
 def aside_spots(scene: Scene, paper: SceneObject, *,
-                params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS) -> list[Pose2D]:
+                params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS,
+                grid_step_m: float = ASIDE_GRID_STEP_M) -> list[Pose2D]:
     """Up to ``ASIDE_SPOTS`` free table spots for ``paper``, nearest its current centre first.
 
     A spot's footprint (yaw square with the desk, the choice nearer the sheet's yaw
@@ -274,8 +288,8 @@ def aside_spots(scene: Scene, paper: SceneObject, *,
               if o.id != paper.id and o.support != HOLDER]
     others.append(scene.holder.footprint)
     lo, hi = table.outline_m.min(axis=0), table.outline_m.max(axis=0)
-    xs = np.arange(lo[0], hi[0] + 1e-9, ASIDE_GRID_STEP_M)
-    ys = np.arange(lo[1], hi[1] + 1e-9, ASIDE_GRID_STEP_M)
+    xs = np.arange(lo[0], hi[0] + 1e-9, grid_step_m)
+    ys = np.arange(lo[1], hi[1] + 1e-9, grid_step_m)
     candidates: list[tuple[float, int, Pose2D]] = []
     local = rectangle(paper.size.length_m, paper.size.width_m)
     # Every grasp point of the laid-down sheet, and where the lay-down to it starts, must
@@ -389,6 +403,23 @@ def paper_steps(scene: Scene, paper: SceneObject, grasp: PaperGrasp, *, place: P
         Grip("open", label="open: the fold falls open onto the support"),
         MoveLinear(T_away, label="withdraw up", allowed=at_place),
     )
+
+
+def beneath_sheets(scene: Scene, support_id: str) -> tuple[str, ...]:
+    """What lies under ``support_id`` while it is a sheet thinner than ``THIN_SUPPORT_M``:
+    fingers allowed to touch the sheet touch, within the collision margin, whatever the
+    0.1 mm sheets lie on (the next sheet, a book or the table)."""
+    below: list[str] = []
+    current = support_id
+    while current not in (TABLE, HOLDER):
+        sheet = scene.get(current)
+        if sheet.kind is not Kind.PAPER or sheet.size.height_m > THIN_SUPPORT_M:
+            break
+        current = sheet.support
+        if current == HOLDER:
+            break
+        below.append(current)
+    return tuple(below)
 
 
 def _grasp_name(paper: SceneObject, grasp: PaperGrasp, params: PaperGraspParams) -> str:
