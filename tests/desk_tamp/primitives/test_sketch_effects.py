@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import pytest
 
+from desk_tamp.primitives.base import Sketch
 from desk_tamp.primitives.registry import DEFAULT_PRIMITIVE_PARAMS, sketches_for
 from desk_tamp.scene.builtin import BUILTIN_NAMES, builtin_scene
 from desk_tamp.symbolic.grounding import ground
@@ -34,8 +35,8 @@ def test_each_first_sketch_leaves_a_scene_that_grounds_to_the_actions_effects(na
     types = dict(domain.constants) | dict(grounding.objects)
     state, current, checked = grounding.init, scene, 0
     for index, step in enumerate(planned.result.plan):
-        sketch = next(iter(sketches_for(step, current, ground(current),
-                                        params=DEFAULT_PRIMITIVE_PARAMS)), None)
+        offered = sketches_for(step, current, ground(current), params=DEFAULT_PRIMITIVE_PARAMS)
+        sketch = next((s for s in offered if isinstance(s, Sketch)), None)
         if sketch is None:  # no alternative here (refinement replans around it): stop
             break
         expected = apply_step(domain, state, step, types=types)
