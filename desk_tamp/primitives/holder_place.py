@@ -72,6 +72,10 @@ MAX_LEAN_SIN = 0.66
 """sin of the steepest lean of a pen in the cup (foot at one wall, resting on the far rim:
 atan(84 mm / 97 mm) = 41°)."""
 
+IN_CUP_CONTACTS = AllowedContacts.of(("finger_*", HOLDER), ("gripper_body", HOLDER))
+"""What may touch the pen holder while a placement lowers into it, releases and withdraws
+(and while the retreat leaves it): the fingers and the gripper body."""
+
 
 def rim_z_m(scene: Scene) -> float:
     """Height of the holder's rim (m, base frame)."""
@@ -239,13 +243,12 @@ def holder_place_steps(scene: Scene, obj: SceneObject, *, yaw_rad: float) -> tup
     T_release[2, 3] = release_z
     T_withdraw = T_above.copy()
     T_withdraw[2, 3] = max(above_z, withdraw_tcp_z_m(scene, obj))
-    into_cup = AllowedContacts.of(("finger_*", HOLDER), ("gripper_body", HOLDER))
     return (
         MoveTo(T_above, label="over the holder, upright"),
         MoveLinear(T_release, label="lower into the holder, fingers above the rim",
-                   allowed=into_cup),
+                   allowed=IN_CUP_CONTACTS),
         Grip("open", label="release: the object drops into the holder"),
-        MoveLinear(T_withdraw, label="withdraw from the holder", allowed=into_cup),
+        MoveLinear(T_withdraw, label="withdraw from the holder", allowed=IN_CUP_CONTACTS),
     )
 
 

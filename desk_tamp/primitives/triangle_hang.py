@@ -32,20 +32,20 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from desk_tamp.collision.allowed import AllowedContacts
 from desk_tamp.geometry import as_ccw, centroid, frozen_array
 from desk_tamp.primitives.algorithm1 import lowest_fingertip_z_m
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, SketchStep
 from desk_tamp.primitives.holder_place import (
     CUP_WALL_M,
     ENTRY_CLEARANCE_M,
+    IN_CUP_CONTACTS,
     RIM_CLEARANCE_M,
     entry_floor_z_m,
     rim_z_m,
     withdraw_tcp_z_m,
 )
 from desk_tamp.robot.gripper import SOFT_GRIPPER
-from desk_tamp.scene.model import HOLDER, Scene, SceneObject
+from desk_tamp.scene.model import Scene, SceneObject
 
 PINCH_CORNER_GAP_M = SOFT_GRIPPER.finger_radius_m
 """Along the edge, the pinching pair's centre lies this far inside the triangle's corner:
@@ -257,11 +257,10 @@ def hang_holder_steps(scene: Scene, obj: SceneObject, hang: Hang, *, R_base_tcp:
     T_up = T_release.copy()
     T_up[2, 3] = max(T_above[2, 3], T_release[2, 3] + WITHDRAW_UP_M,
                      withdraw_tcp_z_m(scene, obj, finger_drop_m=SOFT_GRIPPER.finger_radius_m))
-    into_cup = AllowedContacts.of(("finger_*", HOLDER), ("gripper_body", HOLDER))
     return (
         MoveTo(T_above, label="over the holder, the triangle hanging corner down"),
         MoveLinear(T_release, label="lower the hanging triangle into the cup",
-                   allowed=into_cup),
+                   allowed=IN_CUP_CONTACTS),
         Grip("open", label="release: the triangle drops into the cup"),
-        MoveLinear(T_up, label="withdraw straight up", allowed=into_cup),
+        MoveLinear(T_up, label="withdraw straight up", allowed=IN_CUP_CONTACTS),
     )

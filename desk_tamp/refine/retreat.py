@@ -19,19 +19,20 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from desk_tamp.collision.allowed import NO_CONTACTS, AllowedContacts
+from desk_tamp.collision.allowed import NO_CONTACTS
 from desk_tamp.collision.world import CollisionWorld
 from desk_tamp.geometry import frozen_array
 from desk_tamp.motion.cartesian import plan_cartesian
 from desk_tamp.motion.clearance import CertifiedChecker
 from desk_tamp.motion.timing import TimedSegment, time_parameterize
 from desk_tamp.motion.trajectory import Trajectory
+from desk_tamp.primitives.holder_place import IN_CUP_CONTACTS
 from desk_tamp.refine.plan import ROBOT_MARGIN_M
 from desk_tamp.refine.sketch import path_checker, plan_free_motion_in
 from desk_tamp.robot import JointLimits
 from desk_tamp.robot.ur5e import fk_tcp
 from desk_tamp.safety.workspace import Workspace
-from desk_tamp.scene.model import HOLDER, Scene
+from desk_tamp.scene.model import Scene
 
 OBSERVE_Q_RAD = frozen_array([0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0])
 """The observation pose (rad): home turned by pi about the base, the arm behind the base."""
@@ -39,7 +40,6 @@ AT_POSE_TOL_RAD = 1e-3
 """Closer than this (every joint) to the goal needs no motion."""
 LIFT_OUT_M = (0.03, 0.06, 0.1, 0.15)
 """Straight lifts (m) tried, smallest first, when the arm starts inside the holder's solid."""
-_NEAR_HOLDER = AllowedContacts.of(("finger_*", HOLDER), ("gripper_body", HOLDER))
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ def _lift_out(world: CollisionWorld, checker: CertifiedChecker, q0: NDArray[np.f
               limits: JointLimits, speed_fraction: float
               ) -> tuple[NDArray[np.float64], TimedSegment] | None:
     """The end configuration and timed segment of the least straight lift that frees ``q0``."""
-    near_holder = path_checker(world, _NEAR_HOLDER)
+    near_holder = path_checker(world, IN_CUP_CONTACTS)
     if not near_holder.is_valid(q0):
         return None  # stuck on something other than the holder
     T0 = fk_tcp(q0)
