@@ -42,7 +42,8 @@ from .fuzz_helpers import (
 def _imports_done():
     """Import what each command imports once, so the 5 s bound times the rejection, not
     a cold start of pybullet, OpenCV and Open3D on a loaded machine."""
-    import desk_tamp.cli_perceive
+    import desk_tamp.cli.observers
+    import desk_tamp.cli.perceive
     import desk_tamp.perception.pipeline
     import desk_tamp.sim.experiments.sweep
     import desk_tamp.sim.rollout  # noqa: F401

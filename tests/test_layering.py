@@ -8,9 +8,12 @@ import subprocess
 import sys
 
 CORE_MODULES = (
-    "desk_tamp.cli", "desk_tamp.cli_perceive", "desk_tamp.cli_hardware", "desk_tamp.refine.tamp",
+    "desk_tamp.cli", "desk_tamp.cli.args", "desk_tamp.cli.plan", "desk_tamp.cli.run",
+    "desk_tamp.cli.run_ur5e", "desk_tamp.cli.perceive", "desk_tamp.cli.bench",
+    "desk_tamp.cli.bench_sweeps", "desk_tamp.cli.observers", "desk_tamp.refine.tamp",
     "desk_tamp.refine.retreat", "desk_tamp.symbolic.solve", "desk_tamp.scene.io",
-    "desk_tamp.bench.refinement", "desk_tamp.bench.hardware_loop", "desk_tamp.execution.loop",
+    "desk_tamp.bench.refinement", "desk_tamp.bench.hardware_loop", "desk_tamp.bench.motion",
+    "desk_tamp.execution.loop",
     "desk_tamp.execution.report", "desk_tamp.execution.robot_link", "desk_tamp.safety.preflight",
     "desk_tamp.dataset", "desk_tamp.scene.perception_desk",
 )

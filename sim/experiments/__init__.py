@@ -4,5 +4,6 @@
 ``primitives_bench`` runs the primitive studies on small purpose-built scenes. Both
 go through :mod:`.sweep` (parallel trials, one JSON record per trial, resumable) and
 are written out by :mod:`.report` and :mod:`.primitives_report` (Markdown tables and
-PNG figures). ``reference`` holds the paper's numbers. The CLI glue is :mod:`.cli`.
+PNG figures). ``reference`` holds the paper's numbers. The CLI glue is
+``desk_tamp.cli.bench_sweeps``.
 """

@@ -17,7 +17,7 @@ POSE = [[0.0, -1.0, 0.0, 0.5], [-1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.93], [0
 
 
 def test_a_frame_becomes_a_snapshot_that_loads_back(tmp_path):
-    from desk_tamp.cli_hardware import realsense_snapshot  # noqa: F401  (the CLI's wiring)
+    from desk_tamp.cli.observers import realsense_snapshot  # noqa: F401  (the CLI's wiring)
     from desk_tamp.perception.camera import CameraModel
     from desk_tamp.perception.snapshot import Snapshot, load_snapshot, save_snapshot
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from desk_tamp.cli_perceive import add_perceive_arguments, cmd_perceive
+from desk_tamp.cli.perceive import add_perceive_arguments, cmd_perceive
 from desk_tamp.errors import InputError
 from desk_tamp.perception.snapshot import save_snapshot
 from desk_tamp.scene.io import load
@@ -72,6 +72,7 @@ def test_a_desk_without_a_pen_holder_fails_with_exit_1(tmp_path: Path,
 
 def test_perception_never_imports_pybullet() -> None:
     code = ("import sys; import desk_tamp.perception.pipeline, desk_tamp.perception.overlay, "
-            "desk_tamp.perception.bench, desk_tamp.perception.evaluate, desk_tamp.cli_perceive; "
+            "desk_tamp.sim.experiments.perception_bench, desk_tamp.perception.evaluate, "
+            "desk_tamp.cli.perceive, desk_tamp.cli.observers; "
             "sys.exit(1 if 'pybullet' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-P", "-c", code], check=False).returncode == 0

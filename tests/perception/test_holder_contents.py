@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from desk_tamp.cli_perceive import render_snapshot
+from desk_tamp.cli.observers import render_snapshot
 from desk_tamp.perception.pipeline import perceive_scene
 from desk_tamp.scene.builtin import builtin_scene_dict
 from desk_tamp.scene.io import scene_from_dict
@@ -74,7 +74,7 @@ def test_a_pen_standing_upright_in_the_cup_is_not_taken_for_the_holder(tmp_path)
     still be the cup (right place and radius), the pen reported in it, and the CLI's
     summary and overlay must list it (they once crashed on objects in the holder)."""
     from desk_tamp.cli import main
-    from desk_tamp.cli_perceive import capture_snapshot, desk_camera
+    from desk_tamp.cli.observers import capture_snapshot, desk_camera
     from desk_tamp.perception.snapshot import save_snapshot
     from desk_tamp.sim.camera import select_renderer
 

@@ -15,7 +15,7 @@ from functools import cache
 import numpy as np
 import pytest
 
-from desk_tamp.cli_perceive import render_snapshot
+from desk_tamp.cli.observers import render_snapshot
 from desk_tamp.perception.detector import FrameGeometry, GeometricDetector
 from desk_tamp.perception.evaluate import score_scene
 from desk_tamp.perception.noise import DepthNoiseModel

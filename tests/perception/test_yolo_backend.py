@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from desk_tamp.cli import main
-from desk_tamp.cli_perceive import render_snapshot
+from desk_tamp.cli.observers import render_snapshot
 from desk_tamp.perception.detector import HOLDER_LABEL, UNKNOWN_LABEL, FrameGeometry
 from desk_tamp.perception.pipeline import PerceptionResult, perceive_scene
 from desk_tamp.perception.scene_build import build_scene

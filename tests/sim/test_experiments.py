@@ -185,7 +185,7 @@ def test_a_trial_repeats_exactly_with_its_seed():
 def test_the_cli_writes_the_report_and_prints_its_tables(tmp_path, capsys):
     import argparse
 
-    from desk_tamp.cli_experiments import add_bench_primitives_arguments, cmd_bench_primitives
+    from desk_tamp.cli.bench_sweeps import add_bench_primitives_arguments, cmd_bench_primitives
 
     parser = argparse.ArgumentParser()
     add_bench_primitives_arguments(parser)

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from desk_tamp.cli_experiments import FAULT_CONDITIONS
+from desk_tamp.cli.bench_sweeps import FAULT_CONDITIONS
 from desk_tamp.execution.judge import judge
 from desk_tamp.motion.trajectory import GripperEvent, Trajectory
 from desk_tamp.refine.plan import HOME_Q_RAD, ActionRefinement

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from desk_tamp.cli_perceive import render_snapshot
+from desk_tamp.cli.observers import render_snapshot
 from desk_tamp.errors import InputError
 from desk_tamp.perception.pipeline import perceive_scene
 from desk_tamp.refine.plan import HOME_Q_RAD

@@ -11,12 +11,14 @@ from __future__ import annotations
 import json
 import statistics
 import sys
-from typing import TextIO
+from collections.abc import Callable
+from typing import Any, TextIO
 
 from desk_tamp.execution.loop import DEFAULT_MAX_ATTEMPTS, RolloutResult
 from desk_tamp.execution.report import rollout_record
 from desk_tamp.quiet_stdout import QuietStdout
 from desk_tamp.scene.builtin import builtin_scene
+from desk_tamp.scene.model import Scene
 from desk_tamp.sim.experiments.trial import Overrides
 from desk_tamp.sim.rollout import rollout
 
@@ -26,13 +28,16 @@ DEFAULT_SCENES = ("C211", "C221", "C331", "C351", "demo")
 
 def run_rollout_bench(
     *, names: tuple[str, ...] | None = None, seed: int = 0, as_json: bool = False,
-    perception: bool = False, max_attempts: int = DEFAULT_MAX_ATTEMPTS,
+    observer_for: Callable[[Scene], Callable[[Any], Scene]] | None = None,
+    observation: str = "", max_attempts: int = DEFAULT_MAX_ATTEMPTS,
     stream: TextIO | None = None, pads: bool = False,
 ) -> int:
     """Roll out each scene in ``names`` (default :data:`DEFAULT_SCENES`); print figures.
 
-    With ``perception`` the planner sees the rendered desk camera through the default
-    detector (as ``desk-tamp run --perception``) instead of the simulated state.
+    With ``observer_for`` (a scene -> the ``observe`` callable of :func:`rollout`, e.g.
+    the rendered desk camera through the default detector, as ``desk-tamp run
+    --perception``) the planner sees what it returns instead of the simulated state;
+    ``observation`` names it in the records, and each rollout clears the camera's view.
     ``max_attempts`` is the tries per ground action (see :func:`rollout`); ``pads``
     simulates the gripper with fingertip pads (``PADDED_GRIPPER``).
     Returns 0 (a benchmark reports; it does not judge).
@@ -40,24 +45,20 @@ def run_rollout_bench(
     stream = stream or sys.stdout
     results: list[RolloutResult] = []
     if not as_json:
-        if perception:
-            print("observed by perception (rendered desk camera, geometric detector)",
-                  file=stream)
+        if observer_for is not None:
+            print(f"observed by {observation}", file=stream)
         print(f"tries per action: {max_attempts}", file=stream)
         print(f"{'scene':<6} {'verdict':<14} {'actions':>8} {'sim s':>7} {'exec s':>7} "
               f"{'total s':>8} {'RTF':>6} {'track mrad':>10}", file=stream)
     for name in names or DEFAULT_SCENES:
         scene = builtin_scene(name)
-        observe, observation = None, ""
-        if perception:
-            from desk_tamp.cli_perceive import PERCEPTION_OBSERVATION, perception_observer
-
-            observe = perception_observer(scene, seed=seed)
-            observation = PERCEPTION_OBSERVATION
+        observe = observer_for(scene) if observer_for is not None else None
         with QuietStdout():  # pybullet prints on every connect
             overrides = Overrides(pads=pads)
-            result = rollout(scene, seed=seed, observe=observe, clear_view=perception,
-                             observation=observation, max_attempts=max_attempts,
+            result = rollout(scene, seed=seed, observe=observe,
+                             clear_view=observer_for is not None,
+                             observation=observation if observer_for is not None else "",
+                             max_attempts=max_attempts,
                              params=overrides.primitive_params(), gripper=overrides.gripper())
         results.append(result)
         if not as_json:

@@ -7,13 +7,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from desk_tamp.errors import InputError
-from desk_tamp.motion.bench import (
+from desk_tamp.bench.motion import (
     Q_DESK_HOME_RAD,
     MotionBenchmark,
     TablePlaneCheck,
     motion_benchmark,
 )
+from desk_tamp.errors import InputError
 
 
 def test_benchmark_figures_are_plausible() -> None:

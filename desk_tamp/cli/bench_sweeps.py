@@ -1,4 +1,4 @@
-"""CLI glue for ``desk-tamp bench scenes`` and ``desk-tamp bench primitives``.
+"""``desk-tamp bench scenes``, ``primitives``, ``faults`` and ``pry-rig``: the physics sweeps.
 
 Each command builds its trial specs, runs them through
 :func:`desk_tamp.sim.experiments.sweep.run_sweep` (records in ``--out``/trials,
@@ -17,24 +17,14 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from desk_tamp.cli_args import MAX_SEED, bounded_float, seed
+from desk_tamp.cli.args import MAX_SEED, bounded_float, check_builtin_names, positive_int, seed
 from desk_tamp.errors import InputError
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text}: must be an integer >= 1")
-    return value
 
 
 def _add_sweep_arguments(parser: argparse.ArgumentParser, *, out: str) -> None:
     parser.add_argument("--seed", type=seed, default=0,
                         help="first trial seed; trial k uses seed + k (default: 0)")
-    parser.add_argument("--workers", type=_positive_int, default=1,
+    parser.add_argument("--workers", type=positive_int, default=1,
                         help="parallel worker processes (default: 1)")
     parser.add_argument("--out", type=Path, default=Path(out),
                         help=f"output folder: report, figures, trials/*.json (default: {out}); "
@@ -55,7 +45,7 @@ def add_bench_scenes_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``desk-tamp bench scenes``."""
     parser.add_argument("scenes", nargs="*",
                         help="built-in scenes (default: the 36 paper scenes C211 … C513)")
-    parser.add_argument("--seeds", type=_positive_int, default=5,
+    parser.add_argument("--seeds", type=positive_int, default=5,
                         help="trials (perturbed copies) per scene (default: 5, as the paper)")
     parser.add_argument("--perturb-xy-m", type=bounded_float(0.0, 0.1, unit="m"), default=0.01,
                         metavar="M",
@@ -63,7 +53,7 @@ def add_bench_scenes_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--perturb-yaw-deg", type=bounded_float(0.0, 45.0, unit="deg"),
                         default=3.0, metavar="DEG",
                         help="yaw noise half-width per stack (default: 3°; 0: none)")
-    parser.add_argument("--attempts", type=_positive_int, default=1, metavar="N",
+    parser.add_argument("--attempts", type=positive_int, default=1, metavar="N",
                         help="tries per ground action (default: 1, as the paper counts; "
                              "3 is what 'desk-tamp run' does)")
     _add_sweep_arguments(parser, out="bench-results/scenes")
@@ -93,12 +83,7 @@ def _command_line() -> str:
 
 def _check_scenes_and_seeds(args: argparse.Namespace) -> None:
     """Raise :class:`InputError` for a scene that is not built in or seeds out of range."""
-    from desk_tamp.scene.builtin import BUILTIN_NAMES
-
-    unknown = [n for n in args.scenes if n not in BUILTIN_NAMES]
-    if unknown:
-        raise InputError("scenes", f"{unknown[0]!r} is not a built-in scene; see "
-                                   "'desk-tamp scenes'")
+    check_builtin_names(args.scenes)
     _check_seed_range(args.seed, args.seeds)
 
 
@@ -131,13 +116,13 @@ def add_bench_faults_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``desk-tamp bench faults``."""
     parser.add_argument("scenes", nargs="*",
                         help="built-in scenes (default: the 36 paper scenes C211 … C513)")
-    parser.add_argument("--seeds", type=_positive_int, default=1,
+    parser.add_argument("--seeds", type=positive_int, default=1,
                         help="perturbed copies per scene, as bench scenes (default: 1)")
     parser.add_argument("--conditions", nargs="+", choices=FAULT_CONDITIONS,
                         default=list(FAULT_CONDITIONS),
                         help="faults to inject: none, each alone, all together (default: "
                              "every condition)")
-    parser.add_argument("--attempts", type=_positive_int, nargs="+", default=[1, 3],
+    parser.add_argument("--attempts", type=positive_int, nargs="+", default=[1, 3],
                         metavar="N", help="tries per ground action to compare (default: 1 3)")
     _add_sweep_arguments(parser, out="bench-results/faults")
 
@@ -166,7 +151,7 @@ def add_bench_primitives_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--studies", nargs="+", choices=("contact", "paper", "pry", "rulers"),
                         default=["contact", "paper", "pry", "rulers"],
                         help="which studies to run (default: all)")
-    parser.add_argument("--trials", type=_positive_int, default=10,
+    parser.add_argument("--trials", type=positive_int, default=10,
                         help="trials per condition (default: 10, as the paper)")
     parser.add_argument("--heights-mm", type=bounded_float(1, 100, unit="mm"),
                         nargs="+", metavar="MM",
