@@ -40,14 +40,12 @@ from enum import StrEnum
 import numpy as np
 
 from desk_tamp.geometry import Pose2D, contains_point, rectangle, right_triangle
-from desk_tamp.scene.io import SUPPORTING_KINDS
+from desk_tamp.scene.io import SUPPORT_TOL_M, SUPPORTING_KINDS
 from desk_tamp.scene.model import HOLDER, TABLE, Kind, PenHolder, Scene, SceneObject
 from desk_tamp.sim.holder import holder_inner_radius_m
 from desk_tamp.sim.paper import COLLISION_THICKNESS_M
 from desk_tamp.sim.world import SimObject, SimWorld, sim_height_m
 
-SUPPORT_TOL_M = 0.003
-"""How far an underside may be from its support's top (m); see the module note."""
 FALLEN_DROP_M = 0.01
 """An underside this far below the table top means the object fell (m)."""
 RIM_DEPTH_M = 0.01

@@ -27,7 +27,7 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from desk_tamp.geometry import is_convex, signed_area
-from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene, SceneObject
+from desk_tamp.scene.model import HOLDER, TABLE, TABLE_THICKNESS_M, Kind, Scene, SceneObject
 from desk_tamp.sim.book import DEFAULT_SPINE, BookHinges, BuiltBook, build_book, draw_gap_m
 from desk_tamp.sim.holder import build_holder, holder_floor_z_m, holder_inner_radius_m
 from desk_tamp.sim.materials import FLOOR_MATERIAL, TABLE_MATERIAL, apply_friction
@@ -40,8 +40,6 @@ BUILD_LIFT_M = 0.0005
 """Gap left under every object at build time (m); it drops onto its support."""
 SETTLE_S = 0.5
 """Physics time the world settles for inside build_world (s)."""
-TABLE_THICKNESS_M = 0.03
-"""The table slab (m)."""
 FLOOR_DROP_M = 0.75
 """Floor plane height below the table top (m)."""
 HOLDER_LEAN_RAD = math.radians(10.0)

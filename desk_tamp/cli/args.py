@@ -93,14 +93,18 @@ def positive_int(text: str) -> int:
 
 
 def object_range(text: str) -> tuple[int, int]:
-    """``A-B`` (or ``A``): a range of object counts, 1 <= A <= B <= 200."""
+    """``A-B`` (or ``A``): a range of object counts, 1 <= A <= B <= the scene format's
+    ``MAX_OBJECTS`` (200)."""
+    from desk_tamp.scene.io import MAX_OBJECTS
+
     low, sep, high = text.partition("-")
     try:
         bounds = (int(low), int(high if sep else low))
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a range A-B of object counts") from None
-    if not 1 <= bounds[0] <= bounds[1] <= 200:
-        raise argparse.ArgumentTypeError(f"must be A-B with 1 <= A <= B <= 200, got {text!r}")
+    if not 1 <= bounds[0] <= bounds[1] <= MAX_OBJECTS:
+        raise argparse.ArgumentTypeError(f"must be A-B with 1 <= A <= B <= {MAX_OBJECTS}, "
+                                         f"got {text!r}")
     return bounds
 
 

@@ -33,10 +33,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from desk_tamp.geometry import as_ccw, frozen_array
-from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene, SceneObject
+from desk_tamp.scene.model import HOLDER, TABLE, TABLE_THICKNESS_M, Kind, Scene, SceneObject
 
-TABLE_THICKNESS_M = 0.03
-"""Thickness of the table-top slab below ``table.top_z_m`` (m)."""
 _RECTANGLE_TOL_M = 1e-9
 
 

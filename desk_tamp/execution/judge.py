@@ -103,8 +103,9 @@ def _describe(atoms: frozenset[Atom]) -> str:
     return ", ".join(atom_text(a) for a in sorted(atoms)) or "no support"
 
 
-class Placement(StrEnum):
-    """Where an object ended, in the words of the report."""
+class EndPlacement(StrEnum):
+    """Where an object ended, in the words of the verdict (the report's; the simulator's
+    read-back has its own ``desk_tamp.sim.readback.Placement``: what an object rests on)."""
 
     IN_HOLDER = "in the holder"
     STACKED = "stacked"
@@ -120,7 +121,7 @@ class ObjectVerdict:
     """One object's end state: where it is, on what, and whether its goal atoms hold."""
 
     id: str
-    placement: Placement
+    placement: EndPlacement
     support: str | None
     goal_met: bool
     missing: tuple[str, ...]
@@ -142,16 +143,16 @@ class Verdict:
                 f"({', '.join(self.missing_goal)})")
 
 
-def _placement(scene: Scene, object_id: str, stacked: frozenset[str]) -> Placement:
+def _placement(scene: Scene, object_id: str, stacked: frozenset[str]) -> EndPlacement:
     obj = scene.get(object_id)
     if obj.support == HOLDER:
-        return Placement.IN_HOLDER
+        return EndPlacement.IN_HOLDER
     if obj.category is Category.DEFORMABLE:
         if object_id in stacked and obj.support != TABLE:
-            return Placement.STACKED
+            return EndPlacement.STACKED
         if is_neat(scene, obj):
-            return Placement.ALIGNED
-    return Placement.ON_TABLE if obj.support == TABLE else Placement.ON_OBJECT
+            return EndPlacement.ALIGNED
+    return EndPlacement.ON_TABLE if obj.support == TABLE else EndPlacement.ON_OBJECT
 
 
 def judge(original: Scene, final: Scene, *, off_table: Iterable[str] = (),
@@ -178,11 +179,11 @@ def judge(original: Scene, final: Scene, *, off_table: Iterable[str] = (),
         name = pddl_name(obj.id)
         missing = tuple(atom_text(a) for a in missing_atoms if name in a[1:])
         if obj.id in fallen or obj.id not in final:
-            verdicts.append(ObjectVerdict(obj.id, Placement.OFF_TABLE, None, False, missing))
+            verdicts.append(ObjectVerdict(obj.id, EndPlacement.OFF_TABLE, None, False, missing))
             continue
         now = final.get(obj.id)
         if obj.id in resting_on_nothing:
-            verdicts.append(ObjectVerdict(obj.id, Placement.ON_NOTHING, None, False, missing))
+            verdicts.append(ObjectVerdict(obj.id, EndPlacement.ON_NOTHING, None, False, missing))
             continue
         verdicts.append(ObjectVerdict(obj.id, _placement(final, obj.id, stacked), now.support,
                                       not missing, missing))

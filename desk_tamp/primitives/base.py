@@ -37,6 +37,10 @@ GripperCommand = Literal["open", "close", "relax"]
 PAPER_APPROACH_HEIGHT_M = 0.10
 """The original's approach (and withdraw) distance above a grasp or push pose (m): every
 primitive of the paper's code comes down from, and goes back up to, 0.10 m above."""
+SHORT_APPROACH_HEIGHT_M = 0.05
+"""The pushes' and the ruler slide's approach (m): their free motion ends this far above
+the pose a straight descent then leads to (half :data:`PAPER_APPROACH_HEIGHT_M`, so the
+descent stays short beside neighbouring objects)."""
 
 
 @dataclass(frozen=True)

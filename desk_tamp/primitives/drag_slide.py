@@ -22,14 +22,19 @@ from __future__ import annotations
 import math
 
 from desk_tamp.collision.allowed import AllowedContacts
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, SketchStep, top_down
+from desk_tamp.primitives.base import (
+    SHORT_APPROACH_HEIGHT_M,
+    Grip,
+    MoveLinear,
+    MoveTo,
+    SketchStep,
+    top_down,
+)
 from desk_tamp.scene.model import Scene, SceneObject
 
 PRESS_DEPTH_M = 0.002
 """How far below the ruler's top the (straight-finger) TCP is sent: the sprung fingertips
 stop on the ruler and press on it."""
-APPROACH_M = 0.05
-"""The free motion ends this far above the ruler's top; a straight descent follows."""
 SLOW_DESCENT_M = 0.01
 """The descent slows for its last stretch (as the pushes' descent: sprung tips overshoot)."""
 LIFT_M = 0.08
@@ -54,7 +59,7 @@ def drag_steps(scene: Scene, obj: SceneObject, *, vector_xy_m: tuple[float, floa
 
     return (
         Grip("close", label="close the fingers into a bundle"),
-        MoveTo(pose(x, y, obj.top_z_m + APPROACH_M), label=f"above {obj.id}"),
+        MoveTo(pose(x, y, obj.top_z_m + SHORT_APPROACH_HEIGHT_M), label=f"above {obj.id}"),
         MoveLinear(pose(x, y, obj.top_z_m + SLOW_DESCENT_M), label=f"down near {obj.id}",
                    allowed=pressing),
         MoveLinear(pose(x, y, z_press), label=f"press the fingertips on {obj.id}",

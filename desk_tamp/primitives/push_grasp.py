@@ -51,6 +51,7 @@ from desk_tamp.primitives.algorithm1 import (
     push_grasp_poses,
 )
 from desk_tamp.primitives.base import (
+    PAPER_APPROACH_HEIGHT_M,
     Grip,
     MoveLinear,
     MoveTo,
@@ -85,8 +86,6 @@ from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
 from desk_tamp.symbolic.push_paths import push_paths
 
-APPROACH_M = 0.10
-"""Free motions end this far above the pose they lead to (the paper's 0.10 m approach)."""
 RETREAT_UP_M = 0.05
 """After the push the hand rises this far ..."""
 RETREAT_BACK_M = 0.01
@@ -319,7 +318,7 @@ def _steps(scene: Scene, ruler: SceneObject, p: PushGraspPoses, *, surface_id: s
     grasp = AllowedContacts.of(on_ruler, on_surface, *grasp_floor)
     # The lift starts with the inner fingertips resting on S.
     lift = AllowedContacts.of(on_ruler, on_surface)
-    up = [0.0, 0.0, APPROACH_M]
+    up = [0.0, 0.0, PAPER_APPROACH_HEIGHT_M]
     back = -RETREAT_BACK_M * p.push_dir_xy
     retreat = translated(p.push_end, [back[0], back[1], RETREAT_UP_M])
     return (

@@ -61,6 +61,7 @@ from desk_tamp.geometry import (
     wrap_angle,
 )
 from desk_tamp.primitives.base import (
+    SHORT_APPROACH_HEIGHT_M,
     Grip,
     MoveLinear,
     MoveTo,
@@ -73,9 +74,8 @@ from desk_tamp.primitives.base import (
 )
 from desk_tamp.primitives.contact_grasp import FINGERS, natural_closing_yaw_rad
 from desk_tamp.primitives.drag_slide import drag_steps
-from desk_tamp.primitives.tilted_push import APPROACH_HEIGHT_M as TILTED_APPROACH_HEIGHT_M
+from desk_tamp.primitives.tilted_push import PRE_PUSH_CLEARANCE_M, TiltedPusher, plan_tilted_pushes
 from desk_tamp.primitives.tilted_push import RETREAT_HEIGHT_M as TILTED_RETREAT_HEIGHT_M
-from desk_tamp.primitives.tilted_push import TiltedPusher, plan_tilted_pushes
 from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import NEIGHBOUR_DISTANCE_M, Grounding, ground, pddl_name
@@ -85,10 +85,6 @@ PUSH_HEIGHT_FRACTION = 0.5
 """Fingertip height above the sliding surface, in heights of the pushed object."""
 PUSH_HEIGHT_MAX_FRACTION = 0.85
 """Highest fingertips (in object heights) when raised to pass over a low object."""
-PRE_PUSH_CLEARANCE_M = 0.01
-"""Gap between the pusher's face and the object before the push (the refiner keeps 5 mm)."""
-APPROACH_HEIGHT_M = 0.05
-"""The free motion ends this far above the pushing height; a straight descent follows."""
 RETREAT_HEIGHT_M = 0.08
 """Straight lift after the push."""
 SLOW_DESCENT_M = 0.01
@@ -354,7 +350,7 @@ def push_steps(scene: Scene, obj: SceneObject, push: PlannedPush, *,
     pushing = sliding | AllowedContacts.of((FINGERS, obj.id))
     return (
         Grip("relax", label="straighten the fingers into a pusher"),
-        MoveTo(top_down(x_m=xs, y_m=ys, z_m=z + APPROACH_HEIGHT_M, yaw_rad=yaw_rad),
+        MoveTo(top_down(x_m=xs, y_m=ys, z_m=z + SHORT_APPROACH_HEIGHT_M, yaw_rad=yaw_rad),
                label=f"above the pre-push pose behind {obj.id}"),
         MoveLinear(top_down(x_m=xs, y_m=ys, z_m=z + SLOW_DESCENT_M, yaw_rad=yaw_rad),
                    label="down near pushing height", allowed=sliding),
@@ -634,7 +630,7 @@ def tilted_push_steps(scene: Scene, obj: SceneObject, pusher: TiltedPusher, *,
     pushing = sliding | AllowedContacts.of((FINGERS, obj.id))
     return (
         Grip("relax", label="relax the fingers straight for a single-fingertip push"),
-        MoveTo(translated(pusher.T_start, (0.0, 0.0, TILTED_APPROACH_HEIGHT_M)),
+        MoveTo(translated(pusher.T_start, (0.0, 0.0, SHORT_APPROACH_HEIGHT_M)),
                label=f"above the tilted pre-push pose behind {obj.id}"),
         MoveLinear(pusher.T_start, label="down to pushing height", allowed=sliding),
         MoveLinear(pusher.T_end, label=f"push {obj.id} {distance_m:.3f} m with {pusher.finger}",

@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.geometry import convex_hull, frozen_array
-from desk_tamp.primitives.base import rotate_about_tcp_axis, top_down
+from desk_tamp.primitives.base import SHORT_APPROACH_HEIGHT_M, rotate_about_tcp_axis, top_down
 from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.robot.ur5e import TCP_OFFSET_M
 from desk_tamp.scene.model import HOLDER, Kind, Scene, SceneObject
@@ -49,9 +49,9 @@ TIP_HEIGHT_MAX_FRACTION = 0.75
 TIP_SURFACE_CLEARANCE_M = 0.0005
 """The pushing fingertip's lowest rim stays this far above the surface it slides over."""
 PRE_PUSH_CLEARANCE_M = 0.01
-"""Gap between the pushing finger and the object's end face before the push."""
-APPROACH_HEIGHT_M = 0.05
-"""The free motion ends this far above the pushing pose; a straight descent follows."""
+"""Gap between the pusher and the object before a push (m): the tilted pushing finger and
+the object's end face, or the upright pusher's face and the object (the refiner keeps
+5 mm)."""
 RETREAT_HEIGHT_M = 0.08
 """Straight lift after the push."""
 AXIAL_STEP_M = 0.001
@@ -212,7 +212,7 @@ def check_tilted_push(scene: Scene, obj: SceneObject, *, T_start: NDArray[np.flo
     """
     T_end = np.array(T_start)
     T_end[:3, 3] += push_m
-    down = np.array([0.0, 0.0, APPROACH_HEIGHT_M])
+    down = np.array([0.0, 0.0, SHORT_APPROACH_HEIGHT_M])
     lift = np.array([0.0, 0.0, RETREAT_HEIGHT_M])
     start = robot_samples_m(T_start, grow_m=TILTED_CLEARANCE_M)
     end = robot_samples_m(T_end, grow_m=TILTED_CLEARANCE_M)

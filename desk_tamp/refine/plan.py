@@ -40,8 +40,9 @@ HOME_Q_RAD = frozen_array([math.pi, -math.pi / 2, math.pi / 2, -math.pi / 2, -ma
 """Start configuration: TCP 0.27 m above the table at (0.49, 0.13) m, pointing down."""
 ROBOT_MARGIN_M = 0.005
 """Robot inflation for collision checks (m): covers OMPL's 0.01 rad checking step."""
-MAX_SKETCHES = 12
-"""At most this many alternatives are tried per action."""
+MAX_SKETCHES_TRIED = 12
+"""At most this many alternatives (sketches) are tried per action, whatever the primitive
+offers (a primitive caps its own, e.g. ``push_grasp.MAX_SKETCHES``)."""
 
 
 class RefineStatus(StrEnum):
@@ -180,7 +181,7 @@ def refine_plan(
                     q = outcome.q_end_rad
                     break
                 reasons.append(f"{sketch.variant}: {outcome.reason}")
-                if tried >= MAX_SKETCHES:
+                if tried >= MAX_SKETCHES_TRIED:
                     break
         except DeskTampError as err:
             reasons.append(f"primitive error: {err}")

@@ -35,7 +35,8 @@ from desk_tamp.userfile import decode_text, parse_json, path_text, read_bytes, s
 FORMAT = "desk-tamp-scene"
 VERSION = 1
 SUPPORT_TOL_M = 0.003
-"""How far an object's underside may sit from its support's top (m)."""
+"""How far an object's underside may sit from its support's top (m); the simulator's
+read-back (``desk_tamp.sim.readback``) grounds with the same tolerance."""
 SUPPORTING_KINDS = (Kind.BOOK, Kind.PAPER)
 RESERVED_IDS = frozenset({TABLE, HOLDER, "none", "many", "and", "not", "either", "object",
                           "define", "domain", "problem"})

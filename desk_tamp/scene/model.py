@@ -126,6 +126,11 @@ class SceneObject:
         return self.pose.to_world(local)
 
 
+TABLE_THICKNESS_M = 0.03
+"""Thickness of the table-top slab below ``Table.top_z_m`` (m): the collision world's
+and the simulated world's table."""
+
+
 @dataclass(frozen=True)
 class Table:
     """The table top: its height and convex, counter-clockwise outline in the base frame."""

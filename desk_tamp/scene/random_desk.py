@@ -33,7 +33,7 @@ import numpy as np
 
 from desk_tamp.errors import SceneError
 from desk_tamp.geometry import Polygon, as_ccw, contains_point, is_convex
-from desk_tamp.scene.io import FORMAT, VERSION, scene_from_dict
+from desk_tamp.scene.io import FORMAT, MAX_OBJECTS, VERSION, scene_from_dict
 from desk_tamp.scene.model import TABLE, Kind, Scene
 from desk_tamp.scene.random_layout import (
     HOLDER_HEIGHT_M,
@@ -55,8 +55,6 @@ from desk_tamp.scene.random_layout import (
 
 __all__ = ["MAX_OBJECTS", "MAX_RULERS", "MAX_SHEETS", "random_desk"]
 
-MAX_OBJECTS = 200
-"""The most objects a random desk holds."""
 STANDARD_OUTLINE_M = ((0.20, -0.45), (0.80, -0.45), (0.80, 0.45), (0.20, 0.45))
 """The built-in scenes' desk top, 0.6 × 0.9 m (base frame, m)."""
 WIDE_OUTLINE_M = ((0.20, -0.55), (0.80, -0.55), (0.80, 0.55), (0.20, 0.55))

@@ -36,15 +36,15 @@ from desk_tamp.scene.model import Scene
 from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.experiments.perturb import perturb_scene
 from desk_tamp.sim.experiments.primitives_bench import paper_scene
+from desk_tamp.sim.experiments.scenes_bench import PLACE_TOL_DEG, PLACE_TOL_M
 from desk_tamp.sim.paper import COLLISION_THICKNESS_M
 from desk_tamp.sim.rollout import rollout
 from desk_tamp.sim.simulation import Simulation, connect
 from desk_tamp.sim.world import SimWorld, build_world
 
-PLACE_TOL_M = 0.005
-"""A placement is exact when the sheet's centre is within this of the planned one (m)."""
-PLACE_TOL_RAD = math.radians(3.0)
-"""... and its yaw within this of the planned yaw (rad)."""
+PLACE_TOL_RAD = math.radians(PLACE_TOL_DEG)
+"""A placement is exact when the sheet's centre is within ``PLACE_TOL_M`` of the planned
+one and its yaw within this of the planned yaw (rad; the scene benchmark's tolerance)."""
 LIFT_M = 0.05
 """A sheet whose strips all rose this much above the table was lifted (m)."""
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import copy
 
-from desk_tamp.execution.judge import Placement, check_action, expected_effects, judge
+from desk_tamp.execution.judge import EndPlacement, check_action, expected_effects, judge
 from desk_tamp.scene.builtin import builtin_scene, builtin_scene_dict
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.symbolic.planner import PlanStep
@@ -28,7 +28,7 @@ def test_untidy_builtin_is_not_tidy():
     assert not verdict.tidy
     assert "in-holder pen1" in " ".join(verdict.missing_goal)
     pen = next(o for o in verdict.objects if o.id == "pen1")
-    assert pen.placement is Placement.ON_TABLE and not pen.goal_met
+    assert pen.placement is EndPlacement.ON_TABLE and not pen.goal_met
 
 
 def test_tidy_state_is_tidy():
@@ -37,8 +37,8 @@ def test_tidy_state_is_tidy():
     verdict = judge(original, final)
     assert verdict.tidy, verdict.summary()
     where = {o.id: o.placement for o in verdict.objects}
-    assert where["pen1"] is Placement.IN_HOLDER
-    assert where["book2"] is Placement.STACKED
+    assert where["pen1"] is EndPlacement.IN_HOLDER
+    assert where["book2"] is EndPlacement.STACKED
 
 
 def test_misaligned_stack_is_not_tidy():
@@ -56,7 +56,7 @@ def test_fallen_object_is_reported_off_the_table():
     verdict = judge(builtin_scene("C221"), scene_from_dict(data), off_table=["pen1"])
     assert not verdict.tidy
     pen = next(o for o in verdict.objects if o.id == "pen1")
-    assert pen.placement is Placement.OFF_TABLE
+    assert pen.placement is EndPlacement.OFF_TABLE
 
 
 def test_expected_effects_are_physical_only():
@@ -99,7 +99,7 @@ def test_an_object_resting_on_nothing_meets_no_goal():
     assert not verdict.tidy
     assert any("book2" in m for m in verdict.missing_goal)
     book2 = next(o for o in verdict.objects if o.id == "book2")
-    assert book2.placement is Placement.ON_NOTHING and book2.support is None
+    assert book2.placement is EndPlacement.ON_NOTHING and book2.support is None
     step = PlanStep("pry-and-stack", ("book2", "table", "book1", "many", "many"))
     before = builtin_scene("C221")
     after = scene_from_dict(data)

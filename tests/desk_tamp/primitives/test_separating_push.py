@@ -15,10 +15,17 @@ from desk_tamp.geometry import (
     penetration_depth,
     polygon_distance,
 )
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Rejection, Sketch
+from desk_tamp.primitives.base import (
+    SHORT_APPROACH_HEIGHT_M,
+    Grip,
+    MoveLinear,
+    MoveTo,
+    Rejection,
+    Sketch,
+)
 from desk_tamp.primitives.drag_slide import PRESS_DEPTH_M
+from desk_tamp.primitives.separating_push import DEFAULT_SEPARATING_PUSH_PARAMS as SEPARATING
 from desk_tamp.primitives.separating_push import (
-    APPROACH_HEIGHT_M,
     PRE_PUSH_CLEARANCE_M,
     PUSH_HEIGHT_FRACTION,
     PUSH_HEIGHT_MAX_FRACTION,
@@ -35,7 +42,6 @@ from desk_tamp.primitives.separating_push import (
     pusher_footprint,
     slide_off_paper,
 )
-from desk_tamp.primitives.separating_push import DEFAULT_SEPARATING_PUSH_PARAMS as SEPARATING
 from desk_tamp.scene import Scene, scene_from_dict
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.scene.io import scene_to_dict
@@ -129,7 +135,7 @@ def test_push_apart_motion_geometry(name: str, x: str, y: str) -> None:
         start, end = down.T_base_tcp[:3, 3], push.T_base_tcp[:3, 3]
         # Free motion to above the pre-push pose, straight down, push along u, straight up.
         up = np.array([0.0, 0.0, 1.0])
-        np.testing.assert_allclose(above.T_base_tcp[:3, 3], start + APPROACH_HEIGHT_M * up)
+        np.testing.assert_allclose(above.T_base_tcp[:3, 3], start + SHORT_APPROACH_HEIGHT_M * up)
         np.testing.assert_allclose(lift.T_base_tcp[:3, 3], end + RETREAT_HEIGHT_M * up)
         travel = end - start
         assert abs(travel[2]) < TOL_M
