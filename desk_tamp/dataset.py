@@ -23,7 +23,6 @@ import of ``desk_tamp.sim`` and ``desk_tamp.perception`` is inside a function.
 
 from __future__ import annotations
 
-import argparse
 import colorsys
 import json
 import math
@@ -34,7 +33,6 @@ from typing import Any
 
 import numpy as np
 
-from desk_tamp.errors import InputError
 from desk_tamp.geometry import regular_polygon
 from desk_tamp.quiet_stdout import QuietStdout
 from desk_tamp.scene.io import dumps
@@ -247,26 +245,3 @@ def write_dataset(count: int, *, seed: int, out: Path) -> int:
                                                           encoding="utf-8")
         print(f"{name}: {len(scene.objects)} objects, {len(seg)} labels -> {folder}")
     return 0
-
-
-def add_dataset_arguments(parser: argparse.ArgumentParser) -> None:
-    """The ``dataset`` subcommand's arguments (call with its sub-parser)."""
-    parser.add_argument("--desks", type=int, required=True, metavar="N",
-                        help=f"how many desks to generate (1 to {MAX_DESKS})")
-    parser.add_argument("--seed", type=int, default=0, metavar="S",
-                        help="seed of the whole dataset (default: 0)")
-    parser.add_argument("--out", type=Path, required=True, metavar="DIR",
-                        help="output folder (new or empty)")
-
-
-def cmd_dataset(args: argparse.Namespace) -> int:
-    """``desk-tamp dataset``: check the arguments, then write the dataset."""
-    if not 1 <= args.desks <= MAX_DESKS:
-        raise InputError("--desks", f"{args.desks}; valid: 1 to {MAX_DESKS}")
-    if args.seed < 0:
-        raise InputError("--seed", f"{args.seed}; valid: a non-negative integer")
-    out: Path = args.out
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise InputError("--out", f"{str(out)!r} exists and is not an empty directory; "
-                                  "valid: a new or empty directory")
-    return write_dataset(args.desks, seed=args.seed, out=out)

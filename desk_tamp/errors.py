@@ -1,4 +1,6 @@
-"""The package's one exception root and its input-error subclasses."""
+"""The package's one exception root and its families: bad input, primitives that
+cannot make sense of an action, perception that cannot read a frame, and plan steps that
+do not apply."""
 
 from __future__ import annotations
 
@@ -36,3 +38,24 @@ class GoalError(InputError):
 
 class PlannerUnavailableError(DeskTampError):
     """The requested planner backend is not installed."""
+
+
+class PrimitiveError(DeskTampError):
+    """A primitive cannot make sense of its action (unknown object, impossible geometry).
+
+    The root of every primitive's errors (``PushGraspError``, ``PryGraspError``, ...).
+    """
+
+
+class PerceptionError(DeskTampError):
+    """Perception could not produce a valid scene from the snapshot (says why): no table,
+    no pen holder, or perceived objects that are not a valid scene."""
+
+
+class TableNotFoundError(PerceptionError):
+    """No plane with enough support was found in the depth pass band."""
+
+
+class InvalidStepError(DeskTampError):
+    """A plan step does not apply to a symbolic state: an unknown action or object, an
+    argument of the wrong type, or a precondition that does not hold."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from desk_tamp.errors import DeskTampError, SceneError
+from desk_tamp.errors import PerceptionError, SceneError, TableNotFoundError
 from desk_tamp.perception.detector import (
     Detection,
     Detector,
@@ -20,12 +20,8 @@ from desk_tamp.perception.detector import (
 from desk_tamp.perception.holder_contents import HolderItem
 from desk_tamp.perception.scene_build import ASSUMED_PAPER_GSM, build_scene
 from desk_tamp.perception.snapshot import Snapshot
-from desk_tamp.perception.table import TableEstimate, TableNotFoundError, estimate_table
+from desk_tamp.perception.table import TableEstimate, estimate_table
 from desk_tamp.scene.model import Scene, SceneObject
-
-
-class PerceptionError(DeskTampError):
-    """Perception could not produce a valid scene from the snapshot (says why)."""
 
 
 @dataclass(frozen=True)

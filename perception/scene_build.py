@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from desk_tamp.errors import PerceptionError
 from desk_tamp.geometry import Pose2D, rectangle, right_triangle, separating_translation
 from desk_tamp.perception.detector import Detection, DetectorOutput
 from desk_tamp.perception.keypoints import quad_pose, triangle_pose
@@ -72,10 +73,10 @@ def build_scene(output: DetectorOutput, table: TableEstimate, *, name: str = "pe
     """The perceived Scene and the detections behind its objects (same order).
 
     Raises ``SceneError`` (an InputError) when the perceived scene is inconsistent,
-    and ``ValueError`` when no pen holder was detected.
+    and ``PerceptionError`` when no pen holder was detected.
     """
     if output.holder is None:
-        raise ValueError("no pen holder (a tall round cup) in view")
+        raise PerceptionError("no pen holder (a tall round cup) in view")
     objects = [d for d in output.detections if d.kind is not None]
     objects.sort(key=lambda d: (_KIND_ORDER.index(d.kind), round(d.geometry.centre_xy_m[0], 3),
                                 round(d.geometry.centre_xy_m[1], 3)))

@@ -22,6 +22,7 @@ import numpy as np
 import open3d as o3d
 from numpy.typing import NDArray
 
+from desk_tamp.errors import TableNotFoundError
 from desk_tamp.geometry import as_ccw
 from desk_tamp.perception.camera import CameraModel
 
@@ -44,10 +45,6 @@ PIXEL_STRIDE = 2
 """The plane is fitted to every PIXEL_STRIDE-th pixel in each direction."""
 RANSAC_SEED = 0
 """Open3D's RANSAC is random: its global seed is set to this before each fit."""
-
-
-class TableNotFoundError(RuntimeError):
-    """No plane with enough support was found in the depth pass band."""
 
 
 @dataclass(frozen=True)

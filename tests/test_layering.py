@@ -10,7 +10,8 @@ import sys
 CORE_MODULES = (
     "desk_tamp.cli", "desk_tamp.cli.args", "desk_tamp.cli.plan", "desk_tamp.cli.run",
     "desk_tamp.cli.run_ur5e", "desk_tamp.cli.perceive", "desk_tamp.cli.bench",
-    "desk_tamp.cli.bench_sweeps", "desk_tamp.cli.observers", "desk_tamp.refine.tamp",
+    "desk_tamp.cli.bench_sweeps", "desk_tamp.cli.observers", "desk_tamp.cli.dataset",
+    "desk_tamp.refine.tamp",
     "desk_tamp.refine.retreat", "desk_tamp.symbolic.solve", "desk_tamp.scene.io",
     "desk_tamp.bench.refinement", "desk_tamp.bench.hardware_loop", "desk_tamp.bench.motion",
     "desk_tamp.execution.loop",

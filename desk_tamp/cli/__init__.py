@@ -5,8 +5,9 @@ out), or for ``run`` an action failed or the desk is not tidy; 2 bad input, with
 line on stderr naming the field and what would be valid.
 
 One module per subcommand (:mod:`.plan`, :mod:`.run` with :mod:`.run_ur5e`,
-:mod:`.perceive`, :mod:`.bench` with :mod:`.bench_sweeps`); :mod:`.args` holds what
-they share and :mod:`.observers` wires the simulator and perception into observers.
+:mod:`.perceive`, :mod:`.dataset`, :mod:`.bench` with :mod:`.bench_sweeps`); :mod:`.args`
+holds what they share and :mod:`.observers` wires the simulator and perception into
+observers.
 """
 
 from __future__ import annotations
@@ -22,10 +23,10 @@ from desk_tamp.errors import DeskTampError, InputError
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``desk-tamp`` and its subcommands."""
     from desk_tamp.cli.bench import add_bench_arguments
+    from desk_tamp.cli.dataset import add_dataset_arguments
     from desk_tamp.cli.perceive import add_perceive_arguments
     from desk_tamp.cli.plan import add_plan_arguments
     from desk_tamp.cli.run import add_run_arguments
-    from desk_tamp.dataset import add_dataset_arguments
 
     parser = Parser(prog="desk-tamp", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
@@ -57,10 +58,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     from desk_tamp.cli.bench import cmd_bench
+    from desk_tamp.cli.dataset import cmd_dataset
     from desk_tamp.cli.perceive import cmd_perceive
     from desk_tamp.cli.plan import cmd_plan
     from desk_tamp.cli.run import cmd_run
-    from desk_tamp.dataset import cmd_dataset
 
     handlers = {"plan": cmd_plan, "run": cmd_run, "perceive": cmd_perceive, "scenes": cmd_scenes,
                 "bench": cmd_bench, "dataset": cmd_dataset}

@@ -88,7 +88,8 @@ def cmd_perceive(args: argparse.Namespace) -> int:
     Exit 0 when a scene was perceived, 1 when perception failed (no table, no holder),
     bad input raises InputError (the CLI's exit 2).
     """
-    from desk_tamp.perception.pipeline import PerceptionError, perceive_scene
+    from desk_tamp.errors import PerceptionError
+    from desk_tamp.perception.pipeline import perceive_scene
     from desk_tamp.perception.snapshot import load_snapshot, save_snapshot
     from desk_tamp.scene.io import dumps
 

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from desk_tamp.collision.allowed import NO_CONTACTS, AllowedContacts
-from desk_tamp.errors import DeskTampError
+from desk_tamp.errors import PrimitiveError
 from desk_tamp.geometry import Pose2D, frozen_array, wrap_angle
 from desk_tamp.scene.model import Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
@@ -118,10 +118,6 @@ class Primitive(Protocol):
                  grounding: Grounding) -> Iterator[Sketch | Rejection]:
         """Sketches for ``step`` in ``scene``; ``grounding`` is the scene's grounding."""
         ...
-
-
-class PrimitiveError(DeskTampError):
-    """A primitive cannot make sense of its action (unknown object, impossible geometry)."""
 
 
 def object_named(scene: Scene, pddl_name: str) -> SceneObject:

@@ -52,7 +52,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.allowed import AllowedContacts
-from desk_tamp.errors import DeskTampError, InputError
+from desk_tamp.errors import InputError, PrimitiveError
 from desk_tamp.geometry import (
     Pose2D,
     contains_point,
@@ -170,7 +170,7 @@ def hanging_length_m(paper: SceneObject, params: PaperGraspParams) -> float:
 DEFAULT_PAPER_GRASP_PARAMS = PaperGraspParams()
 
 
-class PaperGraspError(DeskTampError):
+class PaperGraspError(PrimitiveError):
     """A paper action names a missing object or objects of the wrong kind."""
 
 

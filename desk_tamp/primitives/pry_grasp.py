@@ -46,7 +46,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.allowed import AllowedContacts
-from desk_tamp.errors import DeskTampError, InputError
+from desk_tamp.errors import InputError, PrimitiveError
 from desk_tamp.geometry import Pose2D, wrap_angle
 from desk_tamp.primitives.base import (
     PAPER_APPROACH_HEIGHT_M,
@@ -145,7 +145,7 @@ DEFAULT_PRY_PARAMS = PryParams()
 """The paper's pry."""
 
 
-class PryGraspError(DeskTampError):
+class PryGraspError(PrimitiveError):
     """A pry-and-stack step names objects that are not a book and a book in the scene."""
 
 

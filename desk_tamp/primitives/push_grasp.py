@@ -41,7 +41,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from desk_tamp.collision.allowed import AllowedContacts
-from desk_tamp.errors import DeskTampError
+from desk_tamp.errors import PrimitiveError
 from desk_tamp.geometry import as_ccw, centroid, wrap_angle
 from desk_tamp.primitives.algorithm1 import (
     PushGraspParams,
@@ -139,7 +139,7 @@ DEFAULT_PUSH_GRASP_PARAMS = PushGraspParams()
 """Algorithm 1's parameters as the paper's code has them."""
 
 
-class PushGraspError(DeskTampError):
+class PushGraspError(PrimitiveError):
     """A push-grasp step names objects the scene does not have, or not a ruler on the book."""
 
 

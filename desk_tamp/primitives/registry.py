@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
-from desk_tamp.errors import DeskTampError
+from desk_tamp.errors import PrimitiveError
 from desk_tamp.primitives import (
     contact_grasp,
     paper_grasp,
@@ -72,7 +72,7 @@ def primitive_for(action: str) -> PrimitiveFunction:
     try:
         return PRIMITIVE_OF_ACTION[action][0]
     except KeyError:
-        raise DeskTampError(f"no primitive refines the action {action!r}; known: "
+        raise PrimitiveError(f"no primitive refines the action {action!r}; known: "
                             f"{', '.join(PRIMITIVE_OF_ACTION)}") from None
 
 
@@ -81,7 +81,7 @@ def params_for(action: str, params: PrimitiveParams = DEFAULT_PRIMITIVE_PARAMS) 
     try:
         return getattr(params, PRIMITIVE_OF_ACTION[action][1])
     except KeyError:
-        raise DeskTampError(f"no primitive refines the action {action!r}; known: "
+        raise PrimitiveError(f"no primitive refines the action {action!r}; known: "
                             f"{', '.join(PRIMITIVE_OF_ACTION)}") from None
 
 

@@ -45,7 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.allowed import AllowedContacts
-from desk_tamp.errors import DeskTampError, InputError
+from desk_tamp.errors import InputError, PrimitiveError
 from desk_tamp.geometry import Pose2D, wrap_angle
 from desk_tamp.primitives.base import (
     PAPER_APPROACH_HEIGHT_M,
@@ -105,7 +105,7 @@ class ReorientParams:
 DEFAULT_REORIENT_PARAMS = ReorientParams()
 
 
-class ReorientError(DeskTampError):
+class ReorientError(PrimitiveError):
     """A reorient step names a missing object or one that is not a sheet on a surface."""
 
 

@@ -48,8 +48,8 @@ class FastDownwardPlanner:
 
     def __init__(self, alias: str = "lama-first") -> None:
         if not available():
-            raise InputError("--planner", "fd needs Fast Downward, which is not installed; "
-                                          "install the extra: pip install 'desk-tamp[fd]'")
+            raise InputError("planner", "fd needs Fast Downward, which is not installed; "
+                                        "install the extra: pip install 'desk-tamp[fd]'")
         self.alias = alias
 
     def solve(

@@ -117,4 +117,4 @@ def make_planner(name: str) -> TaskPlanner:
         from desk_tamp.symbolic.fast_downward import FastDownwardPlanner
 
         return FastDownwardPlanner()
-    raise InputError("--planner", f"unknown planner {name!r}; valid: {', '.join(PLANNER_NAMES)}")
+    raise InputError("planner", f"unknown planner {name!r}; valid: {', '.join(PLANNER_NAMES)}")

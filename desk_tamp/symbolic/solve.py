@@ -75,8 +75,8 @@ def _backends(name: str | TaskPlanner) -> tuple[TaskPlanner, TaskPlanner | None]
     if not isinstance(name, str):
         return name, None
     if name not in PLANNER_CHOICES:
-        raise InputError("--planner", f"unknown planner {name!r}; valid: "
-                                      f"{', '.join(PLANNER_CHOICES)}")
+        raise InputError("planner", f"unknown planner {name!r}; valid: "
+                                    f"{', '.join(PLANNER_CHOICES)}")
     if name != "auto":
         return make_planner(name), None
     from desk_tamp.symbolic.fast_downward import available

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from desk_tamp.errors import InvalidStepError
 from desk_tamp.symbolic.pddl import Atom, Domain, atom_text, desk_domain
 from desk_tamp.symbolic.planner import PlanStep
 
@@ -30,23 +31,23 @@ def apply_step(
     *,
     types: dict[str, str],
 ) -> frozenset[Atom]:
-    """Apply one ground action to ``state``; ValueError names what does not hold.
+    """Apply one ground action to ``state``; :class:`InvalidStepError` names what does not hold.
 
     ``types`` maps every object and constant name to its type.
     """
     if step.action not in domain.actions:
-        raise ValueError(f"unknown action {step.action!r}")
+        raise InvalidStepError(f"unknown action {step.action!r}")
     schema = domain.actions[step.action]
     if len(step.args) != len(schema.parameters):
-        raise ValueError(f"{step.action} takes {len(schema.parameters)} arguments, "
+        raise InvalidStepError(f"{step.action} takes {len(schema.parameters)} arguments, "
                          f"got {len(step.args)}")
     binding: dict[str, str] = {}
     for (var, allowed), arg in zip(schema.parameters, step.args, strict=True):
         kind = types.get(arg)
         if kind is None:
-            raise ValueError(f"unknown object {arg!r}")
+            raise InvalidStepError(f"unknown object {arg!r}")
         if not any(domain.is_subtype(kind, t) for t in allowed):
-            raise ValueError(f"{arg!r} is a {kind}, but {var} must be {' or '.join(allowed)}")
+            raise InvalidStepError(f"{arg!r} is a {kind}, but {var} must be {' or '.join(allowed)}")
         binding[var] = arg
 
     def bind(atom: tuple[str, ...]) -> Atom:
@@ -54,7 +55,7 @@ def apply_step(
 
     missing = [bind(a) for a in schema.precondition if bind(a) not in state]
     if missing:
-        raise ValueError("precondition " + ", ".join(atom_text(a) for a in missing)
+        raise InvalidStepError("precondition " + ", ".join(atom_text(a) for a in missing)
                          + " does not hold")
     deleted = {bind(a) for a in schema.delete}
     added = {bind(a) for a in schema.add}
@@ -78,7 +79,7 @@ def replay(
     for i, step in enumerate(plan):
         try:
             state = apply_step(domain, state, step, types=types)
-        except ValueError as err:
+        except InvalidStepError as err:
             return Replay(valid=False, goal_reached=False, final_state=state, failed_step=i,
                           reason=f"step {i + 1} ({step}): {err}")
     unmet = sorted(goal - state)

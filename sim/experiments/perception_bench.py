@@ -19,8 +19,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from desk_tamp.errors import PerceptionError
 from desk_tamp.perception.evaluate import plan_keys, renamed, score_scene
-from desk_tamp.perception.pipeline import PerceptionError, perceive_scene
+from desk_tamp.perception.pipeline import perceive_scene
 from desk_tamp.perception.snapshot import Snapshot
 from desk_tamp.scene.model import HOLDER, TABLE, Kind, Scene
 
