@@ -18,7 +18,8 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Scene
-from desk_tamp.symbolic.grounding import ground, is_neat, pddl_name, plan_stack
+from desk_tamp.symbolic.grounding import ground, is_neat, plan_stack
+from desk_tamp.symbolic.names import pddl_name
 from desk_tamp.symbolic.pddl import Atom, atom_text, desk_domain
 from desk_tamp.symbolic.planner import PlanStep
 

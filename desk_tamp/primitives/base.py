@@ -30,6 +30,7 @@ from desk_tamp.errors import PrimitiveError
 from desk_tamp.geometry import Pose2D, frozen_array, wrap_angle
 from desk_tamp.scene.model import Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
+from desk_tamp.symbolic.names import object_of
 from desk_tamp.symbolic.planner import PlanStep
 
 GripperCommand = Literal["open", "close", "relax"]
@@ -121,10 +122,11 @@ class Primitive(Protocol):
 
 
 def object_named(scene: Scene, pddl_name: str) -> SceneObject:
-    """The scene object a PDDL argument names (ids compared ignoring case)."""
-    for obj in scene.objects:
-        if obj.id.lower() == pddl_name.lower():
-            return obj
+    """The scene object a PDDL argument names (:func:`desk_tamp.symbolic.names.object_of`);
+    PrimitiveError when there is none."""
+    obj = object_of(scene, pddl_name)
+    if obj is not None:
+        return obj
     valid = ", ".join(o.id for o in scene.objects)
     raise PrimitiveError(f"no object {pddl_name!r} in scene {scene.name!r}; objects: {valid}")
 

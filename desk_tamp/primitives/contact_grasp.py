@@ -40,6 +40,7 @@ from desk_tamp.primitives.holder_place import (
 )
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
+from desk_tamp.symbolic.names import pddl_name
 from desk_tamp.symbolic.planner import PlanStep
 
 
@@ -153,7 +154,7 @@ def contact_grasp(step: PlanStep, scene: Scene, grounding: Grounding, *,
     obj = object_named(scene, step.args[0])
     if obj.category is not Category.SMALL:
         raise InputError("step.args", f"{obj.id} is a {obj.kind.value}, not a small object")
-    if len(step.args) > 1 and step.args[1] != obj.support.lower():
+    if len(step.args) > 1 and step.args[1] != pddl_name(obj.support):
         raise InputError("step.args", f"{obj.id} rests on {obj.support}, not on {step.args[1]}")
     support_top = support_top_z_m(scene, obj)
     grasp_z = max(obj.top_z_m - params.grasp_depth_factor * obj.size.height_m, support_top)

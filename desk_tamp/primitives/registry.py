@@ -20,9 +20,11 @@ from desk_tamp.primitives import (
     paper_grasp,
     pry_aside,
     pry_grasp,
+    push_apart,
     push_grasp,
+    push_model,
     reorient,
-    separating_push,
+    slide_off_paper,
 )
 from desk_tamp.primitives.algorithm1 import PushGraspParams
 from desk_tamp.primitives.base import Rejection, Sketch
@@ -38,8 +40,8 @@ class PrimitiveParams:
 
     contact_grasp: contact_grasp.ContactGraspParams = contact_grasp.DEFAULT_CONTACT_GRASP_PARAMS
     push_grasp: PushGraspParams = push_grasp.DEFAULT_PUSH_GRASP_PARAMS
-    separating_push: separating_push.SeparatingPushParams = (
-        separating_push.DEFAULT_SEPARATING_PUSH_PARAMS)
+    separating_push: push_model.SeparatingPushParams = (
+        push_model.DEFAULT_SEPARATING_PUSH_PARAMS)
     pry: pry_grasp.PryParams = pry_grasp.DEFAULT_PRY_PARAMS
     paper: paper_grasp.PaperGraspParams = paper_grasp.DEFAULT_PAPER_GRASP_PARAMS
     reorient: reorient.ReorientParams = reorient.DEFAULT_REORIENT_PARAMS
@@ -54,9 +56,9 @@ PRIMITIVE_OF_ACTION: MappingProxyType[str, tuple[PrimitiveFunction, str]] = Mapp
     "contact-grasp": (contact_grasp.contact_grasp, "contact_grasp"),
     "push-grasp-table-edge": (push_grasp.push_grasp_table_edge, "push_grasp"),
     "push-grasp-book-edge": (push_grasp.push_grasp_book_edge, "push_grasp"),
-    "slide-off-paper": (separating_push.slide_off_paper, "separating_push"),
-    "push-apart": (separating_push.push_apart, "separating_push"),
-    "push-apart-from": (separating_push.push_apart_from, "separating_push"),
+    "slide-off-paper": (slide_off_paper.slide_off_paper, "separating_push"),
+    "push-apart": (push_apart.push_apart, "separating_push"),
+    "push-apart-from": (push_apart.push_apart_from, "separating_push"),
     "pry-and-stack": (pry_grasp.pry_and_stack, "pry"),
     "pry-aside": (pry_aside.pry_aside, "pry"),
     "place-paper": (paper_grasp.place_paper, "paper"),

@@ -1,6 +1,6 @@
 """A tilted single-fingertip pusher, for objects that lie too close to a neighbour.
 
-The upright four-finger pusher of :mod:`desk_tamp.primitives.separating_push` is
+The upright four-finger pusher of :mod:`desk_tamp.primitives.push_model` is
 46 mm square and cannot come down beside two small objects 6–15 mm apart. Here the
 gripper is rolled by ``TILT_ANGLES_RAD`` about the push direction (the TCP's x axis
 stays horizontal, along ±push), so that two of the four straight fingers, one behind

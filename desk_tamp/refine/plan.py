@@ -34,6 +34,7 @@ from desk_tamp.robot import JointLimits
 from desk_tamp.safety.workspace import Workspace
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.grounding import ground
+from desk_tamp.symbolic.names import scene_id
 from desk_tamp.symbolic.planner import PlanStep
 
 HOME_Q_RAD = frozen_array([math.pi, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0])
@@ -110,13 +111,6 @@ def step_objects(step: PlanStep) -> tuple[str, ...]:
     return tuple(a for a in step.args if not re.fullmatch(r"l\d+|d\d+|many|table", a))
 
 
-def _scene_id(scene: Scene, name: str) -> str:
-    for obj in scene.objects:
-        if obj.id.lower() == name:
-            return obj.id
-    return name
-
-
 def refine_plan(
     scene: Scene,
     plan: tuple[PlanStep, ...],
@@ -153,7 +147,7 @@ def refine_plan(
                               time_s=time.perf_counter() - start, cut_by_time_limit=cut)
 
     for index, step in enumerate(plan):
-        objects = tuple(_scene_id(current, a) for a in step_objects(step))
+        objects = tuple(scene_id(current, a) for a in step_objects(step))
         reasons: list[str] = []
         in_the_way: list[tuple[str, str]] = []
         refined = None

@@ -18,6 +18,7 @@ import numpy as np
 from desk_tamp.errors import GoalError
 from desk_tamp.geometry import polygon_gaps, wrap_angle
 from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
+from desk_tamp.symbolic.names import pddl_name
 from desk_tamp.symbolic.pddl import Atom, atom_text, desk_domain
 from desk_tamp.symbolic.push_paths import (
     MAX_WAITS,
@@ -47,11 +48,6 @@ def pddl_type(obj: SceneObject) -> str:
     if obj.category is Category.DEFORMABLE:
         return PDDL_TYPE[obj.kind]
     return PDDL_TYPE[obj.category]
-
-
-def pddl_name(object_id: str) -> str:
-    """The PDDL name of a scene id (PDDL is case-blind; ids are unique ignoring case)."""
-    return object_id.lower()
 
 
 @dataclass(frozen=True)

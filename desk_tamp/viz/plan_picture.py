@@ -23,7 +23,8 @@ import numpy as np
 
 from desk_tamp.errors import InputError
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
-from desk_tamp.scene.model import HOLDER, Scene, SceneObject
+from desk_tamp.scene.model import HOLDER, Scene
+from desk_tamp.symbolic.names import object_of
 from desk_tamp.symbolic.planner import PlanStep
 from desk_tamp.viz.colours import COLOUR_OF_KIND, HOLDER_RGBA, TABLE_RGBA
 
@@ -79,13 +80,6 @@ def check_show_path(path: Path) -> None:
     if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
         raise InputError(SHOW_FIELD, f"folder {str(folder)!r} does not exist or is not "
                                      "writable")
-
-
-def _object_by_pddl(scene: Scene, name: str) -> SceneObject | None:
-    for obj in scene.objects:
-        if obj.id.lower() == name.lower():
-            return obj
-    return None
 
 
 def _touches(step: MoveLinear, object_ids: Sequence[str]) -> bool:
@@ -194,7 +188,7 @@ def draw_plan(
         for number, action in enumerate(actions, start=1):
             colour = cmap((number - 1) % 10)
             step = action.step
-            objects = [o for o in (_object_by_pddl(current, a) for a in step.args) if o]
+            objects = [o for o in (object_of(current, a) for a in step.args) if o]
             listing.append(f"{number}. {step.action} {' '.join(o.id for o in objects)}")
             mark: tuple[MarkKind, np.ndarray] | None = None
             if action.sketch is not None:
@@ -207,7 +201,7 @@ def draw_plan(
                     ax.plot(*uv(g)[0], marker="X", ms=11, mec="k", mfc=colour, zorder=5)
                 moved = action.sketch.result_scene
                 for obj in objects:
-                    after = _object_by_pddl(moved, obj.id)
+                    after = object_of(moved, obj.id)
                     if after is None or after.support == HOLDER or after.pose == obj.pose:
                         continue
                     ax.add_patch(Polygon(uv(after.footprint), closed=True, fill=False,

@@ -29,7 +29,8 @@ from desk_tamp.geometry import contains_point, rectangle, right_triangle, wrap_a
 from desk_tamp.scene.model import Category, Kind
 from desk_tamp.sim.holder import holder_inner_radius_m
 from desk_tamp.sim.world import SimWorld
-from desk_tamp.symbolic.grounding import ALIGN_TOL_RAD, ground, pddl_name
+from desk_tamp.symbolic.grounding import ALIGN_TOL_RAD, ground
+from desk_tamp.symbolic.names import pddl_name
 from desk_tamp.symbolic.pddl import atom_text
 
 FALLEN_M = 0.02

@@ -24,9 +24,9 @@ from desk_tamp.primitives.base import (
     Sketch,
 )
 from desk_tamp.primitives.drag_slide import PRESS_DEPTH_M
-from desk_tamp.primitives.separating_push import DEFAULT_SEPARATING_PUSH_PARAMS as SEPARATING
-from desk_tamp.primitives.separating_push import (
-    PRE_PUSH_CLEARANCE_M,
+from desk_tamp.primitives.push_apart import push_apart
+from desk_tamp.primitives.push_model import DEFAULT_SEPARATING_PUSH_PARAMS as SEPARATING
+from desk_tamp.primitives.push_model import (
     PUSH_HEIGHT_FRACTION,
     PUSH_HEIGHT_MAX_FRACTION,
     PUSHER_CLEARANCE_M,
@@ -38,10 +38,10 @@ from desk_tamp.primitives.separating_push import (
     SURFACE_CLEARANCE_M,
     TOP_CLEARANCE_M,
     TWO_FINGER_MIN_WIDTH_M,
-    push_apart,
     pusher_footprint,
-    slide_off_paper,
 )
+from desk_tamp.primitives.slide_off_paper import slide_off_paper
+from desk_tamp.primitives.tilted_push import PRE_PUSH_CLEARANCE_M
 from desk_tamp.scene import Scene, scene_from_dict
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.scene.io import scene_to_dict
@@ -375,7 +375,7 @@ TIGHT = [("C213", "pen1", "pen2"), ("C323", "eraser1", "pen1"), ("C423", "lead_c
 
 
 def _tilted(name: str, x: str, y: str):
-    from desk_tamp.primitives.separating_push import tilted_push_apart
+    from desk_tamp.primitives.push_apart import tilted_push_apart
 
     scene = builtin_scene(name)
     step = PlanStep("push-apart", (x, y, "d1", "d0", "d1", "d0"))
@@ -456,7 +456,7 @@ def test_sweep_hits_a_prism_only_when_the_swept_points_enter_it():
 
 
 def test_push_apart_from_an_object_gone_to_the_holder_moves_nothing() -> None:
-    from desk_tamp.primitives.separating_push import push_apart_from
+    from desk_tamp.primitives.push_apart import push_apart_from
 
     scene = make_desk(make_obj("pen1", "pen", 0.5, 0.0, size=(0.14, 0.01, 0.01)),
                       make_obj("pen2", "pen", 0.3, 0.36, size=(0.14, 0.01, 0.01), on="holder"))
