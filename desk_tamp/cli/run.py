@@ -1,8 +1,8 @@
 """``desk-tamp run``: plan, refine and execute a desk in pybullet (or, through
 :mod:`desk_tamp.cli.run_ur5e`, on the UR5e); print each action and the verdict.
 
-Its options, the checks of which go together, and the pre-flight check every executor
-runs. The simulator is imported when a run starts.
+Its options, the check of which options go together, and the pre-flight check every
+executor runs. The simulator is imported when a run starts.
 """
 
 from __future__ import annotations

@@ -1,9 +1,10 @@
 """``desk-tamp run --executor ur5e``: the real UR5e and its dry run.
 
 The one place that wires the hardware together: ``desk_tamp.hardware`` (servo loop,
-RTDE link, Modbus gripper, RealSense, URScript) and ``desk_tamp.perception`` (what the
-camera sees). Every import of those packages is inside a function, so a dry run loads
-no driver, no simulator and no vision library.
+RTDE link, Modbus gripper, URScript) and the real desk's observer
+(:class:`desk_tamp.cli.observers.CameraView`: a RealSense frame, perceived). Every import
+of those packages is inside a function, so a dry run loads no driver, no simulator and
+no vision library.
 
 - ``--dry-run --urscript FILE`` plans and refines the whole desk from the home pose
   (open loop: nothing observes it), pre-flight-checks every action's trajectory and
