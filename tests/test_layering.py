@@ -1,6 +1,6 @@
 """The arrows of the architecture: the core never imports pybullet, OpenCV, Open3D or a
 robot driver; the hardware package imports no simulator and no driver at import; a dry
-run on the UR5e loads none of them."""
+run on the UR5e loads none of them; nothing below the CLI imports the CLI."""
 
 from __future__ import annotations
 
@@ -67,3 +67,27 @@ def test_a_ur5e_dry_run_never_imports_pybullet_or_a_driver(tmp_path):
                          check=True)
     assert out.stdout.strip().splitlines()[-1] == "RESULT 0 []"
     assert script.read_text().count("servoj(") > 1000
+
+
+CLI_USERS_OUTSIDE_THE_CLI = frozenset({"desk_tamp/dataset.py"})
+"""Modules outside ``desk_tamp/cli/`` allowed to import it: the dataset generator renders
+through the desk camera of ``desk_tamp.cli.observers``."""
+
+
+def test_only_the_cli_imports_the_cli():
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    offenders = []
+    for folder in ("desk_tamp", "sim", "perception", "hardware"):
+        for path in sorted((root / folder).rglob("*.py")):
+            rel = path.relative_to(root).as_posix()
+            if rel.startswith("desk_tamp/cli/") or rel in CLI_USERS_OUTSIDE_THE_CLI:
+                continue
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                         else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+                offenders += [f"{rel}: {n}" for n in names
+                              if n == "desk_tamp.cli" or n.startswith("desk_tamp.cli.")]
+    assert offenders == []
