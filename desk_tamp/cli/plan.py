@@ -102,7 +102,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.show is not None:
         from desk_tamp.viz.plan_picture import check_show_path
 
-        check_show_path(args.show)
+        check_show_path(args.show, field="--show")
     scene_plan = plan_scene(scene, planner=args.planner, time_limit_s=args.time_limit)
     if args.emit_pddl is not None:
         _write_pddl(args.emit_pddl, scene_plan.grounding.problem_pddl())

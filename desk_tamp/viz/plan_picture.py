@@ -28,7 +28,6 @@ from desk_tamp.symbolic.names import object_of
 from desk_tamp.symbolic.planner import PlanStep
 from desk_tamp.viz.colours import COLOUR_OF_KIND, HOLDER_RGBA, TABLE_RGBA
 
-SHOW_FIELD = "--show"
 PUSH_MIN_TRAVEL_M = 0.005
 """A contact move whose TCP travels less than this in the plane is drawn as no push (m):
 the fingers pressing down or lifting, not pushing."""
@@ -70,16 +69,17 @@ class PlannedAction:
     sketch: Sketch | None = None
 
 
-def check_show_path(path: Path) -> None:
-    """Raise :class:`InputError` unless ``path`` is a ``.png`` in a writable folder."""
+def check_show_path(path: Path, *, field: str = "path") -> None:
+    """Raise :class:`InputError` on ``field`` unless ``path`` is a ``.png`` in a writable
+    folder."""
     if path.suffix.lower() != ".png":
-        raise InputError(SHOW_FIELD, f"{str(path)!r} has extension {path.suffix!r}; valid: .png")
+        raise InputError(field, f"{str(path)!r} has extension {path.suffix!r}; valid: .png")
     if path.is_dir():
-        raise InputError(SHOW_FIELD, f"{str(path)!r} is a folder; valid: a file path")
+        raise InputError(field, f"{str(path)!r} is a folder; valid: a file path")
     folder = path.parent
     if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
-        raise InputError(SHOW_FIELD, f"folder {str(folder)!r} does not exist or is not "
-                                     "writable")
+        raise InputError(field, f"folder {str(folder)!r} does not exist or is not "
+                                "writable")
 
 
 def _touches(step: MoveLinear, object_ids: Sequence[str]) -> bool:
