@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 from desk_tamp.errors import InputError
 from desk_tamp.execution.executor import (
     DEFAULT_SETTLE_S,
+    PROGRESS_PERIOD_S,
     ExecutionReport,
     ExecutionStatus,
     ProgressCallback,
@@ -53,8 +54,6 @@ SERVO_LOOKAHEAD_S = 0.1
 """servoJ lookahead time (s): ur-rtde's servoJ example value (valid 0.03-0.2 s)."""
 SERVO_GAIN = 300.0
 """servoJ proportional gain: ur-rtde's servoJ example value (valid 100-2000)."""
-PROGRESS_PERIOD_S = 0.1
-"""Progress callbacks come at most this often (s of trajectory time), plus at the end."""
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from desk_tamp.errors import InputError
 from desk_tamp.execution.executor import (
     DEFAULT_SETTLE_S,
+    PROGRESS_PERIOD_S,
     ExecutionReport,
     ExecutionStatus,
     ProgressCallback,
@@ -35,8 +36,6 @@ from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.sim.robot import SimRobot
 from desk_tamp.sim.simulation import Simulation
 
-# Progress callbacks come at most this often (s of sim time), plus once at the end.
-PROGRESS_PERIOD_S = 0.1
 # 0.2 rad: ~20x the largest error measured on the built-in plans (< 0.01 rad), so only a
 # real jam or collision that the servo cannot push through trips it.
 DEFAULT_ABORT_ERROR_RAD = 0.2

@@ -19,6 +19,9 @@ from numpy.typing import NDArray
 from desk_tamp.motion.trajectory import Trajectory
 
 ProgressCallback = Callable[[float], None]
+PROGRESS_PERIOD_S = 0.1
+"""Every executor calls its ProgressCallback at most this often (s of trajectory time),
+plus once at the end."""
 DEFAULT_SETTLE_S = 0.3
 """After a trajectory the executors hold its final position this long (s) so the arm and
 the desk come to rest before the state is read."""

@@ -42,6 +42,10 @@ SHORT_APPROACH_HEIGHT_M = 0.05
 """The pushes' and the ruler slide's approach (m): their free motion ends this far above
 the pose a straight descent then leads to (half :data:`PAPER_APPROACH_HEIGHT_M`, so the
 descent stays short beside neighbouring objects)."""
+SLOW_DESCENT_M = 0.01
+"""The pushes' and the ruler slide's descent stops this far above the pushing height (m)
+and finishes in a short second move: a long fast descent makes the sprung fingertips
+overshoot ~1 mm on stopping, enough to catch a sheet of paper below a 2 mm ruler."""
 
 
 @dataclass(frozen=True)

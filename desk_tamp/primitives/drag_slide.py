@@ -24,22 +24,21 @@ import math
 from desk_tamp.collision.allowed import AllowedContacts
 from desk_tamp.primitives.base import (
     SHORT_APPROACH_HEIGHT_M,
+    SLOW_DESCENT_M,
     Grip,
     MoveLinear,
     MoveTo,
     SketchStep,
     top_down,
 )
+from desk_tamp.primitives.contact_grasp import FINGERS
 from desk_tamp.scene.model import Scene, SceneObject
 
 PRESS_DEPTH_M = 0.002
 """How far below the ruler's top the (straight-finger) TCP is sent: the sprung fingertips
 stop on the ruler and press on it."""
-SLOW_DESCENT_M = 0.01
-"""The descent slows for its last stretch (as the pushes' descent: sprung tips overshoot)."""
 LIFT_M = 0.08
 """Straight lift after the drag."""
-FINGERS = "finger_*"
 
 
 def drag_steps(scene: Scene, obj: SceneObject, *, vector_xy_m: tuple[float, float],

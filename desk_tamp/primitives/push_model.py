@@ -59,6 +59,7 @@ from desk_tamp.geometry import (
 )
 from desk_tamp.primitives.base import (
     SHORT_APPROACH_HEIGHT_M,
+    SLOW_DESCENT_M,
     Grip,
     MoveLinear,
     MoveTo,
@@ -79,10 +80,6 @@ PUSH_HEIGHT_MAX_FRACTION = 0.85
 """Highest fingertips (in object heights) when raised to pass over a low object."""
 RETREAT_HEIGHT_M = 0.08
 """Straight lift after the push."""
-SLOW_DESCENT_M = 0.01
-"""The descent stops this far above the pushing height and finishes in a short second
-move: a long fast descent makes the sprung fingertips overshoot ~1 mm on stopping, enough
-to catch a sheet of paper below a 2 mm ruler."""
 SURFACE_CLEARANCE_M = 0.0017
 """Lowest fingertip (TCP-plane) height above the sliding surface: ~1 mm for the contact
 envelope Bullet puts round the fingers' convex hulls (measured: contacts with a sheet at
