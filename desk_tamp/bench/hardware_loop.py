@@ -25,15 +25,16 @@ import numpy as np
 
 from desk_tamp.quiet_stdout import QuietStdout
 
-DEFAULT_SCENE = "C511"
+HARDWARE_LOOP_SCENE = "C511"
+"""The built-in scene whose whole plan the benchmark streams by default."""
 LATE_S = 0.001
 """A period this much longer than nominal counts as an overrun (s)."""
 PREFLIGHT_REPEATS = 3
 """The pre-flight timings are the median of this many runs."""
 
 
-def run_hardware_loop_bench(*, name: str = DEFAULT_SCENE, seed: int = 0, as_json: bool = False,
-                            stream: TextIO | None = None) -> int:
+def run_hardware_loop_bench(*, name: str = HARDWARE_LOOP_SCENE, seed: int = 0,
+                            as_json: bool = False, stream: TextIO | None = None) -> int:
     """Run the benchmark on built-in scene ``name``; print figures; returns 0."""
     from desk_tamp.refine.plan import HOME_Q_RAD
     from desk_tamp.refine.tamp import plan_and_refine

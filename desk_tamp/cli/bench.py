@@ -31,6 +31,7 @@ from desk_tamp.quiet_stdout import QuietStdout
 
 def add_bench_arguments(bench: argparse.ArgumentParser) -> None:
     """The ``bench`` subcommand's benchmarks and their arguments."""
+    from desk_tamp.bench.hardware_loop import HARDWARE_LOOP_SCENE
     from desk_tamp.symbolic.solve import PLANNER_CHOICES
 
     bench_sub = bench.add_subparsers(dest="bench", required=True, parser_class=Parser)
@@ -90,9 +91,9 @@ def add_bench_arguments(bench: argparse.ArgumentParser) -> None:
     hardware_loop = bench_sub.add_parser(
         "hardware-loop", help="servo-loop jitter against the pybullet RobotLink; pre-flight "
                               "time per trajectory")
-    hardware_loop.add_argument("scene", nargs="?", default="C511",
+    hardware_loop.add_argument("scene", nargs="?", default=HARDWARE_LOOP_SCENE,
                                help="built-in scene whose whole plan is streamed (default: "
-                                    "C511)")
+                                    f"{HARDWARE_LOOP_SCENE})")
     hardware_loop.add_argument("--seed", type=seed, default=0, help="seed of the motion planner")
     hardware_loop.add_argument("--json", action="store_true", help="print the record as JSON")
     bench_perception = bench_sub.add_parser("perception",
