@@ -88,6 +88,15 @@ CENTROID_BACKSET_M = 0.003
 """Ours: the pushed ruler's centroid stays this far inside the edge so it cannot tip off.
 Was 5 mm: a 25 mm ruler then overhung 7.5 mm, too little for the closing outer fingers
 to pinch it (measured: not lifted); at 3 mm it overhangs 9.5 mm and is lifted."""
+CORNER_PAD_OVERHANG_M = 0.003
+"""Ours: a triangle pinched near a corner is pushed until the plate overhangs the edge at
+most this far anywhere under the pinching pair's pads (their 16 mm span along the edge),
+besides at most ``PUSH_OVERHANG_M`` on their centre line. A side slanted to the edge
+overhangs most at the corner, under the pad's side, where the round outer fingertip,
+closing inward, meets it above the plate and presses it down instead of pinching it.
+Measured (rulers study, 30° and 45° triangles, 6 traced grasps): lifted with 2.7-5.2 mm
+of overhang under the pads, not lifted with 7.5-8.7 mm (the push's own scatter is
+about ±3 mm); 4.5 mm is the middle of the lifting range."""
 OUTER_FINGER_GAP_M = 0.002
 """Ours: a triangle's leading side stops this far short of the outer fingers' inner faces
 under their span, so they come down beyond it (its slanted side otherwise reaches under
@@ -534,12 +543,20 @@ def _corner_pinch_shift_m(footprint: Polygon, T_grasp: NDArray[np.float64], *,
                  + T_grasp[:2, 1] * sy * g.finger_spacing_m / 2)
             if float((c - pinch_xy_m) @ normal) > 0.0:
                 outer.append(c)
-    hit = ray_polygon_interval(pinch_xy_m - 1.0 * normal, normal, footprint)
-    lead = (hit[1] - 1.0) if hit is not None else -math.inf
+    along = np.array([-normal[1], normal[0]])
+
+    def lead_at(offset_m: float) -> float:
+        hit = ray_polygon_interval(pinch_xy_m + offset_m * along - 1.0 * normal, normal,
+                                   footprint)
+        return (hit[1] - 1.0) if hit is not None else -math.inf
+
+    lead = lead_at(0.0)
+    lead_pad = max(lead_at(d) for d in np.linspace(-g.finger_radius_m, g.finger_radius_m, 9))
 
     def ok(shift: float) -> bool:
         moved = footprint + shift * normal
-        if lead + shift > PUSH_OVERHANG_M or to_edge_m - shift < CENTROID_BACKSET_M:
+        if (lead + shift > PUSH_OVERHANG_M or lead_pad + shift > CORNER_PAD_OVERHANG_M
+                or to_edge_m - shift < CENTROID_BACKSET_M):
             return False
         return all(_polygon_point_distance_m(moved, c) >= g.finger_radius_m
                    + OUTER_FINGER_GAP_M for c in outer)

@@ -72,6 +72,7 @@ from desk_tamp.primitives.holder_place import (
     withdraw_tcp_z_m,
 )
 from desk_tamp.primitives.triangle_hang import (
+    DEEP_HANG_M,
     Hang,
     hang_holder_steps,
     hang_release_tcp,
@@ -209,7 +210,7 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
               surface_m: np.ndarray, edges: list[int], floor_z_m: float,
               floor_id: str | None, params: PushGraspParams) -> Iterator[Sketch]:
     result = in_holder(scene, ruler)
-    hanging: list[tuple[int, str, tuple[SketchStep, ...]]] = []
+    hanging: list[tuple[int, str, tuple[SketchStep, ...], bool]] = []
     if len(ruler.footprint) == 3:
         hanging = _hanging_triangle_sketches(
             scene, ruler, surface_id=surface_id, surface_m=surface_m, edges=edges,
@@ -240,10 +241,13 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
                        place=ruler_holder_steps(scene, ruler, yaw_rad=yaw))
         lift = "lift pulled back" if pull else "vertical lift"
         pitched.append((k, f"{label}, {lift}, holder yaw {math.degrees(yaw):+.0f}°", steps))
-    # The first edge (the grounding's) first; on each, a triangle hanging before pitched.
+    # A triangle's hangs released at least DEEP_HANG_M deep first, on any edge; then the
+    # first edge (the grounding's) first, on each a triangle hanging before pitched.
     first = edges[0] if edges else None
-    ranked = ([c for c in hanging if c[0] == first] + [c for c in pitched if c[0] == first]
-              + [c for c in hanging if c[0] != first] + [c for c in pitched if c[0] != first])
+    deep = [c[:3] for c in hanging if c[3]]
+    shallow = [c[:3] for c in hanging if not c[3]]
+    ranked = (deep + [c for c in shallow if c[0] == first] + [c for c in pitched if c[0] == first]
+              + [c for c in shallow if c[0] != first] + [c for c in pitched if c[0] != first])
     for _, variant, steps in ranked[:MAX_SKETCHES]:
         yield Sketch(action=step, variant=variant, steps=steps, result_scene=result,
                      carried=ruler.id, carry_speed_fraction=params.carry_speed_fraction)
@@ -252,12 +256,13 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
 def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: str,
                                surface_m: np.ndarray, edges: list[int], floor_z_m: float,
                                floor_id: str | None, params: PushGraspParams
-                               ) -> list[tuple[int, str, tuple[SketchStep, ...]]]:
-    """(edge, variant, steps) of a triangle pinched near a corner and lowered hanging into the
-    holder (:mod:`triangle_hang`): the edges in the order given, on each the hangs that
-    go deepest into the cup first."""
+                               ) -> list[tuple[int, str, tuple[SketchStep, ...], bool]]:
+    """(edge, variant, steps, deep) of a triangle pinched near a corner and lowered hanging
+    into the holder (:mod:`triangle_hang`): first the hangs at least ``DEEP_HANG_M`` deep
+    (``deep``), then the rest; within each, the edges in the order given, on each the hangs
+    that go deepest into the cup first."""
     outline = as_ccw(surface_m)
-    options: list[tuple[int, float, str, PushGraspPoses, Hang]] = []
+    options: list[tuple[bool, int, float, str, PushGraspPoses, Hang]] = []
     for rank, k in enumerate(edges):
         a, b = outline[k], outline[(k + 1) % len(outline)]
         normal = np.array([b[1] - a[1], a[0] - b[0]]) / float(np.hypot(*(b - a)))
@@ -285,10 +290,10 @@ def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: 
                 wrist = "wrist turned 180°" if flip else "Algorithm 1's wrist"
                 label = (f"edge {k} of {surface_id}, {wrist}, pinched {shift:+.3f} m along "
                          f"the edge, hanging {fit[1] * 1000:.0f} mm into the cup")
-                options.append((rank, -fit[1], label, p, hang))
-    options.sort(key=lambda o: o[:2])
+                options.append((fit[1] < DEEP_HANG_M, rank, -fit[1], label, p, hang))
+    options.sort(key=lambda o: o[:3])
     out = []
-    for _, _, label, p, hang in options:
+    for shallow, _, _, label, p, hang in options:
         k = p.edge_index
         for pull in (False, True):
             for turn in HANG_YAW_TURNS_RAD:
@@ -300,7 +305,7 @@ def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: 
                                floor_id=floor_id, pull=pull, place=place)
                 lift = "lift pulled back" if pull else "vertical lift"
                 out.append((k, f"{label}, {lift}, hand turned {math.degrees(turn):+.0f}° over "
-                            "the holder", steps))
+                            "the holder", steps, not shallow))
     return out
 
 

@@ -53,11 +53,11 @@ its 8 mm pad just on the plate, where a side slanted to the edge overhangs most;
 other pair, a pair pitch (30 mm) away, is then 22 mm beyond the corner, clear of it by
 more than its radius. (12 mm: the slanted side of a 45° triangle overhung 0.7 mm at the
 pad's centre and was not lifted, 0/5.)"""
-MIN_PINCH_OVERHANG_M = 0.0005
-"""On the pinching pair's centre line the plate must reach at least this far beyond the
-edge (Algorithm 1 pushes a triangle until it overhangs 3 mm under the pads; a side
-slanted to the edge overhangs less at their centre: 0.6 mm measured pinched and lifted
-the 30° triangle); under the other pair's pads, not at all."""
+MIN_PINCH_OVERHANG_M = 0.002
+"""Somewhere under the pinching pair's pads (their 16 mm span along the edge) the plate
+must reach at least this far beyond the edge; under the other pair's pads, not at all.
+Measured (rulers study, traced grasps): a 30° triangle with 2.7 mm of overhang at the
+corner under the pad, -0.9 mm on the pair's centre line, was pinched and lifted."""
 RIM_SECTION_GAP_M = 0.010
 """At release the triangle's section at the rim and its corners below it stay this far
 inside the cup wall: the predicted hang is uncertain by a few degrees (the pendulum
@@ -75,6 +75,11 @@ placement's gap)."""
 ENTRY_M = ENTRY_CLEARANCE_M
 """The free motion over the holder ends with the lowest corner this far above the rim
 (or above what already stands in the holder), as the shared holder placement's."""
+DEEP_HANG_M = 0.030
+"""Hangs released with their lowest corner at least this far below the rim are tried
+before shallower ones, on any edge offered (then the edges in their order, deepest
+first). Measured (rulers study, 30° triangle): released 38 mm deep it stayed in the cup
+in every trial that lifted it (5 of 5); 24 mm deep it fell out over the rim (2 of 2)."""
 WITHDRAW_UP_M = 0.05
 """After the release the hand rises at least this far, straight up."""
 
@@ -134,8 +139,9 @@ def predict_hang(*, footprint_xy_m: ArrayLike, top_z_m: float, T_grasp: ArrayLik
     or both pairs lie over it.
 
     A pair pinches when the plate reaches ``MIN_PINCH_OVERHANG_M`` beyond the edge line
-    through ``edge_xy_m`` on its centre line, the other must find none under its pads;
-    the pinch point is the middle of the overhang on the pinching pair's centre line.
+    through ``edge_xy_m`` under its pads, the other must find none under its pads; the
+    pinch point is the middle of the overhang on the pinching pair's centre line (the
+    edge line where none).
     The plate turns down about the pinched side into the plane of the pads (the TCP's
     x-z plane), then pivots there until its centroid is below the pinch.
     """
@@ -155,11 +161,11 @@ def predict_hang(*, footprint_xy_m: ArrayLike, top_z_m: float, T_grasp: ArrayLik
         centre = _leading_boundary_m(tri, pair_xy, n)
         overhang[sx] = (reach - edge_n, pair_xy, edge_n,
                         -math.inf if centre is None else centre - edge_n)
-    pinching = [sx for sx, o in overhang.items() if o[3] >= MIN_PINCH_OVERHANG_M]
+    pinching = [sx for sx, o in overhang.items() if o[0] >= MIN_PINCH_OVERHANG_M]
     if len(pinching) != 1 or overhang[-pinching[0]][0] > 0.0:
         return None
     _, pair_xy, edge_n, centre_overhang = overhang[pinching[0]]
-    pinch_xy = pair_xy + (edge_n + 0.5 * centre_overhang) * n
+    pinch_xy = pair_xy + (edge_n + 0.5 * max(centre_overhang, 0.0)) * n
     pinch = np.array([pinch_xy[0], pinch_xy[1], top_z_m])
     # Folded: along the TCP's x as on the table, inward (-n) to the TCP's z (down).
     rel = np.column_stack([(tri - pinch_xy) @ x_axis, (tri - pinch_xy) @ -n])

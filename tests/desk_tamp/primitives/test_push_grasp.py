@@ -33,7 +33,7 @@ from desk_tamp.primitives.push_grasp import (
     ruler_holder_steps,
 )
 from desk_tamp.primitives.registry import primitive_for
-from desk_tamp.primitives.triangle_hang import pinch_shifts_m
+from desk_tamp.primitives.triangle_hang import DEEP_HANG_M, pinch_shifts_m
 from desk_tamp.robot import IkStatus, ik_closest_tcp
 from desk_tamp.scene.builtin import BUILTIN_NAMES, builtin_scene, builtin_scene_dict
 from desk_tamp.scene.io import scene_from_dict
@@ -137,6 +137,12 @@ def check_sketch(sketch: Sketch, scene: Scene, *, surface_id: str, surface_m: np
     assert others == [o for o in scene.objects if o.id != ruler.id]
 
 
+def hang_depth_mm(sketch: Sketch) -> float:
+    """How deep (mm) a hanging triangle's sketch releases it in the cup; 0 if not hanging."""
+    found = re.search(r"hanging (\d+) mm into the cup", sketch.variant)
+    return float(found.group(1)) if found else 0.0
+
+
 def edge_of(sketch: Sketch, surface_m: np.ndarray) -> int:
     """The surface edge the sketch's grasp point lies on: the edge its variant names
     ("edge k of ..."), checked to be, within 5 mm, the edge nearest the grasp point or
@@ -236,7 +242,12 @@ def test_book_edge_grasps_on_the_nearest_edge_push_direction_allows(scene):
             feet.append((point_segment_distance(position, a, b), k))
     assume(feet)
     assert 1 <= len(sketches) <= MAX_SKETCHES
-    assert edge_of(sketches[0], outline) == min(feet)[1]
+    nearest = min(feet)[1]
+    if edge_of(sketches[0], outline) != nearest:
+        # A triangle: a hang deep in the cup on a farther edge goes before shallow ones.
+        assert hang_depth_mm(sketches[0]) >= DEEP_HANG_M * 1000.0, sketches[0].variant
+        assert all(hang_depth_mm(s) < DEEP_HANG_M * 1000.0 for s in sketches
+                   if edge_of(s, outline) == nearest)
     assert {edge_of(s, outline) for s in sketches} <= {k for _, k in feet}
     for sketch in sketches:
         if "vertical lift" in sketch.variant:
