@@ -88,15 +88,18 @@ CENTROID_BACKSET_M = 0.003
 """Ours: the pushed ruler's centroid stays this far inside the edge so it cannot tip off.
 Was 5 mm: a 25 mm ruler then overhung 7.5 mm, too little for the closing outer fingers
 to pinch it (measured: not lifted); at 3 mm it overhangs 9.5 mm and is lifted."""
-CORNER_PAD_OVERHANG_M = 0.003
+CORNER_PAD_OVERHANG_M = 0.0025
 """Ours: a triangle pinched near a corner is pushed until the plate overhangs the edge at
 most this far anywhere under the pinching pair's pads (their 16 mm span along the edge),
 besides at most ``PUSH_OVERHANG_M`` on their centre line. A side slanted to the edge
 overhangs most at the corner, under the pad's side, where the round outer fingertip,
 closing inward, meets it above the plate and presses it down instead of pinching it.
-Measured (rulers study, 30° and 45° triangles, 6 traced grasps): lifted with 2.7-5.2 mm
-of overhang under the pads, not lifted with 7.5-8.7 mm (the push's own scatter is
-about ±3 mm); 4.5 mm is the middle of the lifting range."""
+Measured (rulers study, 30° and 45° triangles, 12 traced grasps): lifted with 2.7-5.2 mm
+of overhang under the pads after the push, not lifted with 6.8-8.7 mm nor with 2.1 mm;
+the push ends on average 1.8 mm beyond its plan (-2.5 to +3.7 mm), so the plan aims
+below the middle of the lifting window. Rulers study, 30° triangle, seeds 0-5: 10/12 in
+the holder with 2.5 mm, 7/12 with 3 mm, 1/12 with 2 mm (all lifted, then the hang
+predicted from so small an overhang missed the cup)."""
 OUTER_FINGER_GAP_M = 0.002
 """Ours: a triangle's leading side stops this far short of the outer fingers' inner faces
 under their span, so they come down beyond it (its slanted side otherwise reaches under
