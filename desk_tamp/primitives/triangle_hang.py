@@ -78,8 +78,10 @@ ENTRY_M = ENTRY_CLEARANCE_M
 DEEP_HANG_M = 0.030
 """Hangs released with their lowest corner at least this far below the rim are tried
 before shallower ones, on any edge offered (then the edges in their order, deepest
-first). Measured (rulers study, 30° triangle): released 38 mm deep it stayed in the cup
-in every trial that lifted it (5 of 5); 24 mm deep it fell out over the rim (2 of 2)."""
+first). Measured (rulers study, 30° triangle, table and book): released 36-38 mm deep it
+stayed in the cup in every trial of seeds 0-8 that lifted it (13 of 13, with the
+push of ``algorithm1.CORNER_PAD_OVERHANG_M``); 22-24 mm deep it fell
+out over the rim in 4 of 4."""
 WITHDRAW_UP_M = 0.05
 """After the release the hand rises at least this far, straight up."""
 
