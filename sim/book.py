@@ -20,7 +20,7 @@ in the book's (y, z) plane with z up from the support:
   It is also where a ruler pushed over the book's edge meets the spine: with the arc
   continued round to the top (tangent horizontal there) the flat top ended 1.3-2.9 mm
   short of the outer edge that the planner's footprint (and Algorithm 1's overhang,
-  :mod:`desk_tamp.primitives.algorithm1`) measures from, and a ruler tipped over that
+  :mod:`desk_tamp.primitives.push_grasp_poses`) measures from, and a ruler tipped over that
   edge slid down the rounded face instead of leaning on the edge (C331).
   A book thinner than :data:`MIN_SPINE_THICKNESS_M` above its gap keeps that much: the
   spine of a thin booklet is lifted whole, its top rising over the band.

@@ -3,10 +3,10 @@
 Two PDDL actions share it: ``push-grasp-table-edge ?r ?o1 ?o2`` (S is the table; the
 grounding already chose the edge, ``grounding.push_paths[ruler]``) and
 ``push-grasp-book-edge ?r ?b`` (S is the book the ruler lies on). The pose geometry is
-in :mod:`desk_tamp.primitives.algorithm1`; this module turns it into sketch steps:
+in :mod:`desk_tamp.primitives.push_grasp_poses`; this module turns it into sketch steps:
 
 1. splay the fingers (open): the open rear fingertip is the pusher (a triangle: straight
-   fingers, the rear fingertip pair pushes; see :mod:`algorithm1`);
+   fingers, the rear fingertip pair pushes; see :mod:`push_grasp_poses`);
 2. free motion above the push start, straight down onto S behind the ruler's far long
    edge, push towards the edge until the ruler overhangs it, back off upwards;
 3. free motion above the edge, straight down astride it (outer fingers below the
@@ -43,13 +43,6 @@ import numpy as np
 from desk_tamp.collision.allowed import AllowedContacts
 from desk_tamp.errors import PrimitiveError
 from desk_tamp.geometry import as_ccw, centroid, wrap_angle
-from desk_tamp.primitives.algorithm1 import (
-    PushGraspParams,
-    PushGraspPoses,
-    book_edge_indices,
-    lowest_fingertip_z_m,
-    push_grasp_poses,
-)
 from desk_tamp.primitives.base import (
     PAPER_APPROACH_HEIGHT_M,
     Grip,
@@ -71,6 +64,13 @@ from desk_tamp.primitives.holder_place import (
     in_holder,
     rim_z_m,
     withdraw_tcp_z_m,
+)
+from desk_tamp.primitives.push_grasp_poses import (
+    PushGraspParams,
+    PushGraspPoses,
+    book_edge_indices,
+    lowest_fingertip_z_m,
+    push_grasp_poses,
 )
 from desk_tamp.primitives.triangle_hang import (
     DEEP_HANG_M,

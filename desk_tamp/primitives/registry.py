@@ -26,8 +26,8 @@ from desk_tamp.primitives import (
     reorient,
     slide_off_paper,
 )
-from desk_tamp.primitives.algorithm1 import PushGraspParams
 from desk_tamp.primitives.base import Rejection, Sketch
+from desk_tamp.primitives.push_grasp_poses import PushGraspParams
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep

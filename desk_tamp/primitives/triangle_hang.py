@@ -33,7 +33,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from desk_tamp.geometry import as_ccw, centroid, frozen_array
-from desk_tamp.primitives.algorithm1 import lowest_fingertip_z_m
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, SketchStep
 from desk_tamp.primitives.holder_place import (
     CUP_WALL_M,
@@ -44,6 +43,7 @@ from desk_tamp.primitives.holder_place import (
     rim_z_m,
     withdraw_tcp_z_m,
 )
+from desk_tamp.primitives.push_grasp_poses import lowest_fingertip_z_m
 from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.scene.model import Scene, SceneObject
 
@@ -80,7 +80,7 @@ DEEP_HANG_M = 0.030
 before shallower ones, on any edge offered (then the edges in their order, deepest
 first). Measured (rulers study, 30° triangle, table and book): released 36-38 mm deep it
 stayed in the cup in every trial of seeds 0-8 that lifted it (13 of 13, with the
-push of ``algorithm1.CORNER_PAD_OVERHANG_M``); 22-24 mm deep it fell
+push of ``push_grasp_poses.CORNER_PAD_OVERHANG_M``); 22-24 mm deep it fell
 out over the rim in 4 of 4."""
 WITHDRAW_UP_M = 0.05
 """After the release the hand rises at least this far, straight up."""

@@ -13,13 +13,6 @@ from hypothesis import strategies as st
 
 from desk_tamp.errors import DeskTampError, SceneError
 from desk_tamp.geometry import centroid, foot_on_segment, point_segment_distance
-from desk_tamp.primitives.algorithm1 import (
-    GRASP_EDGE_OFFSET_M,
-    PushGraspParams,
-    is_parallel_enough,
-    push_direction_deg,
-    push_grasp_poses,
-)
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
 from desk_tamp.primitives.push_grasp import (
     MAX_SKETCHES,
@@ -31,6 +24,13 @@ from desk_tamp.primitives.push_grasp import (
     push_grasp_book_edge,
     push_grasp_table_edge,
     ruler_holder_steps,
+)
+from desk_tamp.primitives.push_grasp_poses import (
+    GRASP_EDGE_OFFSET_M,
+    PushGraspParams,
+    is_parallel_enough,
+    push_direction_deg,
+    push_grasp_poses,
 )
 from desk_tamp.primitives.registry import primitive_for
 from desk_tamp.primitives.triangle_hang import DEEP_HANG_M, pinch_shifts_m

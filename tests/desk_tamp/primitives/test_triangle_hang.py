@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from desk_tamp.geometry import as_ccw
-from desk_tamp.primitives.algorithm1 import lowest_fingertip_z_m, push_grasp_poses
 from desk_tamp.primitives.holder_place import CUP_WALL_M, rim_z_m
 from desk_tamp.primitives.push_grasp import push_grasp_table_edge
+from desk_tamp.primitives.push_grasp_poses import lowest_fingertip_z_m, push_grasp_poses
 from desk_tamp.primitives.triangle_hang import (
     HAND_RIM_GAP_M,
     MIN_DEPTH_M,

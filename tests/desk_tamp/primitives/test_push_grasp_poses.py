@@ -18,7 +18,8 @@ from desk_tamp.geometry import (
     right_triangle,
     signed_area,
 )
-from desk_tamp.primitives.algorithm1 import (
+from desk_tamp.primitives.base import rotate_about_tcp_axis, top_down
+from desk_tamp.primitives.push_grasp_poses import (
     CENTROID_BACKSET_M,
     FINGERTIP_LATERAL_M,
     FINGERTIP_RISE_M,
@@ -37,7 +38,6 @@ from desk_tamp.primitives.algorithm1 import (
     ray_polygon_interval,
     splayed_fingertip_tcp_m,
 )
-from desk_tamp.primitives.base import rotate_about_tcp_axis, top_down
 from desk_tamp.robot.gripper import SOFT_GRIPPER
 from desk_tamp.symbolic.push_paths import PUSH_OVERHANG_M
 
@@ -137,7 +137,7 @@ def ruler_on_book(draw):
 
 @given(ruler_on_book())
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-def test_algorithm1_on_books(case):
+def test_push_grasp_poses_on_books(case):
     book_m, book_yaw, book_top, kind, pose = case
     ruler_m = footprint(kind, pose)
     position = centroid(ruler_m)
@@ -166,7 +166,7 @@ def test_algorithm1_on_books(case):
 @given(st.floats(0.37, 0.63), st.floats(-0.29, 0.29), st.floats(-math.pi, math.pi),
        st.sampled_from(sorted(RULERS)))
 @settings(max_examples=60, deadline=None)
-def test_algorithm1_on_the_table(x, y, yaw, kind):
+def test_push_grasp_poses_on_the_table(x, y, yaw, kind):
     table = np.array([[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]])
     ruler_m = footprint(kind, Pose2D(x, y, yaw))
     usable = []
