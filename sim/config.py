@@ -27,7 +27,9 @@ class SimConfig:
     ``paper_strip_width_m`` the target width of a sheet's rigid strips (m);
     ``paper_press_substeps`` and ``paper_press_iterations`` the physics sub-steps per
     step and the solver iterations while the robot touches a sheet that touches another
-    body (2 and the base 50 by default; ``docs/paper-model.md`` compares settings).
+    body (4 and the base 50 by default: with 2 the open fingertips' rims sank through
+    the strips to the table and the fold rose by that interpenetration;
+    ``docs/paper-model.md`` compares settings).
     """
 
     time_step_s: float = 1.0 / 240.0
@@ -36,7 +38,7 @@ class SimConfig:
     object_friction_scale: float = 1.0
     articulated_warm_starting: float = 0.85
     paper_strip_width_m: float = 0.021
-    paper_press_substeps: int = 2
+    paper_press_substeps: int = 4
     paper_press_iterations: int = 50
 
     def __post_init__(self) -> None:

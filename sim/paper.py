@@ -47,10 +47,15 @@ then skips the motor update (the angles have not changed).
 Thickness. The real sheet is 0.06-0.15 mm thick; the collision strips are
 :data:`COLLISION_THICKNESS_M` thick, because Bullet's contact generation between a box
 thinner than its ~0.1 mm contact slop and a falling pen or a sliding fingertip loses
-contacts and lets bodies tunnel; 0.5 mm rests flat and stays put at the 1/240 s step
-(no jitter, no sinking, measured in ``tests/sim/test_paper.py``); the tilted rim of an
-open fingertip pressed on it sinks 0.485 mm into it and stays off the table
-(``tests/sim/test_paper_grasp_physics.py``). The mass is the real one (grammage times
+contacts and lets bodies tunnel. 1 mm, not the earlier 0.5 mm: the tilted rim of an
+open fingertip pressed and closed on a 0.5 mm strip sank through it to the table
+(Bullet's residual penetration under a ~1.5 N point load on a 0.4-0.6 g strip), and
+the fold then rose only by that interpenetration (with 4 sub-steps, the tips kept on
+top of the 0.5 mm strip and the 80 GSM study lifted 0 of 5 sheets); on a 1 mm strip
+with 4 sub-steps while pressed the outer fingertip catches the sheet's edge instead of
+riding over it (``docs/paper-model.md``, "Why the scenes' sheets were not lifted"). It
+still rests flat and stays put at the 1/240 s step (``tests/sim/test_paper.py``). The
+mass is the real one (grammage times
 area), spread evenly over the strips.
 """
 
@@ -69,7 +74,7 @@ from desk_tamp.viz.colours import COLOUR_OF_KIND
 
 PAPER_YOUNGS_MODULUS_PA = 4.0e9
 """Office paper's Young's modulus, 3-5 GPa in the machine direction (4 GPa taken)."""
-COLLISION_THICKNESS_M = 0.0005
+COLLISION_THICKNESS_M = 0.001
 """Thickness of the collision strips (m); see the module note (the real sheet is ~0.1 mm)."""
 MIN_STRIPS = 3
 HINGE_RETURN_GAIN = 0.1

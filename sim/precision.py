@@ -5,9 +5,10 @@ Pressed between a fingertip link and the table, a strip is a light body squeezed
 a heavier one and an immovable one; when the fingertips slide over the strips while
 they close (the paper grasp) or spread the fold on release, the contacts change every
 step, so warm starting (:mod:`desk_tamp.sim.warm_start`) has no history to start from,
-and at the 1/240 s step the solver lets a tip sink into the 0.5 mm collision strip and
-catch its edge. That kicks the strip (its moment of inertia about its hinge is ~1e-7
-kg m²), and the chain crumples or a strip edge is driven into the table. Halving the
+and at the 1/240 s step the solver lets a tip sink into the 1 mm collision strip and
+catch its edge (at 2 sub-steps an open tip's rim still sank through a 0.5 mm strip
+to the table). That kicks the strip (its moment of inertia about its hinge is ~1e-7
+kg m²), and the chain crumples or a strip edge is driven into the table. Quartering the
 step while the hand touches a sheet that also touches a support keeps the press and
 the drag on top of the sheet, and the lay-down and release of the place repeatable
 (measured in ``docs/paper-model.md``); everywhere else, including while the hand

@@ -21,7 +21,7 @@ Supports are inferred from geometry alone, in this order for each object:
   ``support=None``.
 
 The tolerance is 3 mm: Bullet's contacts rest a body up to ~0.1 mm into its support,
-a paper's collision strips are 0.5 mm thick against the real 0.1 mm, and a book's
+a paper's collision strips are 1 mm thick against the real 0.1 mm, and a book's
 cover or a lying pen may rest a millimetre high on a sheet's edge.
 
 A book's spine is reported where the simulator built it (the ground truth a perfect

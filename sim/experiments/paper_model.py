@@ -62,10 +62,12 @@ CANDIDATES: tuple[Candidate, ...] = (
               SimConfig(paper_strip_width_m=0.015, articulated_warm_starting=0.0,
                         paper_press_substeps=1, paper_press_iterations=600)),
     Candidate("15 mm strips, warm start 0.85, 2 sub-steps while pressed",
-              SimConfig(paper_strip_width_m=0.015)),
-    Candidate("21 mm strips, warm start 0.85, 2 sub-steps while pressed (chosen)", SimConfig()),
+              SimConfig(paper_strip_width_m=0.015, paper_press_substeps=2)),
+    Candidate("21 mm strips, warm start 0.85, 2 sub-steps while pressed",
+              SimConfig(paper_press_substeps=2)),
+    Candidate("21 mm strips, warm start 0.85, 4 sub-steps while pressed (chosen)", SimConfig()),
     Candidate("21 mm strips, warm start 0.85, plain step", SimConfig(paper_press_substeps=1)),
-    Candidate("30 mm strips, warm start 0.85, 2 sub-steps while pressed",
+    Candidate("30 mm strips, warm start 0.85, 4 sub-steps while pressed",
               SimConfig(paper_strip_width_m=0.030)),
 )
 """The strip chains compared (pybullet's cloth is measured apart: see the docs)."""

@@ -50,13 +50,13 @@ def test_substeps_rise_on_contact_and_fall_after_the_hold_time():
                         maxForce=3.0)
     sim.settle(0.5)
     assert hook.touching()
-    assert hook.precise and _engine_substeps(world) == SimConfig().paper_press_substeps == 2
+    assert hook.precise and _engine_substeps(world) == SimConfig().paper_press_substeps == 4
     # Lifted away: stays sub-stepped for the hold time, then back to the plain step.
     bc.changeConstraint(servo, [0.55, 0.0, 0.05], maxForce=3.0)
     sim.step(3)
     assert not hook.touching()
     sim.settle(HOLD_S * 0.5)
-    assert hook.substeps == 2
+    assert hook.substeps == 4
     sim.settle(HOLD_S * 0.6)
     assert not hook.precise and _engine_substeps(world) == 0
     assert 0.4 < hook.precise_time_s < 0.5 + 2 * HOLD_S
