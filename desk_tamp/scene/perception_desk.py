@@ -5,7 +5,8 @@ drawn from the same stream), then lays a sheet on most books that carry nothing:
 sheet (ISO 216) where it fits, else an A6, turned from the book by an independent yaw
 and offset from its centre, wholly on the book (a sheet hanging over an edge drapes,
 which no scene can describe). Sheets on sheets are left out: in the simulation the
-upper sheet falls through the lower one's 0.5 mm strips while the world settles.
+upper sheet falls through the lower one's collision strips while the world settles
+(measured with 0.5 mm strips).
 
 Poses are in the UR5e base frame (metres, radians, z up); the result goes through
 :func:`desk_tamp.scene.io.scene_from_dict`, so it passes every check a scene file does.
