@@ -55,9 +55,12 @@ from desk_tamp.primitives.base import (
     top_down,
     translated,
 )
+from desk_tamp.primitives.contact_grasp import FINGERS, HOLDER_YAW_OFFSETS_RAD
 from desk_tamp.primitives.holder_place import (
     CLEAR_ENOUGH_M,
     CUP_WALL_M,
+    ENTRY_CLEARANCE_M,
+    RIM_CLEARANCE_M,
     approach_dir_xy,
     entry_floor_z_m,
     holder_clearance_m,
@@ -98,15 +101,10 @@ LIFT_CLEAR_M = 0.03
 LIFT_PULL_M = 0.20
 """... then rises the rest of the 0.25 m lift while moving this far back over the surface
 (for far edges, where a vertical lift leaves the arm's reach)."""
-HOLDER_YAW_OFFSETS_RAD = tuple(math.radians(a) for a in (60.0, -60.0, 90.0, -90.0, 150.0,
-                                                        -150.0))
-"""Holder closing yaws tried, relative to the fingers pointing away from the robot base
-(the contact grasp's), the last two coming from the holder's other side."""
 FLOOR_TOUCH_M = 0.01
 """A collision-model fingertip this close to a floor below S counts as touching it (the
 straight fingers dip through a thin book where the splayed ones stay on its top; the
 collision world also inflates the robot by a few millimetres)."""
-FINGERS = "finger_*"
 HELD_EDGE_BEYOND_TCP_M = 0.006
 """Measured (C421, seed 0): the pinched ruler hangs from its edge, its width along the TCP's
 z axis; its free long edge reaches this far past the TCP plane (the rest of its width lies
@@ -117,15 +115,15 @@ FOOT_FLOOR_GAP_M = 0.005
 """... and its lowest corner this far above the cup floor (it drops the rest)."""
 FAR_RIM_GAP_M = 0.004
 """The leaning ruler's face passes this far inside the far rim while it goes in."""
-HAND_RIM_GAP_M = 0.012
-"""At release the lowest pitched finger is at least this far above the rim (as the shared
-holder placement's ``RIM_CLEARANCE_M``)."""
+HAND_RIM_GAP_M = RIM_CLEARANCE_M
+"""At release the lowest pitched finger is at least this far above the rim (the shared
+holder placement's clearance)."""
 RELEASE_LEAN_RAD = math.radians(10.0)
 """Ours: the ruler is released leaning at most this far from the vertical, its centre of
 mass over the cup; it then falls onto the far rim and rests there (measured: 10/10
 straight rulers in a closed cup). Released at the rest lean (~46°, ``holder_lean_rad``)
 its centre lay past the far rim and it jammed outside the cup (2/6)."""
-ENTRY_M = 0.03
+ENTRY_M = ENTRY_CLEARANCE_M
 """Free motion over the holder ends with the ruler's lowest point this far above the rim."""
 WITHDRAW_M = SOFT_GRIPPER.finger_length_m + 0.02
 """After the release the hand backs off this far along its fingers, out of the cup."""
