@@ -82,10 +82,11 @@ class SoftGripper:
     ``pad_width_m`` 5.5 mm on one side of the finger's width, ``pad_offset_m`` 3.25 mm
     from its centre along the bend axis (the four fingers are one part turned to face the
     centre, so opposing pads interleave and pass each other under a small object). It is
-    hinged at the palm-side edge of the round tip's end and curls palm-ward under the
-    pressure's bending moment, the same moment ``tau_p`` that bends the finger at its
-    root (a pneumatic finger's pressure moment is uniform along it, and its last
-    chambers curl its tip), against the lip's own elasticity
+    hinged at the palm-side edge of the round tip's end (on the end face, so the lip
+    never reaches into its own finger: :func:`desk_tamp.robot.urdf.ur5e_urdf`) and curls
+    palm-ward under the pressure's bending moment, the same moment ``tau_p`` that bends
+    the finger at its root (a pneumatic finger's pressure moment is uniform along it, and
+    its last chambers curl its tip), against the lip's own elasticity
     (:attr:`pad_stiffness_nm_rad`, from ``silicone_modulus_pa`` 1.5 MPa, a Shore-40A
     silicone's Young's modulus): 100 kPa curls it to its stop square to the finger
     (``pad_curl_stop_rad``), -80 kPa holds it straight against the other stop, relaxed it

@@ -180,6 +180,13 @@ def _compliant_finger(robot: ET.Element, finger: str, x_m: float, y_m: float, *,
     )
 
 
+HULL_MARGIN_M = 0.001
+"""How far pybullet's collision shape of a URDF cylinder reaches beyond the cylinder (m):
+pybullet loads it as a convex hull with its URDF importer's default collision margin of
+1 mm; measured, a finger's closest points lie at its radius + 1 mm and 1 mm beyond its
+end face."""
+
+
 def pad_joint_name(finger: str) -> str:
     """The curl joint of ``finger``'s fingertip pad."""
     return f"{finger}_pad_joint"
@@ -188,7 +195,13 @@ def pad_joint_name(finger: str) -> str:
 def _pad(robot: ET.Element, finger: str, y_m: float, *, gripper: SoftGripper) -> None:
     """The fingertip pad (``SoftGripper``): a thin plate on the distal link, hinged at the
     palm-side edge of the round tip's end, straight along the finger at zero curl, curling
-    palm-ward about the bend axis up to its stop."""
+    palm-ward about the bend axis up to its stop. The hinge line lies on the end face as
+    pybullet collides it (the cylinder's end plus :data:`HULL_MARGIN_M`), so at no curl
+    between its stops does the plate reach into its finger's cylinder (curled square it
+    reaches half its thickness into the margin). A child link does not collide with its
+    parent: with the hinge inside the cylinder's end (as it was) the curled plate
+    overlapped it, and a block pinched at the lip's hinge stayed held longer after the
+    release (issue 12, ``docs/pry.md``)."""
     g = gripper
     palm = -1.0 if y_m > 0.0 else 1.0
     axis = 1.0 if y_m > 0.0 else -1.0
@@ -209,7 +222,8 @@ def _pad(robot: ET.Element, finger: str, y_m: float, *, gripper: SoftGripper) ->
             ET.SubElement(element, "material", name=_FINGER_COLOR[0])
     joint = ET.SubElement(robot, "joint", name=pad_joint_name(finger), type="revolute")
     _origin(joint, (axis * g.pad_offset_m, palm * (g.finger_radius_m - t / 2),
-                    g.finger_length_m / 2), (0.0, 0.0, 0.0))
+                    g.finger_length_m / 2 + HULL_MARGIN_M),
+            (0.0, 0.0, 0.0))
     ET.SubElement(joint, "parent", link=finger)
     ET.SubElement(joint, "child", link=f"{finger}_pad")
     ET.SubElement(joint, "axis", xyz=_vec((axis, 0.0, 0.0)))

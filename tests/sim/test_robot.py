@@ -179,3 +179,30 @@ def test_a_frictionless_pen_is_not_lifted() -> None:
     assert pen_xyz[2] < 0.05 or np.linalg.norm(pen_xyz - tcp_xyz) > 0.1, pen_xyz
     # The fingers closed on nothing: the opposing tips meet (they collide with each other).
     assert np.all(bends > 0.04), bends
+
+
+def test_a_curled_pad_never_reaches_into_its_own_finger() -> None:
+    """A pad and its finger do not collide (parent and child links), so any overlap is a
+    pocket in which a block can be held against the finger by the lip's hinge (traced at
+    the release into the pen holder, issue 12): closed (pads curled square), opened and
+    relaxed, every corner of each pad's plate lies beyond its finger's end face."""
+    from desk_tamp.robot.gripper import PADDED_GRIPPER
+
+    g = PADDED_GRIPPER
+    sim = new_sim()
+    robot = SimRobot.load(sim, q_rad=HOME_Q_RAD, gripper=g)
+    bc = sim.bc
+    links = {bc.getJointInfo(robot.body_id, j)[12].decode(): j
+             for j in range(bc.getNumJoints(robot.body_id))}
+    hw, ht = g.pad_width_m / 2, g.pad_thickness_m / 2
+    corners = np.array([[x, y, z, 1.0] for x in (-hw, hw) for y in (-ht, ht)
+                        for z in (0.0, g.pad_length_m)])
+    for command, curled in (("close", True), ("open", False), ("relax", False)):
+        robot.grip(command)
+        sim.settle(0.6)
+        assert np.all(robot.pad_curl_rad() > 1.2) == curled
+        for finger in FINGER_NAMES:
+            T_finger = robot.link_pose(links[finger])
+            T_pad = robot.link_pose(links[f"{finger}_pad"])
+            in_finger = np.linalg.solve(T_finger, (T_pad @ corners.T))[:3]
+            assert in_finger[2].min() >= g.finger_length_m / 2 - 1e-4, (command, finger)
