@@ -251,6 +251,7 @@ class _Loop:
         self.ended: RolloutStatus | None = None
         self.observe_failure = ""
         self.retreat_cut = False
+        self.retreat_failure = ""
 
     def _plan(self, *, horizon: int | None) -> TampResult | None:
         self.on_event(RolloutEvent("planning", len(self.results) + 1,
@@ -259,7 +260,8 @@ class _Loop:
         if self.observer.needs_clear_view and not self._retreat():
             if self.ended is None:
                 self.ended = RolloutStatus.NO_PLAN
-                self.observe_failure = "no free motion takes the arm out of the camera's view"
+                self.observe_failure = ("no free motion takes the arm out of the camera's "
+                                        f"view ({self.retreat_failure})")
             return None
         try:
             observed = self.observer.observe(reference=self.reference)
@@ -290,6 +292,7 @@ class _Loop:
         self.retreat_cut = self.retreat_cut or moved.cut_by_time_limit
         trajectory = moved.trajectory
         if trajectory is None:
+            self.retreat_failure = moved.reason
             return False
         if trajectory.duration_s > 0.0:
             report = self._run(trajectory, on_progress=None)

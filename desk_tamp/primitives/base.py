@@ -71,6 +71,21 @@ class MoveLinear(_MoveToPose):
 
 
 @dataclass(frozen=True)
+class MoveToJoints:
+    """Free motion (joint space, collision-free) to a joint configuration ``q_goal_rad``
+    (rad, a read-only copy), touching only what ``allowed`` names along the whole motion:
+    unlike :class:`MoveTo` it does not carry over the previous step's contacts, so it
+    starts free of everything else (the arm's retreat to the observation pose)."""
+
+    q_goal_rad: NDArray[np.float64]
+    label: str
+    allowed: AllowedContacts = NO_CONTACTS
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "q_goal_rad", frozen_array(self.q_goal_rad))
+
+
+@dataclass(frozen=True)
 class Grip:
     """A gripper command, then a pause (s) while the soft fingers settle."""
 
@@ -79,7 +94,7 @@ class Grip:
     dwell_s: float = 0.5
 
 
-SketchStep = MoveTo | MoveLinear | Grip
+SketchStep = MoveTo | MoveToJoints | MoveLinear | Grip
 
 
 @dataclass(frozen=True)

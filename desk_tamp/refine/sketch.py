@@ -24,7 +24,7 @@ from desk_tamp.motion.clearance import CertifiedChecker
 from desk_tamp.motion.free_motion import DEFAULT_TIME_LIMIT_S, plan_free_motion
 from desk_tamp.motion.timing import TimingResult, time_parameterize
 from desk_tamp.motion.trajectory import Trajectory
-from desk_tamp.primitives.base import Grip, MoveTo, Sketch
+from desk_tamp.primitives.base import Grip, MoveTo, MoveToJoints, Sketch
 from desk_tamp.refine.motion_memo import FreeMotionMemo
 from desk_tamp.refine.workspace_bound import PLANNING_MARGIN_M, bounded_checker, leaves_box
 from desk_tamp.robot import JointLimits, fk_tcp, ik_all_tcp
@@ -56,13 +56,19 @@ class SketchTiming:
 
 @dataclass(frozen=True)
 class SketchOutcome:
-    """A refined sketch (``trajectory`` set, ``q_end_rad`` where it ends) or why not."""
+    """A refined sketch (``trajectory`` set, ``q_end_rad`` where it ends) or why not.
+
+    On failure, ``steps_refined`` leading steps (those before the failing stretch) were
+    refined and ended at ``q_reached_rad`` (rad; the start when none was).
+    """
 
     sketch: Sketch
     trajectory: Trajectory | None
     q_end_rad: NDArray[np.float64] | None
     reason: str = ""
     timing: SketchTiming = field(default_factory=SketchTiming)
+    steps_refined: int = 0
+    q_reached_rad: NDArray[np.float64] | None = None
 
     @property
     def ok(self) -> bool:
@@ -99,16 +105,19 @@ class _Validity:
         return f" ({', '.join(hits)})" if hits else ""
 
 
-def _validity(world: CollisionWorld, allowed: AllowedContacts) -> _Validity:
+def validity(world: CollisionWorld, allowed: AllowedContacts) -> _Validity:
+    """Whether a configuration (rad) is collision-free in ``world`` but for ``allowed``;
+    its ``blame()`` names what the last invalid one hit."""
     return _Validity(world, allowed)
 
 
 def path_checker(world: CollisionWorld, allowed: AllowedContacts) -> CertifiedChecker:
-    """Conservative-advancement path checks against ``world`` (same criterion as _validity)."""
+    """Conservative-advancement path checks against ``world`` (same criterion as
+    :func:`validity`)."""
     def clearance(q: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
         return world.joint_clearances(q, allowed=allowed)
 
-    return CertifiedChecker(is_valid=_validity(world, allowed), clearance=clearance,
+    return CertifiedChecker(is_valid=validity(world, allowed), clearance=clearance,
                             error_m=DISTANCE_ERROR_ALLOWANCE_M)
 
 
@@ -129,11 +138,23 @@ def _ik_candidates(T_base_tcp: NDArray[np.float64], q_rad: NDArray[np.float64],
     return sorted(out, key=lambda c: float(np.linalg.norm(c - q_rad)))
 
 
+def _goals(head: object, q_rad: NDArray[np.float64], limits: JointLimits
+           ) -> list[NDArray[np.float64] | None]:
+    """The joint goals (rad) to try for a chunk's first step: every IK branch of a MoveTo,
+    nearest first; a MoveToJoints' own goal; [None] for a chunk without a free motion."""
+    if isinstance(head, MoveToJoints):
+        return [np.asarray(head.q_goal_rad, dtype=np.float64)]
+    if isinstance(head, MoveTo):
+        return list(_ik_candidates(head.T_base_tcp, q_rad, limits))
+    return [None]
+
+
 def _chunks(steps: tuple) -> list[tuple[int, list]]:
-    """Split steps at each MoveTo: (index of the chunk's first step, its steps)."""
+    """Split steps at each free motion (MoveTo, MoveToJoints): (index of the chunk's first
+    step, its steps)."""
     chunks: list[tuple[int, list]] = []
     for i, step in enumerate(steps):
-        if isinstance(step, MoveTo) or not chunks:
+        if isinstance(step, MoveTo | MoveToJoints) or not chunks:
             chunks.append((i, [step]))
         else:
             chunks[-1][1].append(step)
@@ -170,7 +191,8 @@ def refine_sketch(
     ``world`` is the collision world of the scene before the sketch; ``speed_fraction``
     scales the joint limits (0 < f ≤ 1); ``seed`` makes OMPL repeatable. Each free
     motion's goal is tried on every IK branch, nearest first, together with the straight
-    moves that follow it, until one branch carries the whole stretch. With a
+    moves that follow it, until one branch carries the whole stretch (a MoveToJoints
+    goal is its one configuration). With a
     ``workspace``, a free motion that leaves it is planned again inside it
     (:mod:`desk_tamp.refine.workspace_bound`). ``memo`` answers free motions planned
     before in the same refinement (:mod:`desk_tamp.refine.motion_memo`).
@@ -186,11 +208,11 @@ def refine_sketch(
 
     for first, chunk in _chunks(sketch.steps):
         head = chunk[0]
-        goals = ([None] if not isinstance(head, MoveTo)
-                 else _ik_candidates(head.T_base_tcp, state.q, limits))
+        goals = _goals(head, state.q, limits)
         if not goals:
             return SketchOutcome(sketch=sketch, trajectory=None, q_end_rad=None, timing=timing(),
-                                 reason=f"step {first + 1} ({head.label}): no IK solution")
+                                 reason=f"step {first + 1} ({head.label}): no IK solution",
+                                 steps_refined=first, q_reached_rad=state.q)
         first_reason = ""
         for q_goal in goals:
             trial = dataclasses.replace(state)
@@ -207,9 +229,9 @@ def refine_sketch(
             return SketchOutcome(sketch=sketch, trajectory=None, q_end_rad=None,
                                  reason=first_reason + (f" (and {len(goals) - 1} other IK "
                                                         "branches)" if len(goals) > 1 else ""),
-                                 timing=timing())
+                                 timing=timing(), steps_refined=first, q_reached_rad=state.q)
     return SketchOutcome(sketch=sketch, trajectory=state.trajectory, q_end_rad=state.q,
-                         timing=timing())
+                         timing=timing(), steps_refined=len(sketch.steps), q_reached_rad=state.q)
 
 
 def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, state: _Progress,
@@ -230,9 +252,10 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
             if step.command == "close" and sketch.carried and sketch.carried in state.world.scene:
                 state.world = _without(state.world, sketch.carried)
             continue
-        allowed = step.allowed | state.previous_allowed
+        allowed = (step.allowed if isinstance(step, MoveToJoints)
+                   else step.allowed | state.previous_allowed)
         carry = sketch.carry_speed_fraction if state.carrying else 1.0
-        if isinstance(step, MoveTo):
+        if isinstance(step, MoveTo | MoveToJoints):
             assert q_goal is not None
             cuts: list[bool] = []
             moved = plan_free_motion_in(state.world, allowed, state.q, q_goal, limits=limits,
@@ -245,11 +268,11 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
             path, timed = moved
             kind = "free"
         else:
-            validity = _validity(state.world, allowed)
+            is_valid = validity(state.world, allowed)
             line = plan_cartesian(fk_tcp(state.q), step.T_base_tcp, q_start=state.q,
-                                  is_valid=validity, limits=limits)
+                                  is_valid=is_valid, limits=limits)
             if not line.solved:
-                return (f"{where}: Cartesian move {line.status.value}{validity.blame()}: "
+                return (f"{where}: Cartesian move {line.status.value}{is_valid.blame()}: "
                         f"{line.detail}")
             path, kind = line.path_rad, "cartesian"
             timed = time_parameterize(path, limits=limits,

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from desk_tamp.errors import InputError
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
+from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, MoveToJoints, Sketch
 from desk_tamp.scene.model import HOLDER, Scene
 from desk_tamp.symbolic.names import object_of
 from desk_tamp.symbolic.planner import PlanStep
@@ -104,6 +104,9 @@ def _sketch_geometry(sketch: Sketch, object_ids: Sequence[str]
                 holding = sketch.carried is not None
             elif step.command == "open":
                 holding = False
+            continue
+        if isinstance(step, MoveToJoints):  # ends at a joint goal: no TCP pose to draw from
+            here = None
             continue
         xy = np.asarray(step.T_base_tcp[:2, 3], dtype=float)
         if (isinstance(step, MoveLinear) and here is not None and not holding
