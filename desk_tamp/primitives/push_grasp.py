@@ -48,6 +48,7 @@ from desk_tamp.primitives.base import (
     Grip,
     MoveLinear,
     MoveTo,
+    Rejection,
     Sketch,
     SketchStep,
     object_named,
@@ -143,7 +144,8 @@ class PushGraspError(PrimitiveError):
 
 
 def push_grasp_table_edge(step: PlanStep, scene: Scene, grounding: Grounding, *,
-                          params: PushGraspParams = DEFAULT_PUSH_GRASP_PARAMS) -> Iterator[Sketch]:
+                          params: PushGraspParams = DEFAULT_PUSH_GRASP_PARAMS
+                          ) -> Iterator[Sketch | Rejection]:
     """Sketches for ``push-grasp-table-edge ?r ?o1 ?o2``: S is the table.
 
     The grounding's edge (``grounding.push_paths[ruler]``) comes first, then the other
@@ -161,11 +163,13 @@ def push_grasp_table_edge(step: PlanStep, scene: Scene, grounding: Grounding, *,
         if path.reachable and clear and not path.lengthwise and path.edge_index not in edges:
             edges.append(path.edge_index)
     yield from _sketches(step, scene, ruler, surface_id=TABLE, surface_m=scene.table.outline_m,
-                         edges=edges, floor_z_m=-math.inf, floor_id=None, params=params)
+                         edges=edges, floor_z_m=-math.inf, floor_id=None, params=params,
+                         no_edge="no table edge is reachable, clear of objects and across it")
 
 
 def push_grasp_book_edge(step: PlanStep, scene: Scene, grounding: Grounding, *,
-                         params: PushGraspParams = DEFAULT_PUSH_GRASP_PARAMS) -> Iterator[Sketch]:
+                         params: PushGraspParams = DEFAULT_PUSH_GRASP_PARAMS
+                         ) -> Iterator[Sketch | Rejection]:
     """Sketches for ``push-grasp-book-edge ?r ?b``: S is the book the ruler lies on.
 
     The book edges PushDirection allows (its long edges when the ruler is within 45° of
@@ -183,7 +187,7 @@ def push_grasp_book_edge(step: PlanStep, scene: Scene, grounding: Grounding, *,
                               position_xy_m=centroid(ruler.footprint))
     yield from _sketches(step, scene, ruler, surface_id=book.id, surface_m=book.footprint,
                          edges=edges, floor_z_m=book.z_m, floor_id=book.support,
-                         params=params)
+                         params=params, no_edge="PushDirection allows no edge of the book")
 
 
 def _ruler(scene: Scene, name: str) -> SceneObject:
@@ -205,7 +209,10 @@ def holder_yaw_rad(scene: Scene, offset_rad: float = 0.0) -> float:
 
 def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: str,
               surface_m: np.ndarray, edges: list[int], floor_z_m: float,
-              floor_id: str | None, params: PushGraspParams) -> Iterator[Sketch]:
+              floor_id: str | None, params: PushGraspParams, no_edge: str
+              ) -> Iterator[Sketch | Rejection]:
+    """The ranked sketches over ``edges`` of ``surface_m``; a Rejection when none has poses
+    (``no_edge`` says why when ``edges`` is empty)."""
     result = in_holder(scene, ruler)
     hanging: list[tuple[int, str, tuple[SketchStep, ...], bool]] = []
     if len(ruler.footprint) == 3:
@@ -248,6 +255,12 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
     for _, variant, steps in ranked[:MAX_SKETCHES]:
         yield Sketch(action=step, variant=variant, steps=steps, result_scene=result,
                      carried=ruler.id, carry_speed_fraction=params.carry_speed_fraction)
+    if not ranked:
+        yield Rejection(action=step, reason=(
+            f"no push-grasp poses for {ruler.id} on {surface_id}: "
+            + (f"edges {', '.join(str(k) for k in edges)} each lie more than 45° off its "
+               "long side or beside the foot of the perpendicular from its centre"
+               if edges else no_edge)))
 
 
 def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: str,

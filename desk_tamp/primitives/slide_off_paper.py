@@ -17,6 +17,7 @@ from desk_tamp.geometry import (
     wrap_angle,
 )
 from desk_tamp.primitives.base import (
+    Rejection,
     Sketch,
     object_named,
 )
@@ -72,7 +73,7 @@ def _lands_clear(scene: Scene, ruler: SceneObject, push: PlannedPush,
 
 def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
                     params: SeparatingPushParams = DEFAULT_SEPARATING_PUSH_PARAMS,
-                    ) -> Iterator[Sketch]:
+                    ) -> Iterator[Sketch | Rejection]:
     """Sketches for ``slide-off-paper ?r ?p ...``: push ruler ``?r`` sideways off paper ``?p``.
 
     The ruler is pushed across its long side, toward the side where its later push to
@@ -83,7 +84,7 @@ def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
     point), fingertips half the ruler's height above the paper. The other side is the
     alternative when the first slide would leave the table, hit an object or break the
     later push. It ends on the table, its push path re-checked by grounding the result.
-    Two wrists each.
+    Two wrists each. When no direction is usable, one Rejection counts why.
     """
     ruler = object_named(scene, step.args[0])
     paper = object_named(scene, step.args[1])
@@ -107,14 +108,19 @@ def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
                                                                           -math.pi / 4)]
     directions += [along, -along]
     ranked: list[tuple[float, int, PlannedPush]] = []
+    no_distance = refused = 0
+    blocked: list[str] = []
     for index, u in enumerate(directions):
         distance = _slide_distance(sheets, ruler, u, gap_m=params.slide_off_gap_m)
         if distance is None:
+            no_distance += 1
             continue
         push = plan_push(scene, ruler, direction_rad=math.atan2(u[1], u[0]),
-                         distance_m=distance, support=TABLE)
+                         distance_m=distance, support=TABLE, blocked=blocked)
         if push is not None and _lands_clear(scene, ruler, push, sheets):
             ranked.append((CROWDING_COST_M if push.crowding else 0.0, index, push))
+        else:
+            refused += 1
     name = pddl_name(ruler.id)
     usable = []
     for _, _, push in sorted(ranked, key=lambda item: item[:2]):
@@ -139,3 +145,10 @@ def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
     for push, result in usable:
         yield from push_sketches(step, scene, ruler, push, result,
                                  f"slide {ruler.id} off {paper.id}")
+    if not usable:
+        yield Rejection(action=step, reason=(
+            f"no slide of {ruler.id} off {paper.id} in {len(directions)} directions: "
+            f"{no_distance} never clear the sheets, {refused} refused by the push checks "
+            "(it would leave the table or meet an object"
+            + (f": {', '.join(sorted(set(blocked)))}" if blocked else "")
+            + f"), {len(ranked)} break its later push to a table edge"))

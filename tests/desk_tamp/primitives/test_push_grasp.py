@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from typing import Any
@@ -13,7 +14,7 @@ from hypothesis import strategies as st
 
 from desk_tamp.errors import DeskTampError, SceneError
 from desk_tamp.geometry import centroid, foot_on_segment, point_segment_distance
-from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
+from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Rejection, Sketch
 from desk_tamp.primitives.push_grasp import (
     MAX_SKETCHES,
     RELEASE_LEAN_RAD,
@@ -279,6 +280,19 @@ def test_wrong_objects_raise():
     with pytest.raises(PushGraspError):
         list(push_grasp_table_edge(PlanStep("push-grasp-table-edge", ("book1", TABLE, TABLE)),
                                    scene, grounding))
+
+
+def test_a_ruler_with_no_usable_edge_is_rejected_with_the_reason():
+    # Books on both long sides block the pushes across it; the ends are lengthwise. With
+    # no grounded push path left to fall back on, no edge qualifies.
+    scene = desk(ruler_dict("ruler15", 0.5, 0.0, 0.0), book_dict("l", 0.5, 0.2, 0.0),
+                 {**book_dict("l", 0.5, -0.2, 0.0), "id": "book2"})
+    step = PlanStep("push-grasp-table-edge", ("ruler1", TABLE, TABLE))
+    grounding = dataclasses.replace(ground(scene), push_paths={})
+    (rejection,) = push_grasp_table_edge(step, scene, grounding)
+    assert isinstance(rejection, Rejection) and rejection.action == step
+    assert rejection.reason == ("no push-grasp poses for ruler1 on table: no table edge is "
+                                "reachable, clear of objects and across it")
 
 
 def test_registry_maps_both_actions_here():

@@ -25,6 +25,7 @@ from desk_tamp.primitives.base import (
 )
 from desk_tamp.primitives.drag_slide import PRESS_DEPTH_M
 from desk_tamp.primitives.push_apart import push_apart
+from desk_tamp.primitives.push_grasp_poses import ray_polygon_interval
 from desk_tamp.primitives.push_model import DEFAULT_SEPARATING_PUSH_PARAMS as SEPARATING
 from desk_tamp.primitives.push_model import (
     PUSH_HEIGHT_FRACTION,
@@ -39,9 +40,11 @@ from desk_tamp.primitives.push_model import (
     TOP_CLEARANCE_M,
     TWO_FINGER_MIN_WIDTH_M,
     pusher_footprint,
+    unit,
 )
 from desk_tamp.primitives.slide_off_paper import slide_off_paper
 from desk_tamp.primitives.tilted_push import PRE_PUSH_CLEARANCE_M
+from desk_tamp.refine.plan import refine_plan
 from desk_tamp.scene import Scene, scene_from_dict
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.scene.io import scene_to_dict
@@ -367,6 +370,26 @@ def test_slide_off_paper_goes_the_other_way_when_an_object_is_in_the_way() -> No
         moved = sketch.result_scene.get("ruler1")
         swept_end = moved.footprint
         assert penetration_depth(swept_end, scene.get("eraser1").footprint) == 0.0
+
+
+def test_a_ruler_boxed_in_on_its_paper_is_rejected_with_the_count_of_each_reason() -> None:
+    base = builtin_scene("C311")
+    ruler, paper = base.get("ruler1"), base.get("paper1")
+    data = scene_to_dict(base)
+    for i, turn_deg in enumerate(range(0, 360, 45)):  # an eraser just off the sheet each way
+        u = unit(ruler.pose.yaw_rad + math.radians(turn_deg))
+        xy = ruler.pose.xy + (ray_polygon_interval(ruler.pose.xy, u, paper.footprint)[1]
+                              + 0.04) * u
+        data["objects"].append(make_obj(f"eraser{i + 1}", "eraser", float(xy[0]),
+                                        float(xy[1]), 0.0, size=(0.05, 0.02, 0.01)))
+    scene = scene_from_dict(data)
+    step = PlanStep("slide-off-paper", ("ruler1", "paper1"))
+    (rejection,) = slide_off_paper(step, scene, ground(scene))
+    assert isinstance(rejection, Rejection) and rejection.action == step
+    assert "no slide of ruler1 off paper1 in 8 directions" in rejection.reason
+    assert "8 refused by the push checks" in rejection.reason and "eraser" in rejection.reason
+    failure = refine_plan(scene, (step,)).failure
+    assert failure is not None and rejection.reason in failure.summary()
 
 
 # --- Tilted single-fingertip pushes for tight pairs -------------------------------------
