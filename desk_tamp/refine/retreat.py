@@ -46,7 +46,9 @@ LIFT_OUT_M = (0.03, 0.06, 0.1, 0.15)
 RETREAT_STEP = PlanStep("retreat", ())
 """The step a retreat's sketches name (not a PDDL action: the loop's own move)."""
 LIFT_LABEL = "lift out of the holder"
+"""The label of the lift's trajectory segment."""
 LEAVE_LABEL = "out of the camera's view"
+"""The label of the free motion's trajectory segment."""
 
 
 @dataclass(frozen=True)
@@ -66,9 +68,9 @@ def retreat_sketches(world: CollisionWorld, *, q_start_rad: NDArray[np.float64],
     """The retreat's sketches from ``q_start_rad`` to ``q_goal_rad`` (rad), to try in order.
 
     One free motion when the arm starts free of ``world`` (the scene's, with the robot
-    inflated as in refinement); else a straight lift by each of :data:`LIFT_OUT_M` (touching at most
-    the holder), smallest first, then the free motion; a Rejection when the arm starts
-    touching something other than the holder.
+    inflated as in refinement); else a straight lift by each of :data:`LIFT_OUT_M`
+    (touching at most the holder), smallest first, then the free motion; a Rejection
+    when the arm starts touching something other than the holder.
     """
     q0 = np.asarray(q_start_rad, dtype=np.float64)
     leave = MoveToJoints(q_goal_rad, LEAVE_LABEL, NO_CONTACTS)
@@ -128,7 +130,7 @@ def retreat(
         if outcome.ok:
             return Retreat(outcome.trajectory, cut)
         reasons.append(f"{sketch.variant}: {outcome.reason}")
-        lifted = outcome.steps_refined == len(sketch.steps) - 1 > 0
+        lifted = len(sketch.steps) > 1 and outcome.steps_refined == len(sketch.steps) - 1
         if lifted and outcome.q_reached_rad is not None and free(outcome.q_reached_rad):
             break  # the lift freed the hand; the free motion from there failed
     return Retreat(None, cut, reason="; ".join(reasons))

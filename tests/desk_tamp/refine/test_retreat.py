@@ -56,6 +56,19 @@ def test_a_free_start_leaves_without_a_lift():
     assert [s.label for s in trajectory.segments] == ["out of the camera's view"]
 
 
+def _in_the_holders_solid(scene):
+    """The first test's desk after pen2's placement, its world, and a withdraw configuration
+    inside the holder's solid that touches nothing else."""
+    withdraw = holder_place_steps(scene, scene.get("pen2"), yaw_rad=0.35)[-1].T_base_tcp
+    standing = dataclasses.replace(scene.get("pen2"), support=HOLDER, z_m=0.063)
+    after = dataclasses.replace(scene, objects=tuple(
+        standing if o.id == "pen2" else o for o in scene.objects))
+    world = CollisionWorld.from_scene(after, robot_margin_m=ROBOT_MARGIN_M)
+    q_start = next(q for q in ik_all_tcp(withdraw)
+                   if not validity(world, NO_CONTACTS)(q) and validity(world, IN_CUP_CONTACTS)(q))
+    return after, world, q_start
+
+
 def _touching_start(scene):
     """A configuration whose arm touches something other than the holder (itself here)."""
     world = CollisionWorld.from_scene(scene, robot_margin_m=ROBOT_MARGIN_M)
@@ -78,13 +91,7 @@ def test_the_retreat_is_a_sketch_lifts_smallest_first_then_a_joint_move():
     (plain,) = retreat_sketches(world, q_start_rad=q_home)
     assert [type(s) for s in plain.steps] == [MoveToJoints]
     np.testing.assert_array_equal(plain.steps[0].q_goal_rad, OBSERVE_Q_RAD)
-    withdraw = holder_place_steps(scene, scene.get("pen2"), yaw_rad=0.35)[-1].T_base_tcp
-    standing = dataclasses.replace(scene.get("pen2"), support=HOLDER, z_m=0.063)
-    after = dataclasses.replace(scene, objects=tuple(
-        standing if o.id == "pen2" else o for o in scene.objects))
-    world = CollisionWorld.from_scene(after, robot_margin_m=ROBOT_MARGIN_M)
-    q_start = next(q for q in ik_all_tcp(withdraw)
-                   if not validity(world, NO_CONTACTS)(q) and validity(world, IN_CUP_CONTACTS)(q))
+    after, world, q_start = _in_the_holders_solid(scene)
     lifts = retreat_sketches(world, q_start_rad=q_start)
     assert [[type(s) for s in k.steps] for k in lifts] == [[MoveLinear, MoveToJoints]] * 4
     heights = [k.steps[0].T_base_tcp[2, 3] - fk_tcp(q_start)[2, 3] for k in lifts]
@@ -99,13 +106,7 @@ def test_a_joint_move_does_not_carry_the_previous_steps_contacts():
     # From inside the holder's solid, after a step allowed to touch the holder, the joint
     # move (allowed nothing) cannot start: it does not inherit the holder contacts.
     scene = builtin_scene("C211")
-    withdraw = holder_place_steps(scene, scene.get("pen2"), yaw_rad=0.35)[-1].T_base_tcp
-    standing = dataclasses.replace(scene.get("pen2"), support=HOLDER, z_m=0.063)
-    after = dataclasses.replace(scene, objects=tuple(
-        standing if o.id == "pen2" else o for o in scene.objects))
-    world = CollisionWorld.from_scene(after, robot_margin_m=ROBOT_MARGIN_M)
-    q_start = next(q for q in ik_all_tcp(withdraw)
-                   if not validity(world, NO_CONTACTS)(q) and validity(world, IN_CUP_CONTACTS)(q))
+    after, world, q_start = _in_the_holders_solid(scene)
     # A zero-length straight move allowed to touch the holder, then the joint move.
     steps = (MoveLinear(fk_tcp(q_start), "stay", IN_CUP_CONTACTS),
              MoveToJoints(OBSERVE_Q_RAD, "leave"))
