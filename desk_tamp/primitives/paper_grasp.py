@@ -269,8 +269,12 @@ def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding, *,
 
 def aside_spots(scene: Scene, paper: SceneObject, *,
                 params: PaperGraspParams = DEFAULT_PAPER_GRASP_PARAMS,
-                grid_step_m: float = ASIDE_GRID_STEP_M) -> list[Pose2D]:
+                grid_step_m: float = ASIDE_GRID_STEP_M,
+                grasp_from_edge_m: float | None = None) -> list[Pose2D]:
     """Up to ``ASIDE_SPOTS`` free table spots for ``paper``, nearest its current centre first.
+
+    ``grasp_from_edge_m``: where the hand takes the object, from its long edge inward (m);
+    default ``params.grasp_position_m`` (a book pried aside is taken at its edge: 0).
 
     A spot's footprint (yaw square with the desk, the choice nearer the sheet's yaw
     first) lies on the table at least ``ASIDE_EDGE_MARGIN_M`` in from its edge, at least
@@ -294,9 +298,9 @@ def aside_spots(scene: Scene, paper: SceneObject, *,
     local = rectangle(paper.size.length_m, paper.size.width_m)
     # Every grasp point of the laid-down sheet, and where the lay-down to it starts, must
     # be in reach, not just the centre.
-    grasp_from_centre_m = (0.5 * paper.size.width_m - params.grasp_position_m
-                           + open_tip(params.gripper).lowest_m)
-    start_from_centre_m = grasp_from_centre_m - hanging_length_m(paper, params)
+    grasp_m = params.grasp_position_m if grasp_from_edge_m is None else grasp_from_edge_m
+    grasp_from_centre_m = 0.5 * paper.size.width_m - grasp_m + open_tip(params.gripper).lowest_m
+    start_from_centre_m = grasp_from_centre_m - (paper.size.width_m - grasp_m)
     reach = UR5E_REACH_M - max(abs(grasp_from_centre_m), abs(start_from_centre_m))
     for x in xs:
         for y in ys:

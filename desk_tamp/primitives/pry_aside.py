@@ -45,7 +45,7 @@ def pry_aside(step: PlanStep, scene: Scene, grounding: Grounding, *,
     if book.kind is not Kind.BOOK:
         raise PryGraspError(f"pry-aside moves a book; {book.id!r} is a {book.kind}")
     top = scene.table.top_z_m
-    for spot in aside_spots(scene, book, grasp_position_m=0.0):
+    for spot in aside_spots(scene, book, grasp_from_edge_m=0.0):
         stand_in = SceneObject(id=TABLE, kind=Kind.BOOK, pose=spot,
                                size=Size(book.size.length_m, book.size.width_m,
                                          STAND_IN_THICKNESS_M),
