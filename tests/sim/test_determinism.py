@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -41,6 +42,12 @@ def busy_cores(count: int) -> Iterator[None]:
             p.wait()
 
 
+def _children_cpu_s() -> float:
+    """CPU seconds used so far by this process's waited-for children."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 @pytest.mark.slow
 def test_one_rollout_quiet_and_with_the_cores_saturated_is_the_same():
     """C211 plans a free motion with RRTConnect: with the old 0.5 s clock budget its
@@ -48,14 +55,16 @@ def test_one_rollout_quiet_and_with_the_cores_saturated_is_the_same():
     load. Now every trajectory matches byte for byte, and so do the verdicts."""
     scene = builtin_scene("C211")
     quiet = rollout(scene, seed=0)
+    spun_before_s = _children_cpu_s()
     with busy_cores(os.cpu_count() or 2):
-        start = time.process_time()
         loaded = rollout(scene, seed=0)
-        assert time.process_time() - start > 0.0
+    spun_s = _children_cpu_s() - spun_before_s
     assert not quiet.cut_by_time_limit and not loaded.cut_by_time_limit
     assert loaded.status is quiet.status and loaded.verdict == quiet.verdict
     quiet_record, quiet_trajectories = rollout_fingerprint(quiet)
     loaded_record, loaded_trajectories = rollout_fingerprint(loaded)
     assert quiet_trajectories and loaded_trajectories == quiet_trajectories
     assert loaded_record == quiet_record
-    assert loaded.wall_s > quiet.wall_s  # the load was real
+    # The load was real: the spinners took CPU time beside the rollout. (Not a wall-time
+    # comparison: on a machine already busy the "quiet" run may be the slower one.)
+    assert spun_s > 1.0
