@@ -18,8 +18,8 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Iterator
 
-from desk_tamp.primitives.base import Sketch, moved_object, object_named
-from desk_tamp.primitives.paper_grasp import aside_spots
+from desk_tamp.primitives.base import Rejection, Sketch, moved_object, object_named
+from desk_tamp.primitives.paper_grasp import ASIDE_CLEARANCE_M, aside_spots
 from desk_tamp.primitives.pry_grasp import (
     DEFAULT_PRY_PARAMS,
     PryGraspError,
@@ -35,17 +35,25 @@ STAND_IN_THICKNESS_M = 1e-6
 
 
 def pry_aside(step: PlanStep, scene: Scene, grounding: Grounding, *,
-              params: PryParams = DEFAULT_PRY_PARAMS) -> Iterator[Sketch]:
+              params: PryParams = DEFAULT_PRY_PARAMS) -> Iterator[Sketch | Rejection]:
     """Sketches for ``pry-aside ?b ?from ?n ?m``: pry book ?b, pull it onto the table.
 
     Alternatives: the free spots nearest the book first, each with the pry-and-stack's
-    alternatives (either long edge, both wrists).
+    alternatives (either long edge, both wrists); a :class:`Rejection` saying why when no
+    table spot is free.
     """
     book = object_named(scene, step.args[0])
     if book.kind is not Kind.BOOK:
         raise PryGraspError(f"pry-aside moves a book; {book.id!r} is a {book.kind}")
     top = scene.table.top_z_m
-    for spot in aside_spots(scene, book, grasp_from_edge_m=0.0):
+    spots = aside_spots(scene, book, grasp_from_edge_m=0.0)
+    if not spots:
+        yield Rejection(action=step, reason=(
+            f"no free table spot for {book.id} ({book.size.length_m * 1000:.0f} x "
+            f"{book.size.width_m * 1000:.0f} mm, square with the desk, "
+            f"{ASIDE_CLEARANCE_M * 1000:.0f} mm clear of everything, in reach)"))
+        return
+    for spot in spots:
         stand_in = SceneObject(id=TABLE, kind=Kind.BOOK, pose=spot,
                                size=Size(book.size.length_m, book.size.width_m,
                                          STAND_IN_THICKNESS_M),
