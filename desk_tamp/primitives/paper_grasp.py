@@ -246,10 +246,7 @@ def set_paper_aside(step: PlanStep, scene: Scene, grounding: Grounding, *,
         # Wider: the same search on a grid half as coarse (finds gaps the grid straddled).
         spots = aside_spots(scene, paper, params=params, grid_step_m=ASIDE_GRID_STEP_M / 2)
     if not spots:
-        yield Rejection(action=step, reason=(
-            f"no free table spot for {paper.id} ({paper.size.length_m * 1000:.0f} x "
-            f"{paper.size.width_m * 1000:.0f} mm, square with the desk, "
-            f"{ASIDE_CLEARANCE_M * 1000:.0f} mm clear of everything, in reach)"))
+        yield Rejection(action=step, reason=no_free_spot_reason(paper))
         return
     grasps = paper_grasps(paper, params=params)
     # The best edge's two wrists at every spot first, then the other edge: the refiner
@@ -314,6 +311,13 @@ def aside_spots(scene: Scene, paper: SceneObject, *,
                 candidates.append((distance, rank, pose))
     candidates.sort(key=lambda c: (round(c[0], 9), c[1]))
     return [pose for _, _, pose in candidates[:ASIDE_SPOTS]]
+
+
+def no_free_spot_reason(obj: SceneObject) -> str:
+    """Why :func:`aside_spots` found nothing for ``obj``: its size and the spot's rules."""
+    return (f"no free table spot for {obj.id} ({obj.size.length_m * 1000:.0f} x "
+            f"{obj.size.width_m * 1000:.0f} mm, square with the desk, "
+            f"{ASIDE_CLEARANCE_M * 1000:.0f} mm clear of everything, in reach)")
 
 
 def _spot_ok(footprint: NDArray[np.float64], outline: NDArray[np.float64],

@@ -19,7 +19,7 @@ import dataclasses
 from collections.abc import Iterator
 
 from desk_tamp.primitives.base import Rejection, Sketch, moved_object, object_named
-from desk_tamp.primitives.paper_grasp import ASIDE_CLEARANCE_M, aside_spots
+from desk_tamp.primitives.paper_grasp import aside_spots, no_free_spot_reason
 from desk_tamp.primitives.pry_grasp import (
     DEFAULT_PRY_PARAMS,
     PryGraspError,
@@ -48,10 +48,7 @@ def pry_aside(step: PlanStep, scene: Scene, grounding: Grounding, *,
     top = scene.table.top_z_m
     spots = aside_spots(scene, book, grasp_from_edge_m=0.0)
     if not spots:
-        yield Rejection(action=step, reason=(
-            f"no free table spot for {book.id} ({book.size.length_m * 1000:.0f} x "
-            f"{book.size.width_m * 1000:.0f} mm, square with the desk, "
-            f"{ASIDE_CLEARANCE_M * 1000:.0f} mm clear of everything, in reach)"))
+        yield Rejection(action=step, reason=no_free_spot_reason(book))
         return
     for spot in spots:
         stand_in = SceneObject(id=TABLE, kind=Kind.BOOK, pose=spot,
