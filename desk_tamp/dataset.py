@@ -126,8 +126,9 @@ def _rotation(rx: float, ry: float, rz: float) -> np.ndarray:
 
 
 def jittered_camera(scene: Scene, appearance: Appearance) -> Any:
-    """The desk camera (``desk_tamp.cli.observers.desk_camera``) moved off its mount as drawn."""
-    from desk_tamp.cli.observers import desk_camera
+    """The desk camera (:func:`desk_tamp.sim.desk_snapshot.desk_camera`) moved off its
+    mount as drawn."""
+    from desk_tamp.sim.desk_snapshot import desk_camera
 
     camera = desk_camera(scene)
     t = np.array(camera.T_base_camera)
@@ -142,9 +143,9 @@ def render_desk(scene: Scene, appearance: Appearance, *, seed: int) -> Any:
     Returns a ``perception.snapshot.Snapshot`` (colour, noisy depth, the camera); the
     simulator's segmentation and poses are not passed on.
     """
-    from desk_tamp.cli.observers import capture_snapshot
     from desk_tamp.sim.camera import Lighting, select_renderer
     from desk_tamp.sim.config import SimConfig
+    from desk_tamp.sim.desk_snapshot import capture_snapshot
     from desk_tamp.sim.simulation import Simulation, connect
     from desk_tamp.sim.world import build_world
 

@@ -69,11 +69,6 @@ def test_a_ur5e_dry_run_never_imports_pybullet_or_a_driver(tmp_path):
     assert script.read_text().count("servoj(") > 1000
 
 
-CLI_USERS_OUTSIDE_THE_CLI = frozenset({"desk_tamp/dataset.py"})
-"""Modules outside ``desk_tamp/cli/`` allowed to import it: the dataset generator renders
-through the desk camera of ``desk_tamp.cli.observers``."""
-
-
 def test_only_the_cli_imports_the_cli():
     import ast
     from pathlib import Path
@@ -83,7 +78,7 @@ def test_only_the_cli_imports_the_cli():
     for folder in ("desk_tamp", "sim", "perception", "hardware"):
         for path in sorted((root / folder).rglob("*.py")):
             rel = path.relative_to(root).as_posix()
-            if rel.startswith("desk_tamp/cli/") or rel in CLI_USERS_OUTSIDE_THE_CLI:
+            if rel.startswith("desk_tamp/cli/"):
                 continue
             for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
                 names = ([a.name for a in node.names] if isinstance(node, ast.Import)

@@ -182,7 +182,6 @@ def add_bench_perception_arguments(parser: argparse.ArgumentParser) -> None:
 
 def cmd_bench_perception(args: argparse.Namespace) -> int:
     """``desk-tamp bench perception``: render each scene x seed, perceive, score, print."""
-    from desk_tamp.cli.observers import render_snapshot
     from desk_tamp.sim.experiments.perception_bench import run_perception_bench
 
     check_builtin_names(args.scenes)
@@ -190,7 +189,9 @@ def cmd_bench_perception(args: argparse.Namespace) -> int:
         return _bench_random(args)
 
     def render(scene: Any, seed: int) -> Any:
-        with QuietStdout():
+        with QuietStdout():  # pybullet prints its build time on import
+            from desk_tamp.sim.desk_snapshot import render_snapshot
+
             return render_snapshot(scene, seed=seed)
 
     return run_perception_bench(render=render, names=args.scenes or None, seeds=args.seeds,

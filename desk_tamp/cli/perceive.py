@@ -1,9 +1,9 @@
 """``desk-tamp perceive``: an RGB-D snapshot (a folder, a rendered scene, or a RealSense
 capture) → a perceived scene.
 
-The snapshot is rendered or captured by :mod:`desk_tamp.cli.observers`; perception sees
-ONLY the snapshot. Every import of ``desk_tamp.sim`` and ``desk_tamp.perception`` is
-inside a function.
+The snapshot is rendered by :mod:`desk_tamp.sim.desk_snapshot` or captured by
+:mod:`desk_tamp.cli.observers`; perception sees ONLY the snapshot. Every import of
+``desk_tamp.sim`` and ``desk_tamp.perception`` is inside a function.
 """
 
 from __future__ import annotations
@@ -116,7 +116,7 @@ def cmd_perceive(args: argparse.Namespace) -> int:
             raise InputError("--save", "--from-sim needs --save DIR for the rendered snapshot")
         scene = resolve_scene(args.from_sim, field="--from-sim")
         with QuietStdout():
-            from desk_tamp.cli.observers import render_snapshot
+            from desk_tamp.sim.desk_snapshot import render_snapshot
 
             snap = render_snapshot(scene, seed=args.seed, camera_height_m=args.camera_height)
         save_snapshot(snap, args.save)

@@ -175,7 +175,7 @@ def run_perception_bench(*, render: Callable[[Scene, int], Snapshot],
     """Run the benchmark and print its figures; returns the exit code (0).
 
     ``render(scene, seed)`` must return a snapshot of ``scene`` (the CLI passes
-    ``desk_tamp.cli.observers.render_snapshot``); ``names`` default to the 36 paper scenes.
+    ``desk_tamp.sim.desk_snapshot.render_snapshot``); ``names`` default to the 36 paper scenes.
     ``frames`` (scene, seed) pairs replace the built-in scenes (the random desks), and
     ``title`` says what they are. Progress goes to stderr, one line per frame.
     """

@@ -10,12 +10,12 @@ import math
 
 import pytest
 
-from desk_tamp.cli.observers import render_snapshot
 from desk_tamp.perception.pipeline import perceive_scene
 from desk_tamp.scene.builtin import builtin_scene_dict
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import HOLDER, Kind, Scene
 from desk_tamp.sim.config import SimConfig
+from desk_tamp.sim.desk_snapshot import render_snapshot
 from desk_tamp.sim.readback import read_state
 from desk_tamp.sim.simulation import Simulation, connect
 from desk_tamp.sim.world import build_world
@@ -74,9 +74,9 @@ def test_a_pen_standing_upright_in_the_cup_is_not_taken_for_the_holder(tmp_path)
     still be the cup (right place and radius), the pen reported in it, and the CLI's
     summary and overlay must list it (they once crashed on objects in the holder)."""
     from desk_tamp.cli import main
-    from desk_tamp.cli.observers import capture_snapshot, desk_camera
     from desk_tamp.perception.snapshot import save_snapshot
     from desk_tamp.sim.camera import select_renderer
+    from desk_tamp.sim.desk_snapshot import capture_snapshot, desk_camera
 
     scene = _with_in_holder("C211", {"pen1"})
     sim = Simulation(connect(), SimConfig())

@@ -11,11 +11,11 @@ from functools import cache
 
 import pytest
 
-from desk_tamp.cli.observers import render_snapshot
 from desk_tamp.perception.evaluate import plan_keys, renamed, score_scene
 from desk_tamp.perception.pipeline import PerceptionResult, perceive_scene
 from desk_tamp.scene.builtin import BUILTIN_NAMES, builtin_scene
 from desk_tamp.scene.model import Scene
+from desk_tamp.sim.desk_snapshot import render_snapshot
 from desk_tamp.sim.experiments.perception_bench import table_edge_error_m
 
 PAPER_SCENES = [n for n in BUILTIN_NAMES if n.startswith("C")]

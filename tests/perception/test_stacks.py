@@ -15,7 +15,6 @@ from functools import cache
 import numpy as np
 import pytest
 
-from desk_tamp.cli.observers import render_snapshot
 from desk_tamp.perception.detector import FrameGeometry, GeometricDetector
 from desk_tamp.perception.evaluate import score_scene
 from desk_tamp.perception.noise import DepthNoiseModel
@@ -23,6 +22,7 @@ from desk_tamp.perception.pipeline import PerceptionResult, perceive_scene
 from desk_tamp.perception.table import estimate_table
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import Scene
+from desk_tamp.sim.desk_snapshot import render_snapshot
 
 from .synthetic import Box, synthetic_snapshot
 

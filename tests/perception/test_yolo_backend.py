@@ -22,7 +22,6 @@ import numpy as np
 import pytest
 
 from desk_tamp.cli import main
-from desk_tamp.cli.observers import render_snapshot
 from desk_tamp.perception.detector import HOLDER_LABEL, UNKNOWN_LABEL, FrameGeometry
 from desk_tamp.perception.pipeline import PerceptionResult, perceive_scene
 from desk_tamp.perception.scene_build import build_scene
@@ -36,6 +35,7 @@ from desk_tamp.perception.yolo_backend import (
 )
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.scene.model import Kind
+from desk_tamp.sim.desk_snapshot import render_snapshot
 
 HAVE_ULTRALYTICS = importlib.util.find_spec("ultralytics") is not None
 PAPER_NAMES = ("eraser", "pen", "paper", "box", "book", "ruler", "lead_case", "triangle",

@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from desk_tamp.cli.observers import render_snapshot
 from desk_tamp.errors import InputError
 from desk_tamp.perception.pipeline import perceive_scene
 from desk_tamp.refine.plan import HOME_Q_RAD
@@ -19,6 +18,7 @@ from desk_tamp.sim.camera import (
     top_down_pose,
 )
 from desk_tamp.sim.config import SimConfig
+from desk_tamp.sim.desk_snapshot import render_snapshot
 from desk_tamp.sim.robot import SimRobot
 from desk_tamp.sim.simulation import Simulation, connect
 from desk_tamp.sim.world import build_world
