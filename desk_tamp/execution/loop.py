@@ -23,7 +23,7 @@ from __future__ import annotations
 import time
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 from desk_tamp.errors import DeskTampError, InputError
@@ -158,6 +158,35 @@ class RolloutResult:
         return max((a.execution.max_tracking_error_rad for a in self.actions), default=0.0)
 
 
+class StepStatus(StrEnum):
+    """How one of the loop's internal steps (read, look, retreat, plan, act) ended."""
+
+    DONE = "done"
+    """It did its work."""
+    FAILED = "failed"
+    """It failed and the run may go on: an action that failed its checks (the loop may
+    recover), no motion out of the camera's view (the desk is read as it can be seen)."""
+    ENDED = "ended"
+    """The run is over; :attr:`StepOutcome.ended` says how."""
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """How one internal step of the loop ended, and why when it did not do its work:
+    ``reason`` says what happened, ``ended`` how the run ended (with ``ENDED`` only)."""
+
+    status: StepStatus
+    reason: str = ""
+    ended: RolloutStatus | None = None
+
+
+_DONE = StepOutcome(StepStatus.DONE)
+
+
+def _failed(reason: str) -> StepOutcome:
+    return StepOutcome(StepStatus.FAILED, reason)
+
+
 @dataclass(frozen=True)
 class RolloutEvent:
     """Progress of a run, for displays: a stage name, an action, a fraction done."""
@@ -212,15 +241,16 @@ def run_loop(scene: Scene, *, executor: Executor, observer: Observer, reader: St
     start = time.perf_counter() if started_s is None else started_s
     loop = _Loop(scene=scene, executor=executor, observer=observer, reader=reader,
                  setup=setup, on_event=on_event)
-    reason = loop.execute(open_loop=setup.feedback is Feedback.OPEN_LOOP)
+    end = loop.execute(open_loop=setup.feedback is Feedback.OPEN_LOOP)
     if setup.at_end is not None:
         setup.at_end()
     state = loop.state
     verdict = judge(scene, state.scene, off_table=state.off_table,
                     unsupported=state.unsupported)
-    if loop.ended is not None:
-        status = loop.ended
-    elif reason:
+    reason = end.reason
+    if end.ended is not None:
+        status = end.ended
+    elif end.status is StepStatus.FAILED:
         status = RolloutStatus.ACTION_FAILED
     else:
         status = RolloutStatus.TIDY if verdict.tidy else RolloutStatus.NOT_TIDY
@@ -235,7 +265,8 @@ def run_loop(scene: Scene, *, executor: Executor, observer: Observer, reader: St
 
 
 class _Loop:
-    """The mutable bookkeeping of one run (kept out of the public result types)."""
+    """The mutable bookkeeping of one run (kept out of the public result types). Each
+    step returns a :class:`StepOutcome`; ``end`` keeps the one that ended the run."""
 
     def __init__(self, *, scene: Scene, executor: Executor, observer: Observer,
                  reader: StateReader, setup: LoopSetup, on_event: ProgressCallback) -> None:
@@ -248,27 +279,31 @@ class _Loop:
         self.results: list[ActionResult] = []
         self.preflight_s: list[float] = []
         self.sim_time_s = self.execution_wall_s = 0.0
-        self.ended: RolloutStatus | None = None
-        self.observe_failure = ""
+        self.end: StepOutcome | None = None
         self.retreat_cut = False
-        self.retreat_failure = ""
 
-    def _plan(self, *, horizon: int | None) -> TampResult | None:
+    def _stop(self, status: RolloutStatus, reason: str) -> StepOutcome:
+        """End the run: ``status``, because of ``reason``."""
+        self.end = StepOutcome(StepStatus.ENDED, reason, status)
+        return self.end
+
+    def _plan(self, *, horizon: int | None) -> TampResult | StepOutcome:
+        """Observe the desk (clearing the camera's view first if the observer needs it),
+        plan and refine from it; the solved plan, or the outcome that ended the run."""
         self.on_event(RolloutEvent("planning", len(self.results) + 1,
                                    text=f"planning from the observed desk "
                                         f"({len(self.results)} actions done)"))
-        if self.observer.needs_clear_view and not self._retreat():
-            if self.ended is None:
-                self.ended = RolloutStatus.NO_PLAN
-                self.observe_failure = ("no free motion takes the arm out of the camera's "
-                                        f"view ({self.retreat_failure})")
-            return None
+        if self.observer.needs_clear_view:
+            cleared = self._retreat()
+            if cleared.status is StepStatus.ENDED:
+                return cleared
+            if cleared.status is StepStatus.FAILED:
+                return self._stop(RolloutStatus.NO_PLAN, "no free motion takes the arm out "
+                                  f"of the camera's view ({cleared.reason})")
         try:
             observed = self.observer.observe(reference=self.reference)
         except DeskTampError as err:
-            self.ended = RolloutStatus.NO_PLAN
-            self.observe_failure = f"observing the desk failed: {err}"
-            return None
+            return self._stop(RolloutStatus.NO_PLAN, f"observing the desk failed: {err}")
         preflight = self.setup.preflight
         seed = self.setup.seed + RECOVERY_SEED_STRIDE * sum(self.failures.values())
         tamp = plan_and_refine(observed, planner=self.setup.planner, seed=seed,
@@ -278,13 +313,12 @@ class _Loop:
                                workspace=preflight.workspace, params=self.setup.params)
         self.plans.append(tamp)
         if tamp.status is not TampStatus.SOLVED:
-            self.ended = RolloutStatus.NO_PLAN
-            return None
+            return self._stop(RolloutStatus.NO_PLAN, tamp.reason)
         return tamp
 
-    def _retreat(self) -> bool:
-        """Move the arm out of the camera's view, then read the desk; False when no
-        motion was found or the run ended."""
+    def _retreat(self) -> StepOutcome:
+        """Move the arm out of the camera's view, then read the desk: DONE; FAILED (why)
+        when no motion was found; ENDED when the run ended on the way."""
         preflight = self.setup.preflight
         moved = retreat(self.state.scene, q_start_rad=self.executor.joint_positions_rad(),
                         seed=self.setup.seed, limits=preflight.limits,
@@ -292,108 +326,117 @@ class _Loop:
         self.retreat_cut = self.retreat_cut or moved.cut_by_time_limit
         trajectory = moved.trajectory
         if trajectory is None:
-            self.retreat_failure = moved.reason
-            return False
+            return _failed(moved.reason)
         if trajectory.duration_s > 0.0:
             report = self._run(trajectory, on_progress=None)
-            if report is None or report.status.is_fault:
-                return False
-        self._read()
-        return self.ended is None
+            if isinstance(report, StepOutcome):
+                return report
+            if self.end is not None:  # a fault
+                return self.end
+        return self._read()
 
-    def _read(self) -> None:
+    def _read(self) -> StepOutcome:
         """Read the desk into ``state``; a failed read ends the run (the state is kept)."""
         try:
             self.state = self.reader.read(reference=self.reference)
         except DeskTampError as err:
-            self.ended = RolloutStatus.STOPPED
-            self.observe_failure = f"reading the desk failed: {err}"
+            return self._stop(RolloutStatus.STOPPED, f"reading the desk failed: {err}")
+        return _DONE
 
-    def _look(self) -> bool:
+    def _look(self) -> StepOutcome:
         """Read the desk, first clearing the camera's view if the reader needs it (if no
-        motion clears it, read what can be seen); False when the run ended."""
-        if not (self.reader.needs_clear_view and self._retreat()) and self.ended is None:
-            self._read()
-        return self.ended is None
+        motion clears it, read what can be seen): DONE, or the outcome that ended the run."""
+        if self.reader.needs_clear_view:
+            cleared = self._retreat()
+            if cleared.status is not StepStatus.FAILED:
+                return cleared
+        return self._read()
 
     def _run(self, trajectory: Trajectory, *,
-             on_progress: Callable[[float], None] | None) -> ExecutionReport | None:
-        """Pre-flight check, then execute; None (and the run ended) when refused."""
+             on_progress: Callable[[float], None] | None) -> ExecutionReport | StepOutcome:
+        """Pre-flight check, then execute: the execution's report (a fault in it ends the
+        run), or the refusal that ended the run (nothing moved)."""
         check = self.setup.preflight.check(trajectory,
                                            q_actual_rad=self.executor.joint_positions_rad())
         self.preflight_s.append(check.time_s)
         if not check.passed:
-            self.ended = RolloutStatus.REFUSED
-            self.observe_failure = check.message()
-            return None
+            return self._stop(RolloutStatus.REFUSED, check.message())
         t0 = time.perf_counter()
         report = self.executor.execute(trajectory, on_progress=on_progress)
         self.execution_wall_s += time.perf_counter() - t0
         self.sim_time_s += report.duration_s
         if report.status.is_fault:
-            self.ended = RolloutStatus.STOPPED
-            self.observe_failure = f"execution stopped: {report.detail}"
+            self._stop(RolloutStatus.STOPPED, f"execution stopped: {report.detail}")
         return report
 
-    def execute(self, *, open_loop: bool) -> str:
-        """Run actions until the desk is tidy or something fails; return why it stopped."""
-        if not self._look():
-            return self.observe_failure
+    def execute(self, *, open_loop: bool) -> StepOutcome:
+        """Run actions until the desk is tidy or something fails: DONE when no action
+        failed (the final state is then judged), FAILED or ENDED with why it stopped."""
+        looked = self._look()
+        if looked.status is StepStatus.ENDED:
+            return looked
         if open_loop:
             tamp = self._plan(horizon=None)
-            if tamp is None:
-                return self.observe_failure or self.plans[-1].reason
+            if isinstance(tamp, StepOutcome):
+                return tamp
             for action in tamp.actions:
-                problem = self._act(action, total=len(tamp.actions), intended=tamp.scene)
-                if problem:
-                    return problem
-            return ""
+                acted = self._act(action, total=len(tamp.actions), intended=tamp.scene)
+                if acted.status is not StepStatus.DONE:
+                    return acted
+            return _DONE
         budget = None
         while True:
             if judge(self.scene, self.state.scene, off_table=self.state.off_table,
                      unsupported=self.state.unsupported).tidy:
-                return ""
+                return _DONE
             tamp = self._plan(horizon=1)
-            if tamp is None:
-                return self.observe_failure or self.plans[-1].reason
+            if isinstance(tamp, StepOutcome):
+                return tamp
             plan = tamp.symbolic[-1].plan
             if not tamp.actions:
-                return "the plan from the observed desk is empty, yet the desk is not tidy"
+                return _failed("the plan from the observed desk is empty, yet the desk is "
+                               "not tidy")
             budget = budget if budget is not None else MAX_ACTION_FACTOR * len(plan) + 2
             if len(self.results) >= budget:
-                return f"gave up after {len(self.results)} actions"
-            problem = self._act(tamp.actions[0], total=len(self.results) + len(plan),
-                                intended=tamp.scene)
-            if problem:
-                if self.ended is not None:
-                    return problem
-                key = str(tamp.actions[0].step)
-                self.failures[key] += 1
-                if self.state.off_table:
-                    gone = ", ".join(self.state.off_table)
-                    return f"{problem} (not recoverable: the goal needs {gone}, now off the table)"
-                if self.failures[key] >= self.setup.max_attempts:
-                    tries = self.failures[key]
-                    return problem + (f" ({tries} attempts)" if tries > 1 else "")
-                self._settle_after_failure()
+                return _failed(f"gave up after {len(self.results)} actions")
+            acted = self._act(tamp.actions[0], total=len(self.results) + len(plan),
+                              intended=tamp.scene)
+            if acted.status is not StepStatus.FAILED:
+                if acted.status is StepStatus.ENDED:
+                    return acted
+                continue
+            key = str(tamp.actions[0].step)
+            self.failures[key] += 1
+            if self.state.off_table:
+                gone = ", ".join(self.state.off_table)
+                return _failed(f"{acted.reason} (not recoverable: the goal needs {gone}, now "
+                               "off the table)")
+            if self.failures[key] >= self.setup.max_attempts:
+                tries = self.failures[key]
+                return _failed(acted.reason + (f" ({tries} attempts)" if tries > 1 else ""))
+            settled = self._settle_after_failure()
+            if settled.status is StepStatus.ENDED:
+                return settled
 
-    def _settle_after_failure(self) -> None:
-        """Open the gripper and let the desk come to rest before observing it again."""
+    def _settle_after_failure(self) -> StepOutcome:
+        """Open the gripper and let the desk come to rest, then read it: DONE, or the
+        failed read that ended the run."""
         self.on_event(RolloutEvent("recovering", len(self.results),
                                    text="recovering: gripper open, desk settling"))
         t0 = time.perf_counter()
         self.sim_time_s += self.executor.release_and_settle(RECOVERY_SETTLE_S)
         self.execution_wall_s += time.perf_counter() - t0
-        self._read()
+        return self._read()
 
-    def _act(self, action: ActionRefinement, *, total: int, intended: Scene) -> str:
-        """Execute one refined action, read the state back, check the action's effects."""
+    def _act(self, action: ActionRefinement, *, total: int, intended: Scene) -> StepOutcome:
+        """Execute one refined action, read the state back, check the action's effects:
+        DONE, FAILED (the action's first problem: the loop may recover), or ENDED."""
         k = len(self.results) + 1
         if self.setup.before_action is not None:
             self.setup.before_action(k, action)
-            self._read()
-            if self.ended is not None:
-                return f"action {k} ({action.step}): {self.observe_failure}"
+            read = self._read()
+            if read.status is StepStatus.ENDED:
+                return replace(read, reason=f"action {k} ({action.step}): {read.reason}")
         attempt = self.failures[str(action.step)] + 1
         self.on_event(RolloutEvent("action", k, total, 0.0, str(action.step), attempt=attempt))
         t0 = time.perf_counter()
@@ -402,15 +445,16 @@ class _Loop:
             on_progress=lambda f: self.on_event(RolloutEvent("action", k, total, f,
                                                              str(action.step),
                                                              attempt=attempt)))
-        if report is None:  # refused: nothing moved
-            return f"action {k} ({action.step}) {self.observe_failure}"
+        if isinstance(report, StepOutcome):  # refused: nothing moved
+            return replace(report, reason=f"action {k} ({action.step}) {report.reason}")
         before = self.state.scene
         if report.status.is_fault:
             problems = [f"execution stopped: {report.detail}"]
         else:
             self.reference = intended
-            if not self._look():
-                return f"action {k} ({action.step}): {self.observe_failure}"
+            looked = self._look()
+            if looked.status is StepStatus.ENDED:
+                return replace(looked, reason=f"action {k} ({action.step}): {looked.reason}")
             problems = list(check_action(action.step, before=before, after=self.state.scene,
                                          off_table=self.state.off_table,
                                          unsupported=self.state.unsupported))
@@ -426,4 +470,7 @@ class _Loop:
         self.results.append(result)
         self.on_event(RolloutEvent("done", k, total, 1.0, str(action.step), result,
                                    attempt=attempt))
-        return f"action {k} ({action.step}) failed: {problems[0]}" if problems else ""
+        if not problems:
+            return _DONE
+        why = f"action {k} ({action.step}) failed: {problems[0]}"
+        return _failed(why) if self.end is None else replace(self.end, reason=why)

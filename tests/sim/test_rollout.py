@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from desk_tamp.cli import main
-from desk_tamp.errors import InputError
+from desk_tamp.errors import InputError, PerceptionError
 from desk_tamp.execution.loop import ActionStatus, Feedback, RolloutStatus
 from desk_tamp.execution.report import print_rollout
 from desk_tamp.scene.builtin import builtin_scene
@@ -95,6 +95,28 @@ def test_one_attempt_per_action_stops_at_the_first_failure():
     assert result.status is RolloutStatus.ACTION_FAILED and len(result.actions) == k + 1
     assert result.actions[-1].status is ActionStatus.FAILED
     assert result.failed_actions == 1
+
+
+def blind_at(call: int):
+    """An observer that sees the truth on every call but the ``call``-th (from 0), where
+    it fails the way perception does (a PerceptionError saying why)."""
+    calls = itertools.count()
+
+    def observe(world):
+        if next(calls) == call:
+            raise PerceptionError("no pen holder in the image")
+        return read_state(world).scene
+
+    return observe
+
+
+def test_a_failed_look_ends_the_run_and_the_report_says_why():
+    result = rollout(builtin_scene("C211"), observe=blind_at(0))
+    assert result.status is RolloutStatus.NO_PLAN and not result.actions and not result.plans
+    assert result.reason == "observing the desk failed: no pen holder in the image"
+    out = io.StringIO()
+    print_rollout(result, stream=out)
+    assert "observing the desk failed: no pen holder in the image" in out.getvalue()
 
 
 @pytest.mark.parametrize("attempts", [0, -1, 1.5, True])
