@@ -226,7 +226,7 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
                                  obj_yaw_rad=ruler.pose.yaw_rad, obj_z_m=ruler.z_m,
                                  surface_m=surface_m, edge_index=k, floor_z_m=floor_z_m,
                                  flip=flip, params=params)
-            if p is not None:
+            if isinstance(p, PushGraspPoses):
                 wrist = "wrist turned 180°" if flip else "Algorithm 1's wrist"
                 poses.append((k, f"edge {k} of {surface_id}, {wrist}", p))
     combos = [(k, label, p, pull) for k, label, p in poses for pull in (False, True)]
@@ -285,7 +285,7 @@ def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: 
                                      surface_m=surface_m, edge_index=k, floor_z_m=floor_z_m,
                                      flip=flip, grasp_shift_m=shift, pinch_at_m=pair,
                                      params=params)
-                if p is None:
+                if not isinstance(p, PushGraspPoses):
                     continue
                 pushed = np.asarray(ruler.footprint) + p.ruler_shift_m * p.push_dir_xy
                 hang = predict_hang(footprint_xy_m=pushed,

@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -214,6 +215,37 @@ class PushGraspPoses:
     def push_travel_m(self) -> float:
         """How far the fingertip (and TCP) moves from ``push_start`` to ``push_end`` (m)."""
         return self.contact_gap_m + self.ruler_shift_m
+
+
+class NoPosesCause(StrEnum):
+    """Why Algorithm 1 cannot use an edge of the supporting surface."""
+
+    OFF_AXIS = "off axis"
+    """The edge lies more than 45° off the ruler's long side (the push goes sideways only)."""
+    FOOT_OFF_EDGE = "foot off the edge"
+    """The foot of the perpendicular from the ruler's centre (moved by the grasp shift)
+    falls beside the edge."""
+    DEGENERATE = "degenerate footprint"
+    """The ruler's footprint has no extent across the edge."""
+
+
+@dataclass(frozen=True)
+class NoPoses:
+    """Algorithm 1's answer for an edge it cannot use: which edge, and why."""
+
+    edge_index: int
+    cause: NoPosesCause
+
+    @property
+    def reason(self) -> str:
+        """The cause in words."""
+        k = self.edge_index
+        if self.cause is NoPosesCause.OFF_AXIS:
+            return (f"edge {k} lies more than {PUSH_DIRECTION_LIMIT_DEG:.0f}° off the "
+                    "ruler's long side")
+        if self.cause is NoPosesCause.FOOT_OFF_EDGE:
+            return f"the foot of the perpendicular from the ruler's centre falls beside edge {k}"
+        return f"the ruler's footprint is degenerate across edge {k}"
 
 
 def push_direction_deg(obj_yaw_rad: float, surface_yaw_rad: float) -> float:
@@ -392,7 +424,7 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
                      surface_m: Polygon, edge_index: int, floor_z_m: float = -math.inf,
                      flip: bool = False, grasp_shift_m: float = 0.0,
                      pinch_at_m: float | None = None,
-                     params: PushGraspParams = PushGraspParams()) -> PushGraspPoses | None:
+                     params: PushGraspParams = PushGraspParams()) -> PushGraspPoses | NoPoses:
     """Algorithm 1 for one ruler and one edge of its supporting surface S.
 
     ``footprint_xy_m``: the ruler's corners (4, or 3 for a triangle); ``obj_yaw_rad``: its
@@ -400,8 +432,8 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     ``edge_index``: edge k runs from vertex k to k + 1 of the CCW outline; ``floor_z_m``:
     the lowest the fingertips may go beyond the edge (the table below a book), or -inf;
     ``flip``: turn both hand poses 180° about the vertical (the gripper is symmetric, the
-    wrist is not); ``params``: θp, θg, the push extension and the lift. Returns None
-    when the edge cannot be used: it is not within 45° of the
+    wrist is not); ``params``: θp, θg, the push extension and the lift. Returns
+    :class:`NoPoses` saying why when the edge cannot be used: it is not within 45° of the
     ruler's long side (Algorithm 1 pushes sideways only), or the foot of the perpendicular
     falls outside the edge (or the footprint is degenerate). ``grasp_shift_m`` (ours, for a
     triangle pinched near a corner: :mod:`triangle_hang`) moves the grasp that far along
@@ -416,7 +448,7 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     edge = b - a
     edge_yaw = math.atan2(float(edge[1]), float(edge[0]))
     if not is_parallel_enough(obj_yaw_rad, edge_yaw):
-        return None
+        return NoPoses(edge_index, NoPosesCause.OFF_AXIS)
     normal = np.array([edge[1], -edge[0]]) / float(np.hypot(*edge))  # outward for CCW
     # 1-2: the grasp position, the foot from the ruler's position to the edge.
     position = centroid(footprint)
@@ -425,7 +457,7 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     p_g = p_g + grasp_shift_m * edge / edge_len
     t += grasp_shift_m / edge_len
     if not 0.0 <= t <= 1.0:
-        return None
+        return NoPoses(edge_index, NoPosesCause.FOOT_OFF_EDGE)
     # 3: the push position, the MinRect long-edge centre farther from p_g, moved out.
     rect = min_area_rect(footprint, prefer_yaw_rad=obj_yaw_rad)
     p_far = max(rect.long_edge_centres_m, key=lambda p: float(np.hypot(*(p - p_g))))
@@ -436,7 +468,7 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
     through = ray_polygon_interval(position, normal, footprint)
     behind = ray_polygon_interval(position, -normal, footprint)
     if through is None or behind is None:
-        return None  # a degenerate footprint
+        return NoPoses(edge_index, NoPosesCause.DEGENERATE)
     pair_yaw: float | None = None
     cos_a = 1.0
     if len(footprint) == 3:

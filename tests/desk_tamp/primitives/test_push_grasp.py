@@ -29,6 +29,7 @@ from desk_tamp.primitives.push_grasp import (
 from desk_tamp.primitives.push_grasp_poses import (
     GRASP_EDGE_OFFSET_M,
     PushGraspParams,
+    PushGraspPoses,
     is_parallel_enough,
     push_direction_deg,
     push_grasp_poses,
@@ -103,7 +104,7 @@ def check_sketch(sketch: Sketch, scene: Scene, *, surface_id: str, surface_m: np
                                  floor_z_m=-math.inf if surface_id == TABLE else 0.0, flip=f,
                                  grasp_shift_m=shift, pinch_at_m=pair)
                 for f in (False, True) for shift, pair in pinches]
-    p = next(e for e in expected if e is not None
+    p = next(e for e in expected if isinstance(e, PushGraspPoses)
              and np.allclose(e.push_start, steps[PUSH_START].T_base_tcp)
              and np.allclose(e.grasp, steps[GRASP].T_base_tcp))
     assert np.allclose(steps[PUSH_END].T_base_tcp, p.push_end)

@@ -26,7 +26,10 @@ from desk_tamp.primitives.push_grasp_poses import (
     GRASP_EDGE_OFFSET_M,
     OUTER_FINGER_GAP_M,
     PUSH_TIP_CLEARANCE_M,
+    NoPoses,
+    NoPosesCause,
     PushGraspParams,
+    PushGraspPoses,
     book_edge_indices,
     is_parallel_enough,
     lead_under_fingers_m,
@@ -158,7 +161,7 @@ def test_push_grasp_poses_on_books(case):
     for k in edges:
         poses = push_grasp_poses(footprint_xy_m=ruler_m, obj_yaw_rad=pose.yaw_rad,
                                  obj_z_m=book_top, surface_m=book_m, edge_index=k, floor_z_m=0.0)
-        assert poses is not None
+        assert isinstance(poses, PushGraspPoses)
         check_poses(poses, ruler_m=ruler_m, yaw=pose.yaw_rad, obj_z=book_top, surface_m=book_m,
                     floor_z=0.0)
 
@@ -176,9 +179,9 @@ def test_push_grasp_poses_on_the_table(x, y, yaw, kind):
         e = table[(k + 1) % 4] - table[k]
         parallel = is_parallel_enough(yaw, math.atan2(e[1], e[0]))
         if not parallel:
-            assert poses is None
+            assert poses == NoPoses(k, NoPosesCause.OFF_AXIS)
             continue
-        assert poses is not None
+        assert isinstance(poses, PushGraspPoses)
         usable.append(k)
         check_poses(poses, ruler_m=ruler_m, yaw=yaw, obj_z=0.0, surface_m=table,
                     floor_z=-math.inf)
@@ -310,5 +313,21 @@ def test_grasp_under_a_thin_book_keeps_off_the_floor():
     ruler_m = footprint("ruler15", Pose2D(0.5, 0.02, 0.05))
     p = push_grasp_poses(footprint_xy_m=ruler_m, obj_yaw_rad=0.05, obj_z_m=0.003, surface_m=book,
                          edge_index=2, floor_z_m=0.0)
-    assert p is not None
+    assert isinstance(p, PushGraspPoses)
     assert lowest_fingertip_z_m(p.grasp) == pytest.approx(0.001)
+
+
+def test_an_unusable_edge_says_why():
+    """Across a ruler's long side the edge is off axis; along it, an edge whose ends stop
+    short of the ruler's centre is beside the foot of the perpendicular."""
+    ruler_m = footprint("ruler30", Pose2D(0.5, 0.0, 0.0))
+    square = np.array([[0.2, -0.2], [0.8, -0.2], [0.8, 0.2], [0.2, 0.2]])
+    across = push_grasp_poses(footprint_xy_m=ruler_m, obj_yaw_rad=0.0, obj_z_m=0.0,
+                              surface_m=square, edge_index=1)
+    assert across == NoPoses(1, NoPosesCause.OFF_AXIS)
+    assert across.reason == "edge 1 lies more than 45° off the ruler's long side"
+    short = np.array([[0.6, -0.2], [0.8, -0.2], [0.8, 0.2], [0.6, 0.2]])  # ends at x >= 0.6
+    beside = push_grasp_poses(footprint_xy_m=ruler_m, obj_yaw_rad=0.0, obj_z_m=0.0,
+                              surface_m=short, edge_index=0)
+    assert beside == NoPoses(0, NoPosesCause.FOOT_OFF_EDGE)
+    assert "falls beside edge 0" in beside.reason

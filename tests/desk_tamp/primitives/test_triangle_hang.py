@@ -11,7 +11,11 @@ import pytest
 from desk_tamp.geometry import as_ccw
 from desk_tamp.primitives.holder_place import CUP_WALL_M, rim_z_m
 from desk_tamp.primitives.push_grasp import push_grasp_table_edge
-from desk_tamp.primitives.push_grasp_poses import lowest_fingertip_z_m, push_grasp_poses
+from desk_tamp.primitives.push_grasp_poses import (
+    PushGraspPoses,
+    lowest_fingertip_z_m,
+    push_grasp_poses,
+)
 from desk_tamp.primitives.triangle_hang import (
     HAND_RIM_GAP_M,
     MIN_DEPTH_M,
@@ -47,7 +51,7 @@ def _corner_pinches(scene):
                              obj_z_m=ruler.z_m, surface_m=scene.table.outline_m,
                              edge_index=edge, grasp_shift_m=shift, pinch_at_m=pair)
         assert abs(abs(shift - pair) - 0.5 * SOFT_GRIPPER.finger_pair_pitch_m) < 1e-12
-        if p is None:
+        if not isinstance(p, PushGraspPoses):
             continue
         pushed = np.asarray(ruler.footprint) + p.ruler_shift_m * p.push_dir_xy
         hang = predict_hang(footprint_xy_m=pushed, top_z_m=ruler.z_m + 0.001, T_grasp=p.grasp,
