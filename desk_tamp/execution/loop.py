@@ -331,7 +331,7 @@ class _Loop:
             report = self._run(trajectory, on_progress=None)
             if isinstance(report, StepOutcome):
                 return report
-            if self.end is not None:  # a fault
+            if self.end is not None:  # a fault in it ended the run
                 return self.end
         return self._read()
 
@@ -401,9 +401,9 @@ class _Loop:
                 return _failed(f"gave up after {len(self.results)} actions")
             acted = self._act(tamp.actions[0], total=len(self.results) + len(plan),
                               intended=tamp.scene)
-            if acted.status is not StepStatus.FAILED:
-                if acted.status is StepStatus.ENDED:
-                    return acted
+            if acted.status is StepStatus.ENDED:
+                return acted
+            if acted.status is StepStatus.DONE:
                 continue
             key = str(tamp.actions[0].step)
             self.failures[key] += 1
