@@ -11,6 +11,7 @@ by a tilted single fingertip (:mod:`desk_tamp.primitives.tilted_push`); see
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Iterator
 
 import numpy as np
@@ -41,11 +42,13 @@ from desk_tamp.primitives.contact_grasp import FINGERS, natural_closing_yaw_rad
 from desk_tamp.primitives.push_model import (
     CROWDING_COST_M,
     DEFAULT_SEPARATING_PUSH_PARAMS,
+    NoPush,
+    NoPushCause,
     PlannedPush,
     SeparatingPushParams,
+    check_push,
     first_clearing_distance_m,
     object_push_outcome,
-    plan_push,
     push_sketches,
     pushed_scene,
     unit,
@@ -122,7 +125,7 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
     ruler whose push to a table edge the other blocks, the other is that far from the
     push's swept region. Directions: straight away from ``?x`` (the direction of the
     footprints' least distance) and turned by ±30° … 180°; each gets the shortest push
-    that clears, and is kept when it passes :func:`plan_push`. Ranked by push length,
+    that clears, and is kept when it passes :func:`check_push`. Ranked by push length,
     turn and whether ``?y`` ends near a third object; each result scene is re-grounded
     and kept only if ``?x`` and ``?y`` no longer interfere. Up to
     ``MAX_PUSH_DIRECTIONS`` directions × 2 wrists. (The original pushes the target
@@ -142,24 +145,29 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
         raise InputError("step.args", f"{y.id} is in the holder; it cannot be pushed")
     pair = ("interferes", pddl_name(x.id), pddl_name(y.id))
     in_the_way: dict[tuple[str, str], None] = {}
+    causes: Counter[NoPushCause] = Counter()
     offered = False
     for pushed, other in ((y, x), (x, y)):
         if pushed.support == HOLDER:
             continue
-        blocked: list[str] = []
+        unfit: list[NoPush] = []
         for sketch in _upright_pushes_apart(step, scene, grounding, pushed=pushed, other=other,
-                                            pair=pair, params=params, blocked=blocked):
+                                            pair=pair, params=params, unfit=unfit):
             offered = True
             yield sketch
-        in_the_way.update(((pushed.id, b), None) for b in blocked if b not in (x.id, y.id))
+        in_the_way.update(((pushed.id, b), None) for n in unfit for b in n.blocked
+                          if b not in (x.id, y.id))
+        causes.update(n.cause for n in unfit)
     for sketch in tilted_push_apart(step, scene, grounding, params=params):
         offered = True
         yield sketch
     if not offered:
         ways = sorted(in_the_way)
         named = ", ".join(f"{b} (pushing {p})" for p, b in ways) or "nothing in particular"
+        refused = ", ".join(f"{causes[c]} {c.value}" for c in NoPushCause if causes[c])
         yield Rejection(action=step, in_the_way=tuple(ways),
-                        reason=f"no push of {y.id} or {x.id} clears them; in the way: {named}")
+                        reason=f"no push of {y.id} or {x.id} clears them; in the way: {named}"
+                        + (f" (upright pushes refused: {refused})" if refused else ""))
 
 
 def push_apart_from(step: PlanStep, scene: Scene, grounding: Grounding, *,
@@ -186,8 +194,9 @@ def push_apart_from(step: PlanStep, scene: Scene, grounding: Grounding, *,
 def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                           pushed: SceneObject, other: SceneObject,
                           pair: tuple[str, ...], params: SeparatingPushParams,
-                          blocked: list[str] | None = None) -> Iterator[Sketch]:
-    """Upright pushes of ``pushed`` away from ``other`` (see :func:`push_apart`), best first."""
+                          unfit: list[NoPush] | None = None) -> Iterator[Sketch]:
+    """Upright pushes of ``pushed`` away from ``other`` (see :func:`push_apart`), best first;
+    why each unfit one is unfit is added to ``unfit`` (when given)."""
     k_other, k_pushed = _keep_out(grounding, other, pushed), _keep_out(grounding, pushed, other)
     away = _closest_direction(k_other, k_pushed)
     away_rad = math.atan2(away[1], away[0])
@@ -200,10 +209,11 @@ def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                                             gap_m=params.push_apart_gap_m)
         if distance is None:
             continue
-        push = plan_push(scene, pushed, direction_rad=direction, distance_m=distance,
-                         support=pushed.support, neighbour=other.id, sweep_through=ignore,
-                         blocked=blocked)
-        if push is None:
+        push = check_push(scene, pushed, direction_rad=direction, distance_m=distance,
+                          support=pushed.support, neighbour=other.id, sweep_through=ignore)
+        if isinstance(push, NoPush):
+            if unfit is not None:
+                unfit.append(push)
             continue
         cost = distance + DEVIATION_COST_M_PER_RAD * abs(offset)
         ranked.append((cost + (CROWDING_COST_M if push.crowding else 0.0), push))
@@ -250,7 +260,7 @@ def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
             crowding = object_push_outcome(scene, pushed, direction_rad=direction,
                                            distance_m=distance, support=pushed.support,
                                            neighbour=other.id)
-            if crowding is None:
+            if isinstance(crowding, NoPush):
                 continue
             cost = distance + (CROWDING_COST_M if crowding else 0.0)
             ranked.append((cost, order, pushed, direction, distance))

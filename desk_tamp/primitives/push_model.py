@@ -40,6 +40,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import NDArray
@@ -203,6 +204,31 @@ def swept_polygon(poly: Polygon, vector_m: NDArray[np.float64]) -> Polygon:
     return convex_hull(np.vstack([p, p + vector_m]))
 
 
+class NoPushCause(StrEnum):
+    """Why a push is unfit (:func:`check_push`)."""
+
+    NARROW = "narrower than the pusher"
+    """The object is narrower across the push than ``TWO_FINGER_MIN_WIDTH_M``."""
+    OFF_SUPPORT = "off its support"
+    """The pushed footprint would not end on its support."""
+    INTO_HOLDER = "into the holder"
+    """The object would sweep into the pen holder."""
+    BLOCKED = "blocked"
+    """The object would sweep into another object (``NoPush.blocked``)."""
+    PUSHER_INTO_HOLDER = "pusher into the holder"
+    """The pusher would sweep into the pen holder."""
+    PUSHER_BLOCKED = "pusher blocked"
+    """The pusher would meet other objects (``NoPush.blocked``)."""
+
+
+@dataclass(frozen=True)
+class NoPush:
+    """Why a push is unfit: its cause, and the objects it or the pusher would meet."""
+
+    cause: NoPushCause
+    blocked: tuple[str, ...] = ()
+
+
 def _z_overlap(obj: SceneObject, low_m: float, high_m: float) -> bool:
     return obj.z_m < high_m and obj.top_z_m > low_m
 
@@ -216,16 +242,15 @@ def spans_pusher(obj: SceneObject, u: NDArray[np.float64]) -> bool:
 
 def object_push_outcome(scene: Scene, obj: SceneObject, *, direction_rad: float,
                         distance_m: float, support: str, neighbour: str | None = None,
-                        sweep_through: Iterable[str] = (),
-                        blocked: list[str] | None = None) -> bool | None:
-    """Check where ``obj`` goes when pushed, whatever pushes it; None if it is unfit.
+                        sweep_through: Iterable[str] = ()) -> bool | NoPush:
+    """Check where ``obj`` goes when pushed, whatever pushes it; NoPush (why) if unfit.
 
     Unfit: the moved footprint leaves ``support`` (the table's outline less
     ``SUPPORT_MARGIN_M``), or the swept footprint meets the holder or an object at the
     object's heights (other than ``sweep_through`` and objects riding on it). Otherwise
     returns whether it ends within the interference distance of a third object (not
-    ``neighbour``, papers, nor its supports or riders). An object the sweep meets is
-    added to ``blocked`` when given.
+    ``neighbour``, papers, nor its supports or riders). The NoPush of an object the
+    sweep meets names it.
     """
     u = unit(direction_rad)
     moved = np.asarray(obj.footprint) + distance_m * u
@@ -234,8 +259,10 @@ def object_push_outcome(scene: Scene, obj: SceneObject, *, direction_rad: float,
         on_support = contains_polygon(scene.table.outline_m, moved, tol_m=-SUPPORT_MARGIN_M)
     else:
         on_support = contains_polygon(scene.get(support).footprint, moved)
-    if not on_support or penetration_depth(swept, scene.holder.footprint) > 0.0:
-        return None
+    if not on_support:
+        return NoPush(NoPushCause.OFF_SUPPORT)
+    if penetration_depth(swept, scene.holder.footprint) > 0.0:
+        return NoPush(NoPushCause.INTO_HOLDER)
     below = set(scene.supports_chain(obj.id)) | {support}
     others = [o for o in scene.objects
               if o.id != obj.id and o.id not in below and o.support != HOLDER]
@@ -247,9 +274,7 @@ def object_push_outcome(scene: Scene, obj: SceneObject, *, direction_rad: float,
             continue
         if _z_overlap(other, obj.z_m, obj.top_z_m) \
                 and penetration_depth(swept, other.footprint) > 0.0:
-            if blocked is not None:
-                blocked.append(other.id)
-            return None
+            return NoPush(NoPushCause.BLOCKED, (other.id,))
         if other.kind is not Kind.PAPER and other.id != neighbour \
                 and obj.id not in scene.supports_chain(other.id) \
                 and other.id not in scene.supports_chain(obj.id) \
@@ -262,7 +287,22 @@ def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_
               support: str, neighbour: str | None = None,
               sweep_through: Iterable[str] = (),
               blocked: list[str] | None = None) -> PlannedPush | None:
-    """Check a push of ``obj`` by ``distance_m`` along ``direction_rad``; None if it is unfit.
+    """:func:`check_push`'s push, or None when it is unfit; the objects the push or the
+    pusher would meet are then added to ``blocked`` (when given)."""
+    checked = check_push(scene, obj, direction_rad=direction_rad, distance_m=distance_m,
+                         support=support, neighbour=neighbour, sweep_through=sweep_through)
+    if isinstance(checked, NoPush):
+        if blocked is not None:
+            blocked.extend(checked.blocked)
+        return None
+    return checked
+
+
+def check_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_m: float,
+               support: str, neighbour: str | None = None,
+               sweep_through: Iterable[str] = ()) -> PlannedPush | NoPush:
+    """Check a push of ``obj`` by ``distance_m`` along ``direction_rad``: the push, or
+    :class:`NoPush` saying why it is unfit.
 
     Unfit includes an object narrower across the push than ``TWO_FINGER_MIN_WIDTH_M``.
 
@@ -272,11 +312,11 @@ def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_
     neighbour it overlaps to begin with). Objects resting on ``obj`` ride along.
     The fingertips are at ``PUSH_HEIGHT_FRACTION`` of the object's height, raised up
     to ``PUSH_HEIGHT_MAX_FRACTION`` to pass ``PUSHER_VERTICAL_CLEARANCE_M`` over a low
-    object. Objects the push or the pusher would meet are added to ``blocked``.
+    object. The NoPush names the objects the push or the pusher would meet.
     """
     u = unit(direction_rad)
     if not spans_pusher(obj, u):
-        return None
+        return NoPush(NoPushCause.NARROW)
     origin = centroid(obj.footprint)
     wide = back_extent_m(obj.footprint, origin, u, PUSHER_HALF_WIDTH_M + PUSHER_CLEARANCE_M)
     face = back_extent_m(obj.footprint, origin, u, PUSHER_HALF_WIDTH_M)
@@ -285,10 +325,11 @@ def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_
     pusher = swept_polygon(pusher_footprint(start, u, grow_m=PUSHER_CLEARANCE_M), end - start)
     crowding = object_push_outcome(scene, obj, direction_rad=direction_rad,
                                    distance_m=distance_m, support=support,
-                                   neighbour=neighbour, sweep_through=sweep_through,
-                                   blocked=blocked)
-    if crowding is None or penetration_depth(pusher, scene.holder.footprint) > 0.0:
-        return None
+                                   neighbour=neighbour, sweep_through=sweep_through)
+    if isinstance(crowding, NoPush):
+        return crowding
+    if penetration_depth(pusher, scene.holder.footprint) > 0.0:
+        return NoPush(NoPushCause.PUSHER_INTO_HOLDER)
     below = set(scene.supports_chain(obj.id)) | {support}
     others = [o for o in scene.objects
               if o.id != obj.id and o.id not in below and o.support != HOLDER]
@@ -307,9 +348,7 @@ def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_
              fingertip_z + SOFT_GRIPPER.finger_length_m)
     in_reach = [o.id for o in under_pusher if _z_overlap(o, *reach)]
     if in_reach:
-        if blocked is not None:
-            blocked.extend(in_reach)
-        return None
+        return NoPush(NoPushCause.PUSHER_BLOCKED, tuple(in_reach))
     return PlannedPush(direction_rad=wrap_angle(direction_rad), distance_m=distance_m,
                        start_xy_m=start, end_xy_m=end, fingertip_z_m=fingertip_z,
                        sheets=sheets, crowding=crowding)

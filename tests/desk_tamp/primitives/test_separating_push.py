@@ -39,6 +39,9 @@ from desk_tamp.primitives.push_model import (
     SURFACE_CLEARANCE_M,
     TOP_CLEARANCE_M,
     TWO_FINGER_MIN_WIDTH_M,
+    NoPush,
+    NoPushCause,
+    check_push,
     pusher_footprint,
     unit,
 )
@@ -235,6 +238,34 @@ def test_push_apart_without_a_push_names_what_is_in_the_way() -> None:
     assert rejection.in_the_way and all(p in ("pen1", "eraser1") for p, _ in rejection.in_the_way)
     assert {b for _, b in rejection.in_the_way} <= {"ruler1", "ruler2", "book1", "book2"}
     assert "in the way" in rejection.reason
+
+
+def _pens_in_a_corner() -> Scene:
+    """Two pens side by side in the table's corner, along its near edge."""
+    return make_desk(make_obj("pen1", "pen", 0.29, -0.43, size=(0.14, 0.01, 0.01)),
+                     make_obj("pen2", "pen", 0.29, -0.415, size=(0.14, 0.01, 0.01)))
+
+
+def test_an_unfit_push_says_why() -> None:
+    scene = _pens_in_a_corner()
+    pen1, pen2 = scene.get("pen1"), scene.get("pen2")
+    off = check_push(scene, pen1, direction_rad=-math.pi / 2, distance_m=0.05, support=TABLE)
+    assert off == NoPush(NoPushCause.OFF_SUPPORT)
+    lengthwise = check_push(scene, pen1, direction_rad=0.0, distance_m=0.05, support=TABLE)
+    assert lengthwise == NoPush(NoPushCause.NARROW)
+    onto = check_push(scene, pen2, direction_rad=-math.pi / 2, distance_m=0.01, support=TABLE)
+    assert onto == NoPush(NoPushCause.BLOCKED, ("pen1",))
+
+
+def test_push_apart_with_nothing_in_the_way_says_why_no_push_fits() -> None:
+    scene = _pens_in_a_corner()
+    step = PlanStep("push-apart", ("pen1", "pen2", "d1", "d0", "d1", "d0"))
+    (rejection,) = push_apart(step, scene, ground(scene))
+    assert isinstance(rejection, Rejection) and rejection.in_the_way == ()
+    assert "in the way: nothing in particular (upright pushes refused: " in rejection.reason
+    assert f" {NoPushCause.OFF_SUPPORT.value}" in rejection.reason  # "N off its support"
+    failure = refine_plan(scene, (step,)).failure
+    assert failure is not None and rejection.reason in failure.summary()
 
 
 def test_push_apart_turns_aside_when_straight_away_is_blocked() -> None:
