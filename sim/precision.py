@@ -11,8 +11,13 @@ to the table). That kicks the strip (its moment of inertia about its hinge is ~1
 kg m²), and the chain crumples or a strip edge is driven into the table. Quartering the
 step while the hand touches a sheet that also touches a support keeps the press and
 the drag on top of the sheet, and the lay-down and release of the place repeatable
-(measured in ``docs/paper-model.md``); everywhere else, including while the hand
-carries a sheet through the air, the desk runs at the base step.
+(measured in ``docs/paper-model.md``). The same squeeze happens one body removed, when
+the hand presses a body that lies on a sheet (``slide-off-paper`` presses a ruler on
+its sheet and drags it): at the base step, 0.8-1.9 N a fingertip sank the ruler 0.9 mm
+into the 1 mm strips (its underside at the table's height), the strips' edges caught,
+and the sheet travelled 48 mm with the ruler, which stayed on it (C311, seed 0); sub-
+stepped, the ruler stayed on top and the sheet moved 1.4 mm. Everywhere else, including
+while the hand carries a sheet through the air, the desk runs at the base step.
 
 The hook reads pybullet's contact points of the last step, so the first step of a touch
 still runs at the base step (a press builds up over several steps, as the fingertips'
@@ -35,9 +40,9 @@ HOLD_S = 0.2
 
 class PrecisionHook:
     """Step hook: the config's ``paper_press_substeps`` sub-steps and
-    ``paper_press_iterations`` solver iterations per step while ``robot_body`` touches
-    one of ``paper_bodies`` that touches another body too (and for ``hold_s`` after),
-    the plain step otherwise."""
+    ``paper_press_iterations`` solver iterations per step while ``robot_body``, or a
+    movable body it touches, touches one of ``paper_bodies`` that touches another body
+    too (and for ``hold_s`` after), the plain step otherwise."""
 
     def __init__(self, sim: Simulation, *, robot_body: int, paper_bodies: Iterable[int],
                  hold_s: float = HOLD_S) -> None:
@@ -51,6 +56,7 @@ class PrecisionHook:
         self._hold_s = hold_s
         self._last_contact_s: float | None = None
         self._precise = False
+        self._movable_bodies: dict[int, bool] = {}
         #: Simulated seconds spent sub-stepped (s), for timing reports.
         self.precise_time_s = 0.0
 
@@ -65,14 +71,27 @@ class PrecisionHook:
         return self._precise
 
     def touching(self) -> bool:
-        """True when the last step left a sheet in contact with the robot and with another
-        body (the table, a book, another sheet) at once."""
+        """True when the last step left a sheet squeezed: in contact with the robot, or
+        with a movable body the robot touches, and with another body (the table, a book,
+        another sheet) at once."""
         bc = self._sim.bc
+        if not self._papers:
+            return False
+        pressing = {self._robot} | {
+            body for body in {contact[2] for contact in bc.getContactPoints(bodyA=self._robot)}
+            if body not in self._papers and self._movable(body)}
         for paper in self._papers:
             others = {contact[2] for contact in bc.getContactPoints(bodyA=paper)}
-            if self._robot in others and len(others) > 1:
+            if any(others - {body} for body in pressing & others):
                 return True
         return False
+
+    def _movable(self, body: int) -> bool:
+        """Whether a body has mass (the table and the floor do not: pressing on them
+        squeezes no sheet)."""
+        if body not in self._movable_bodies:
+            self._movable_bodies[body] = self._sim.bc.getDynamicsInfo(body, -1)[0] > 0.0
+        return self._movable_bodies[body]
 
     def __call__(self) -> None:
         """Choose this step's sub-steps from the sheets' contacts."""

@@ -63,6 +63,41 @@ def test_substeps_rise_on_contact_and_fall_after_the_hold_time():
     sim.close()
 
 
+def test_pressing_a_body_that_lies_on_the_sheet_sub_steps_too():
+    """The squeeze one body removed (slide-off-paper presses a ruler on its sheet): the
+    probe on a plate lying on the sheet sub-steps; the probe on the bare table does not."""
+    world = _world()
+    sim, bc = world.sim, world.sim.bc
+    plate_half = [0.04, 0.015, 0.001]  # a 2 mm ruler-like plate on the sheet
+    plate = bc.createMultiBody(0.014, bc.createCollisionShape(
+        pybullet.GEOM_BOX, halfExtents=plate_half), -1,
+        basePosition=[0.55, 0.0, COLLISION_THICKNESS_M + plate_half[2]])
+    shape = bc.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[PROBE_HALF_M] * 3)
+    probe = bc.createMultiBody(PROBE_MASS_KG, shape, -1, basePosition=[0.55, 0.0, 0.05])
+    servo = bc.createConstraint(probe, -1, -1, -1, pybullet.JOINT_FIXED, [0.0, 0.0, 0.0],
+                                [0.0, 0.0, 0.0], [0.55, 0.0, 0.05])
+    hook = install_precision_hook(sim, robot_body=probe,
+                                  paper_bodies=[world.objects["paper1"].body_id])
+    sim.settle(0.2)
+    assert not hook.touching() and not hook.precise
+    top = COLLISION_THICKNESS_M + 2 * plate_half[2]
+    bc.changeConstraint(servo, [0.55, 0.0, top + PROBE_HALF_M - 2e-4], maxForce=3.0)
+    sim.settle(0.5)
+    assert bc.getContactPoints(bodyA=probe, bodyB=plate)
+    assert not bc.getContactPoints(bodyA=probe, bodyB=world.objects["paper1"].body_id)
+    assert hook.touching()
+    assert hook.precise and _engine_substeps(world) == SimConfig().paper_press_substeps
+    # Pressed on the table beside the sheet (the table has no mass): the plain step.
+    bc.changeConstraint(servo, [0.55, 0.0, 0.05], maxForce=3.0)
+    sim.settle(0.3)
+    bc.resetBasePositionAndOrientation(probe, [0.55, 0.3, 0.05], [0, 0, 0, 1])
+    bc.changeConstraint(servo, [0.55, 0.3, PROBE_HALF_M - 2e-4], maxForce=3.0)
+    sim.settle(HOLD_S + 0.3)
+    assert bc.getContactPoints(bodyA=probe, bodyB=world.table_body)
+    assert not hook.touching() and not hook.precise
+    sim.close()
+
+
 def test_the_hook_and_the_config_reject_bad_settings():
     sim = Simulation(connect(), SimConfig())
     with pytest.raises(ValueError):
