@@ -9,7 +9,10 @@ the ruler with mu_fr N (silicone on acrylic, 0.7), the ruler pulls on the sheet 
 mu_rp (N + W_r) (acrylic on paper, 0.32) and the sheet holds to the table with
 mu_pt (N + W_r + W_p) (paper on laminate, 0.44): mu_fr N > mu_rp (N + W_r) for any
 N > 0.12 N, and mu_pt > mu_rp always (the coefficients are
-:mod:`desk_tamp.sim.materials`' pair values).
+:mod:`desk_tamp.sim.materials`' pair values). In the simulation this needs the press
+sub-steps of :mod:`desk_tamp.sim.precision`: at the plain step the pressed ruler sank
+0.9 mm into the sheet's 1 mm collision strips, caught their edges and dragged the sheet
+48 mm along (C311, seed 0).
 
 The fingers close in the air (the tips meet, a 2 x 2 bundle about 16 mm across the closing
 direction and 46 mm along the pair pitch), closing across the ruler, so every tip lands on
