@@ -69,7 +69,7 @@ import pybullet
 
 from desk_tamp.scene.model import Kind, SceneObject, paper_thickness_m
 from desk_tamp.sim.materials import apply_friction, material_of, paper_mass_kg
-from desk_tamp.sim.simulation import Simulation
+from desk_tamp.sim.simulation import Simulation, per_substep_gain
 from desk_tamp.viz.colours import COLOUR_OF_KIND
 
 PAPER_YOUNGS_MODULUS_PA = 4.0e9
@@ -78,8 +78,9 @@ COLLISION_THICKNESS_M = 0.001
 """Thickness of the collision strips (m); see the module note (the real sheet is ~0.1 mm)."""
 MIN_STRIPS = 3
 HINGE_RETURN_GAIN = 0.1
-"""Fraction of a hinge's angle the unloaded spring recovers per step (numerical: the
-position motor's gain; 0.1 at 1/240 s is a 42 ms time constant, overdamped)."""
+"""Fraction of a hinge's angle the unloaded spring recovers per 1/240 s step (numerical:
+the position motor's gain, rescaled per sub-step by
+:func:`desk_tamp.sim.simulation.per_substep_gain`; a 42 ms time constant, overdamped)."""
 HINGE_HOLD_TORQUE_N_M = 1e-5
 """Torque floor of the hinge motor (N m), the 80 GSM spring's torque at 1.5 mrad:
 without it a flat hinge (k |θ| = 0) would have no torque to stay flat with."""
@@ -137,23 +138,27 @@ class HingeSprings:
         self._k = layout.hinge_stiffness_n_m_rad
         n = len(self._joints)
         self._last_q: np.ndarray | None = None
+        self._last_substeps = sim.substeps
         self._zeros = [0.0] * n
-        self._position_gains = [HINGE_RETURN_GAIN] * n
         self._velocity_gains = [1.0] * n
 
     def __call__(self) -> None:
         """Set this step's hinge motors: target flat, torque limit k |θ| (N m)."""
         bc = self._sim.bc
         q = np.array([s[0] for s in bc.getJointStates(self._body, self._joints)])
-        if self._last_q is not None and np.array_equal(q, self._last_q):
+        substeps = self._sim.substeps
+        if (self._last_q is not None and np.array_equal(q, self._last_q)
+                and substeps == self._last_substeps):
             return  # unchanged (a sleeping sheet): the motors keep their last limits
         self._last_q = q
+        self._last_substeps = substeps
         limit = self._k * np.abs(q) + HINGE_HOLD_TORQUE_N_M
+        gain = per_substep_gain(HINGE_RETURN_GAIN, substeps)
         bc.setJointMotorControlArray(self._body, self._joints, pybullet.POSITION_CONTROL,
                                      targetPositions=self._zeros,
                                      targetVelocities=self._zeros,
                                      forces=limit.tolist(),
-                                     positionGains=self._position_gains,
+                                     positionGains=[gain] * len(self._joints),
                                      velocityGains=self._velocity_gains)
 
 

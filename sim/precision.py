@@ -21,11 +21,19 @@ a pinch that flickers does not toggle every step). The control rate (the executo
 commands, the gripper's and the sheets' step hooks) stays at the base step; pybullet
 divides each step into ``substeps`` equal sub-steps with the same joint commands. This
 is a numerical setting of the integrator only; no physical constant changes.
+
+Reading contact forces under sub-steps: pybullet reports a contact point's normal and
+friction forces as the *last sub-step's* impulse divided by the *whole* step, so a step
+run with ``n`` sub-steps reports ``1/n`` of the force (measured: a 1 kg box at rest on a
+plane reads 9.81, 4.9, 2.45, 1.23 N at 1, 2, 4, 8 sub-steps).
+:func:`contact_normal_force_n` undoes that; :meth:`PrecisionHook.substeps_of_last_step`
+says which setting the last step ran with. (The fingertips' press on a sheet measured so
+is the same at 2-8 sub-steps, within 10 %: ``docs/paper-model.md``.)
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 from desk_tamp.sim.simulation import Simulation
 
@@ -51,6 +59,8 @@ class PrecisionHook:
         self._hold_s = hold_s
         self._last_contact_s: float | None = None
         self._precise = False
+        self._before_substeps = 1
+        self._set_at_step = sim.steps
         #: Simulated seconds spent sub-stepped (s), for timing reports.
         self.precise_time_s = 0.0
 
@@ -58,6 +68,13 @@ class PrecisionHook:
     def substeps(self) -> int:
         """The sub-steps the coming step runs with."""
         return self._substeps if self._precise else 1
+
+    def substeps_of_last_step(self) -> int:
+        """The sub-steps the last completed physics step ran with (read from any hook or
+        after ``Simulation.step``: the contacts pybullet reports now are that step's)."""
+        if self._sim.steps > self._set_at_step:
+            return self.substeps
+        return self._before_substeps
 
     @property
     def precise(self) -> bool:
@@ -76,6 +93,8 @@ class PrecisionHook:
 
     def __call__(self) -> None:
         """Choose this step's sub-steps from the sheets' contacts."""
+        self._before_substeps = self.substeps
+        self._set_at_step = self._sim.steps
         now_s = self._sim.time_s
         if self.touching():
             self._last_contact_s = now_s
@@ -83,11 +102,9 @@ class PrecisionHook:
                   and now_s - self._last_contact_s <= self._hold_s + 1e-9)
         if recent != self._precise:
             config = self._sim.config
-            # pybullet: 0 sub-steps = the plain fixed step.
-            self._sim.bc.setPhysicsEngineParameter(
-                numSubSteps=self._substeps if recent and self._substeps > 1 else 0,
-                numSolverIterations=(self._iterations if recent
-                                     else config.solver_iterations))
+            self._sim.set_precision(
+                substeps=self._substeps if recent else 1,
+                solver_iterations=(self._iterations if recent else config.solver_iterations))
             self._precise = recent
         if self.precise:
             self.precise_time_s += self._sim.dt_s
@@ -99,10 +116,19 @@ def install_precision_hook(sim: Simulation, *, robot_body: int,
     """Register a :class:`PrecisionHook` with ``sim`` and return it.
 
     ``robot_body`` and ``paper_bodies`` are pybullet body ids. With no paper bodies the
-    hook never sub-steps. Its place among the hooks does not matter (it only reads
-    contacts and sets the next step's sub-steps).
+    hook never sub-steps. It runs before the other hooks, so that the hooks whose motor
+    gains are per step (the sheets' hinges) see the coming step's sub-steps.
     """
     hook = PrecisionHook(sim, robot_body=robot_body, paper_bodies=paper_bodies,
                          hold_s=hold_s)
-    sim.add_hook(hook)
+    sim.add_hook(hook, first=True)
     return hook
+
+
+def contact_normal_force_n(contact: Sequence[object], *, substeps: int) -> float:
+    """The normal force (N) of one pybullet contact point (an entry of
+    ``getContactPoints``) of a step that ran ``substeps`` sub-steps: the reported force
+    times ``substeps`` (the module note)."""
+    if substeps < 1:
+        raise ValueError(f"substeps {substeps} < 1")
+    return float(contact[9]) * substeps

@@ -13,6 +13,10 @@ error per 1/240 s step (a ~48 rad/s, i.e. ~8 Hz, position loop) and
 refined C211 plan (robot + table, joint speeds up to 2.98 rad/s): max tracking error
 2.1e-4 rad, rms 9e-5 rad (kp 0.05: 8e-4 rad; kp 1.0: 4e-5 rad); see
 tests/sim/test_executor.py. 0.2 leaves the loop well damped when the arm is in contact.
+While a step is divided into sub-steps (:mod:`desk_tamp.sim.precision`) the gain is
+rescaled per sub-step (:func:`desk_tamp.sim.simulation.per_substep_gain`; pybullet's
+``dt`` is the sub-step), so the loop keeps its rate (a command issued in the step the
+sub-steps switch uses the previous step's setting).
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ from desk_tamp.robot.ur5e import (
 )
 from desk_tamp.robot.urdf import compliant_finger_joint_names, pad_joint_name, ur5e_urdf
 from desk_tamp.sim.gripper_model import ARM_LINK_FRICTION, SoftGripperModel
-from desk_tamp.sim.simulation import Simulation
+from desk_tamp.sim.simulation import Simulation, per_substep_gain
 
 ARM_POSITION_GAIN = 0.2
 ARM_VELOCITY_GAIN = 1.0
@@ -117,7 +121,7 @@ class SimRobot:
             targetPositions=[float(v) for v in q_rad],
             targetVelocities=[float(v) for v in qd_rad_s],
             forces=list(JOINT_EFFORT_MAX_NM),
-            positionGains=[ARM_POSITION_GAIN] * n,
+            positionGains=[per_substep_gain(ARM_POSITION_GAIN, self.sim.substeps)] * n,
             velocityGains=[ARM_VELOCITY_GAIN] * n,
         )
 

@@ -19,6 +19,23 @@ from desk_tamp.sim.warm_start import enable_articulated_warm_starting
 StepHook = Callable[[], None]
 
 
+def per_substep_gain(gain_per_step: float, substeps: int) -> float:
+    """The position gain of a pybullet joint motor that corrects ``gain_per_step`` of its
+    error per base step when the step runs ``substeps`` sub-steps.
+
+    pybullet's position motor (``v_target = kp * (q_ref - q) / dt + ...``) takes ``dt`` as
+    the *sub-step*, so a gain ``kp`` corrects ``1 - (1 - kp)^n`` of the error per step at
+    ``n`` sub-steps (measured: kp 0.1 leaves 0.9, 0.81, 0.66 of a joint's error after one
+    step at 1, 2, 4 sub-steps); ``1 - (1 - gain)^(1/n)`` restores the per-step rate."""
+    if substeps < 1:
+        raise ValueError(f"substeps {substeps} < 1")
+    if not 0.0 <= gain_per_step <= 1.0:
+        raise ValueError(f"gain_per_step {gain_per_step}; valid: 0 to 1")
+    if substeps == 1:
+        return gain_per_step
+    return 1.0 - (1.0 - gain_per_step) ** (1.0 / substeps)
+
+
 def connect(*, gui: bool = False) -> BulletClient:
     """A new pybullet client: DIRECT (headless) by default, the GUI with ``gui=True``."""
     return BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
@@ -32,6 +49,8 @@ class Simulation:
         self.config = config
         self.time_s = 0.0
         self.steps = 0
+        #: Physics sub-steps of the coming step (1 = the plain step); see :meth:`set_precision`.
+        self.substeps = 1
         self._hooks: list[StepHook] = []
         bc.resetSimulation()
         bc.setGravity(0.0, 0.0, -config.gravity_m_s2)
@@ -50,9 +69,24 @@ class Simulation:
         """The physics step (s)."""
         return self.config.time_step_s
 
-    def add_hook(self, hook: StepHook) -> None:
-        """Run ``hook`` before every physics step (it applies joint torques)."""
-        self._hooks.append(hook)
+    def add_hook(self, hook: StepHook, *, first: bool = False) -> None:
+        """Run ``hook`` before every physics step (it applies joint torques); ``first``
+        puts it before the hooks already registered."""
+        if first:
+            self._hooks.insert(0, hook)
+        else:
+            self._hooks.append(hook)
+
+    def set_precision(self, *, substeps: int, solver_iterations: int) -> None:
+        """Run the coming steps with ``substeps`` equal sub-steps (1 = the plain step) and
+        ``solver_iterations`` solver iterations per sub-step. Joint motors whose gain is
+        per step read :attr:`substeps` (:func:`per_substep_gain`)."""
+        if substeps < 1:
+            raise ValueError(f"substeps {substeps} < 1")
+        # pybullet: 0 sub-steps = the plain fixed step.
+        self.bc.setPhysicsEngineParameter(numSubSteps=substeps if substeps > 1 else 0,
+                                          numSolverIterations=solver_iterations)
+        self.substeps = substeps
 
     def step(self, n: int = 1) -> None:
         """Advance the physics ``n`` steps, running every hook before each."""

@@ -164,13 +164,23 @@ PRESS_XY_M = (0.5, 0.01)
 """Where :func:`press_gap_m` presses: the open tips land 8 and 9 mm from strip seams."""
 
 
-def press_gap_m(config: SimConfig, *, open_fingers: bool, hold_s: float,
-                gsm: float = 80.0) -> float:
+@dataclass(frozen=True)
+class PressMeasurement:
+    """The fingertips pressed on a sheet and held (:func:`press`): ``least_gap_m`` the
+    least distance (m) Bullet reported between a fingertip and the table (negative: a tip
+    reached the table through the sheet); ``tip_force_n`` each fingertip's normal force
+    (N) on the sheet, fingers 1..4, averaged over the hold's second half and corrected
+    for sub-steps (:func:`desk_tamp.sim.precision.contact_normal_force_n`)."""
+
+    least_gap_m: float
+    tip_force_n: tuple[float, ...]
+
+
+def press(config: SimConfig, *, open_fingers: bool, hold_s: float,
+          gsm: float = 80.0) -> PressMeasurement:
     """Fingertips pressed onto a sheet on the table and held ``hold_s`` (s): open, as the
     paper grasp presses them (the open tips' lowest points 2 mm below the sheet's top),
-    or relaxed (straight) with the TCP 4 mm below the sheet's top. Returns the least
-    distance (m) Bullet reports between a fingertip and the table (negative: the tip
-    reached the table through the sheet)."""
+    or relaxed (straight) with the TCP 4 mm below the sheet's top."""
     from desk_tamp.motion.timing import time_parameterize
     from desk_tamp.motion.trajectory import Trajectory
     from desk_tamp.primitives.base import top_down
@@ -178,7 +188,7 @@ def press_gap_m(config: SimConfig, *, open_fingers: bool, hold_s: float,
     from desk_tamp.refine.plan import HOME_Q_RAD
     from desk_tamp.robot import JointLimits, ik_closest_tcp
     from desk_tamp.sim.executor import PybulletExecutor
-    from desk_tamp.sim.precision import install_precision_hook
+    from desk_tamp.sim.precision import contact_normal_force_n, install_precision_hook
     from desk_tamp.sim.robot import SimRobot
 
     world = _sheet_world(config, gsm=gsm)
@@ -191,15 +201,21 @@ def press_gap_m(config: SimConfig, *, open_fingers: bool, hold_s: float,
                                         yaw_rad=math.pi / 2), q[-1] if q else HOME_Q_RAD)
         q.append(np.array(found.q))
     robot = SimRobot.load(sim, q_rad=q[0])
-    install_precision_hook(sim, robot_body=robot.body_id,
-                           paper_bodies=[world.objects["paper1"].body_id])
-    fingers = set(robot.finger_link_indices)
+    paper = world.objects["paper1"].body_id
+    hook = install_precision_hook(sim, robot_body=robot.body_id, paper_bodies=[paper])
+    fingers = robot.finger_link_indices
     least = [math.inf]
+    forces: list[tuple[float, list[float]]] = []
 
     def watch() -> None:
         gaps = [c[8] for c in bc.getContactPoints(bodyA=robot.body_id, bodyB=world.table_body)
                 if c[3] in fingers]
         least[0] = min([least[0], *gaps])
+        n = hook.substeps_of_last_step()
+        on_sheet = bc.getContactPoints(bodyA=robot.body_id, bodyB=paper)
+        forces.append((sim.time_s, [sum(contact_normal_force_n(c, substeps=n)
+                                        for c in on_sheet if c[3] == link)
+                                    for link in fingers]))
 
     sim.add_hook(watch)
     grip = "open" if open_fingers else "relax"
@@ -210,8 +226,17 @@ def press_gap_m(config: SimConfig, *, open_fingers: bool, hold_s: float,
                   .then_segment(descent.segment, kind="cartesian", label="press")
                   .then_gripper(grip, dwell_s=hold_s))
     PybulletExecutor(sim, robot).execute(trajectory)
+    end_s = sim.time_s
     sim.close()
-    return least[0]
+    held = [f for t, f in forces if t >= end_s - hold_s / 2.0]
+    return PressMeasurement(least_gap_m=least[0],
+                            tip_force_n=tuple(float(v) for v in np.mean(held, axis=0)))
+
+
+def press_gap_m(config: SimConfig, *, open_fingers: bool, hold_s: float,
+                gsm: float = 80.0) -> float:
+    """:func:`press`'s least fingertip-table distance (m)."""
+    return press(config, open_fingers=open_fingers, hold_s=hold_s, gsm=gsm).least_gap_m
 
 
 def measure(candidates: Sequence[Candidate], *, trials: int, gsm: float) -> list[str]:

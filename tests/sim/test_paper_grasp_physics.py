@@ -12,7 +12,7 @@ import pytest
 from desk_tamp.execution.loop import ActionStatus
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.sim.config import SimConfig
-from desk_tamp.sim.experiments.paper_model import press_gap_m
+from desk_tamp.sim.experiments.paper_model import PRESS_HOLD_S, press, press_gap_m
 from desk_tamp.sim.experiments.primitives_bench import paper_scene
 from desk_tamp.sim.paper import COLLISION_THICKNESS_M
 from desk_tamp.sim.rollout import rollout
@@ -64,6 +64,17 @@ def test_a_fingertip_pressed_onto_a_sheet_never_reaches_the_table_through_it():
     # sink through the 0.5 mm strips onto the table.
     old = SimConfig(articulated_warm_starting=0.0, paper_press_substeps=1)
     assert press_gap_m(old, open_fingers=False, hold_s=1.5) < 1e-5
+
+
+@pytest.mark.slow
+def test_the_open_fingertips_press_the_sheet_alike_at_every_sub_step_setting():
+    # The press is the slides' springs and the bend (physical, ~1.7 N a tip, 3.2 mm of
+    # slide); the sub-steps only resolve the contact. Measured: 7.1, 7.7, 7.7, 6.9 N
+    # summed over the four tips at 3, 4, 6, 8 sub-steps (pybullet's raw report: 1/n).
+    totals = {n: sum(press(SimConfig(paper_press_substeps=n), open_fingers=True,
+                           hold_s=PRESS_HOLD_S).tip_force_n) for n in (3, 4, 6, 8)}
+    assert min(totals.values()) > 0.8 * max(totals.values()), totals
+    assert all(4.0 < total < 12.0 for total in totals.values()), totals
 
 
 def _paper_rollout(config: SimConfig):

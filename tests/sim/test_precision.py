@@ -10,8 +10,13 @@ from desk_tamp.errors import InputError
 from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.sim.config import SimConfig
 from desk_tamp.sim.paper import COLLISION_THICKNESS_M
-from desk_tamp.sim.precision import HOLD_S, PrecisionHook, install_precision_hook
-from desk_tamp.sim.simulation import Simulation, connect
+from desk_tamp.sim.precision import (
+    HOLD_S,
+    PrecisionHook,
+    contact_normal_force_n,
+    install_precision_hook,
+)
+from desk_tamp.sim.simulation import Simulation, connect, per_substep_gain
 from desk_tamp.sim.world import SimWorld, build_world
 
 TABLE = {"top_z_m": 0.0, "outline_m": [[0.2, -0.45], [0.8, -0.45], [0.8, 0.45], [0.2, 0.45]]}
@@ -22,10 +27,10 @@ PROBE_HALF_M = 0.008  # a 16 mm cube, about a fingertip
 PROBE_MASS_KG = 0.05
 
 
-def _world() -> SimWorld:
+def _world(config: SimConfig | None = None) -> SimWorld:
     scene = scene_from_dict({"format": "desk-tamp-scene", "version": 1, "name": "precision",
                              "table": TABLE, "pen_holder": HOLDER, "objects": [PAPER]})
-    return build_world(scene, sim=Simulation(connect(), SimConfig()), seed=0)
+    return build_world(scene, sim=Simulation(connect(), config or SimConfig()), seed=0)
 
 
 def _engine_substeps(world: SimWorld) -> int:
@@ -61,6 +66,70 @@ def test_substeps_rise_on_contact_and_fall_after_the_hold_time():
     assert not hook.precise and _engine_substeps(world) == 0
     assert 0.4 < hook.precise_time_s < 0.5 + 2 * HOLD_S
     sim.close()
+
+
+@pytest.mark.parametrize("substeps", [1, 4, 8])
+def test_a_resting_probe_weighs_its_weight_at_every_sub_step_setting(substeps):
+    # pybullet reports the last sub-step's impulse over the whole step (1/n of the
+    # force); corrected by the sub-steps the step ran with, the probe weighs m g.
+    # The probe stands in for the robot, resting on the sheet: sub-stepped throughout.
+    world = _world(SimConfig(paper_press_substeps=substeps))
+    sim, bc = world.sim, world.sim.bc
+    shape = bc.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[PROBE_HALF_M] * 3)
+    probe = bc.createMultiBody(PROBE_MASS_KG, shape, -1,
+                               basePosition=[0.55, 0.0, COLLISION_THICKNESS_M + PROBE_HALF_M])
+    hook = install_precision_hook(sim, robot_body=probe,
+                                  paper_bodies=[world.objects["paper1"].body_id])
+    assert hook.substeps_of_last_step() == 1
+    sim.settle(1.0)
+    assert hook.touching()
+    assert hook.substeps_of_last_step() == substeps
+    contacts = bc.getContactPoints(bodyA=probe)
+    assert contacts
+    weight_n = PROBE_MASS_KG * SimConfig().gravity_m_s2
+    measured_n = sum(contact_normal_force_n(c, substeps=hook.substeps_of_last_step())
+                     for c in contacts)
+    assert measured_n == pytest.approx(weight_n, rel=0.02)
+    if substeps > 1:
+        assert sum(c[9] for c in contacts) == pytest.approx(weight_n / substeps, rel=0.02)
+    sim.close()
+
+
+def _motor_error_after_one_step(substeps: int, gain: float) -> float:
+    """A hinged plate (no gravity) 0.1 rad off its target, driven by a position motor of
+    ``gain`` per step (0: the raw pybullet gain 0.1): the fraction of its error left after
+    one 1/240 s step run as ``substeps`` sub-steps. (0.1 rad: a larger error asks more
+    than pybullet's 100 rad/s joint speed cap.)"""
+    sim = Simulation(connect(), SimConfig(gravity_m_s2=0.0))
+    bc = sim.bc
+    sim.set_precision(substeps=substeps, solver_iterations=50)
+    box = bc.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[0.05, 0.01, 0.001])
+    body = bc.createMultiBody(0.0, -1, -1, [0.0, 0.0, 1.0], linkMasses=[0.01],
+                              linkCollisionShapeIndices=[box], linkVisualShapeIndices=[-1],
+                              linkPositions=[[0.05, 0.0, 0.0]],
+                              linkOrientations=[[0.0, 0.0, 0.0, 1.0]],
+                              linkInertialFramePositions=[[0.0, 0.0, 0.0]],
+                              linkInertialFrameOrientations=[[0.0, 0.0, 0.0, 1.0]],
+                              linkParentIndices=[0], linkJointTypes=[pybullet.JOINT_REVOLUTE],
+                              linkJointAxis=[[1.0, 0.0, 0.0]])
+    bc.resetJointState(body, 0, 0.1, 0.0)
+    bc.setJointMotorControl2(body, 0, pybullet.POSITION_CONTROL, targetPosition=0.0,
+                             targetVelocity=0.0, force=100.0,
+                             positionGain=per_substep_gain(gain, substeps) if gain else 0.1,
+                             velocityGain=1.0)
+    sim.step()
+    left = bc.getJointState(body, 0)[0] / 0.1
+    sim.close()
+    return left
+
+
+@pytest.mark.parametrize("substeps", [1, 4, 8])
+def test_a_motor_gain_per_step_corrects_the_same_fraction_at_any_sub_steps(substeps):
+    # pybullet's position motor takes its dt from the sub-step: a gain of 0.1 corrects
+    # 1 - 0.9^n of the error per step; rescaled, a tenth per step at any n.
+    assert _motor_error_after_one_step(substeps, 0.1) == pytest.approx(0.9, abs=0.01)
+    raw = _motor_error_after_one_step(substeps, 0.0)
+    assert raw == pytest.approx(0.9 ** substeps, abs=0.01)
 
 
 def test_the_hook_and_the_config_reject_bad_settings():
