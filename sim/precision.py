@@ -22,13 +22,13 @@ commands, the gripper's and the sheets' step hooks) stays at the base step; pybu
 divides each step into ``substeps`` equal sub-steps with the same joint commands. This
 is a numerical setting of the integrator only; no physical constant changes.
 
-Reading contact forces under sub-steps: pybullet reports a contact point's normal and
-friction forces as the *last sub-step's* impulse divided by the *whole* step, so a step
+Reading contact forces under sub-steps: pybullet reports a contact point's normal force
+as the *last sub-step's* impulse divided by the *whole* step, so a step
 run with ``n`` sub-steps reports ``1/n`` of the force (measured: a 1 kg box at rest on a
 plane reads 9.81, 4.9, 2.45, 1.23 N at 1, 2, 4, 8 sub-steps).
 :func:`contact_normal_force_n` undoes that; :meth:`PrecisionHook.substeps_of_last_step`
 says which setting the last step ran with. (The fingertips' press on a sheet measured so
-is the same at 2-8 sub-steps, within 10 %: ``docs/paper-model.md``.)
+is 6.8-7.7 N at 2-8 sub-steps: ``docs/paper-model.md``.)
 """
 
 from __future__ import annotations
