@@ -195,14 +195,20 @@ def test_a_curled_pad_never_reaches_into_its_own_finger() -> None:
     links = {bc.getJointInfo(robot.body_id, j)[12].decode(): j
              for j in range(bc.getNumJoints(robot.body_id))}
     hw, ht = g.pad_width_m / 2, g.pad_thickness_m / 2
-    corners = np.array([[x, y, z, 1.0] for x in (-hw, hw) for y in (-ht, ht)
-                        for z in (0.0, g.pad_length_m)])
+    # The plate as pybullet has it: its box's centre in the pad's inertial frame.
+    centre = bc.getCollisionShapeData(robot.body_id, links["finger_1_pad"])[0][5]
+    corners = np.array([[centre[0] + x, centre[1] + y, centre[2] + z, 1.0]
+                        for x in (-hw, hw) for y in (-ht, ht)
+                        for z in (-g.pad_length_m / 2, g.pad_length_m / 2)])
     for command, curled in (("close", True), ("open", False), ("relax", False)):
         robot.grip(command)
         sim.settle(0.6)
         assert np.all(robot.pad_curl_rad() > 1.2) == curled
         for finger in FINGER_NAMES:
             T_finger = robot.link_pose(links[finger])
-            T_pad = robot.link_pose(links[f"{finger}_pad"])
+            com_xyz, com_quat = bc.getLinkState(robot.body_id, links[f"{finger}_pad"])[:2]
+            T_pad = np.eye(4)
+            T_pad[:3, :3] = np.array(bc.getMatrixFromQuaternion(com_quat)).reshape(3, 3)
+            T_pad[:3, 3] = com_xyz
             in_finger = np.linalg.solve(T_finger, (T_pad @ corners.T))[:3]
             assert in_finger[2].min() >= g.finger_length_m / 2 - 1e-4, (command, finger)
