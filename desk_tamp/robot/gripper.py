@@ -82,10 +82,8 @@ class SoftGripper:
     ``pad_width_m`` 5.5 mm on one side of the finger's width, ``pad_offset_m`` 3.25 mm
     from its centre along the bend axis (the four fingers are one part turned to face the
     centre, so opposing pads interleave and pass each other under a small object). It is
-    rooted at the palm-side edge of the round tip's end and bends about a pivot half the
-    collision margin from its root (:func:`desk_tamp.robot.urdf.pad_pivot_m`: straight,
-    it emerges from the cylinder's end with no step to the end face; curled, it lies on
-    the end face as collided, never in its own finger), and curls
+    hinged at the palm-side edge of the round tip's end (on the end face, so the lip
+    never reaches into its own finger: :func:`desk_tamp.robot.urdf.ur5e_urdf`) and curls
     palm-ward under the pressure's bending moment, the same moment ``tau_p`` that bends
     the finger at its root (a pneumatic finger's pressure moment is uniform along it, and
     its last chambers curl its tip), against the lip's own elasticity

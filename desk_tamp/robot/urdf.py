@@ -192,53 +192,38 @@ def pad_joint_name(finger: str) -> str:
     return f"{finger}_pad_joint"
 
 
-def pad_pivot_m(gripper: SoftGripper) -> tuple[float, float]:
-    """Where the pad's curl pivot lies in its finger's distal link (m): (palm-ward of the
-    lip's mid-plane, along the finger beyond the cylinder's end).
-
-    The lip is moulded out of the round tip: straight, its root lies on the cylinder's end
-    (inside the collided hull's :data:`HULL_MARGIN_M`, so the lip and the end face make no
-    corner), its palm face flush with the finger's palm side. Curled square it must lie on
-    the end face as collided, never in the cylinder (a block is otherwise held in the
-    overlap at the release: the pocket, issue 12). A silicone lip bends in a flexure at
-    its root, not about a line on its root edge; one pivot gives both poses:
-    half the margin beyond the cylinder's end and half the margin palm-ward of the lip's
-    mid-plane (rotating the straight plate's root by 90° about it lands it on the
-    collided end face, its root on its old line)."""
-    return HULL_MARGIN_M / 2, HULL_MARGIN_M / 2
-
-
 def _pad(robot: ET.Element, finger: str, y_m: float, *, gripper: SoftGripper) -> None:
-    """The fingertip pad (``SoftGripper``): a thin plate on the distal link, rooted at the
+    """The fingertip pad (``SoftGripper``): a thin plate on the distal link, hinged at the
     palm-side edge of the round tip's end, straight along the finger at zero curl, curling
-    palm-ward about the bend axis up to its stop, about the pivot :func:`pad_pivot_m`;
-    under vacuum it may fold back (negative curl) up to ``pad_fold_back_rad``. The pad
-    link's frame is the pivot; the plate is offset from it. A child link does not collide
-    with its parent: the hinge's pose is what keeps the plate out of its finger
-    (``docs/pry.md``, issue 12)."""
+    palm-ward about the bend axis up to its stop (under vacuum it may also fold back, to
+    ``-pad_fold_back_rad``). The hinge line lies on the end face as
+    pybullet collides it (the cylinder's end plus :data:`HULL_MARGIN_M`), so at no curl
+    between its stops does the plate reach into its finger's cylinder (curled square it
+    reaches half its thickness into the margin). A child link does not collide with its
+    parent: with the hinge inside the cylinder's end (as it was) the curled plate
+    overlapped it, and a block pinched at the lip's hinge stayed held longer after the
+    release (issue 12, ``docs/pry.md``)."""
     g = gripper
     palm = -1.0 if y_m > 0.0 else 1.0
     axis = 1.0 if y_m > 0.0 else -1.0
-    w, t, length = g.pad_width_m, g.pad_thickness_m, g.pad_length_m
-    du, dz = pad_pivot_m(g)
-    plate = (0.0, -palm * du, length / 2 - dz)
     link = ET.SubElement(robot, "link", name=f"{finger}_pad")
     inertial = ET.SubElement(link, "inertial")
-    _origin(inertial, plate, (0.0, 0.0, 0.0))
+    _origin(inertial, (0.0, 0.0, g.pad_length_m / 2), (0.0, 0.0, 0.0))
     ET.SubElement(inertial, "mass", value=_num(g.pad_mass_kg))
+    w, t, length = g.pad_width_m, g.pad_thickness_m, g.pad_length_m
     ET.SubElement(inertial, "inertia", ixx=_num(g.pad_mass_kg * (length ** 2 + t ** 2) / 12),
                   ixy="0", ixz="0", iyy=_num(g.pad_mass_kg * (length ** 2 + w ** 2) / 12),
                   iyz="0", izz=_num(g.pad_mass_kg * (w ** 2 + t ** 2) / 12))
     for tag in ("visual", "collision"):
         element = ET.SubElement(link, tag)
-        _origin(element, plate, (0.0, 0.0, 0.0))
+        _origin(element, (0.0, 0.0, length / 2), (0.0, 0.0, 0.0))
         geometry = ET.SubElement(element, "geometry")
         ET.SubElement(geometry, "box", size=_vec((w, t, length)))
         if tag == "visual":
             ET.SubElement(element, "material", name=_FINGER_COLOR[0])
     joint = ET.SubElement(robot, "joint", name=pad_joint_name(finger), type="revolute")
-    _origin(joint, (axis * g.pad_offset_m, palm * (g.finger_radius_m - t / 2 + du),
-                    g.finger_length_m / 2 + dz),
+    _origin(joint, (axis * g.pad_offset_m, palm * (g.finger_radius_m - t / 2),
+                    g.finger_length_m / 2 + HULL_MARGIN_M),
             (0.0, 0.0, 0.0))
     ET.SubElement(joint, "parent", link=finger)
     ET.SubElement(joint, "child", link=f"{finger}_pad")
