@@ -25,10 +25,7 @@ module drives them:
   pushes as the pressure does when something holds the pad back; unpressurised the lip's
   own elasticity returns it to straight, yielding to any touch. Outside its range
   [0, stop] the motor is the stop, with ``pad_stop_torque_nm`` (pybullet's joint limit
-  alone lets contacts push a light link through it). Under vacuum (the valve on the
-  vacuum line: the "open" command, at any pressure scale above zero) the straight stop is
-  gone: the range is [-``pad_fold_back_rad``, stop], so
-  a touch on the lip's palm face folds it back and its elasticity returns it.
+  alone lets contacts push a light link through it).
 
 The fingers collide with each other (the robot is loaded with self-collision, parent
 links excluded): closing on nothing, the opposing tips meet after half the 14 mm gap
@@ -142,8 +139,7 @@ class SoftGripperModel:
         moment = max(self._tau_nm, 0.0)
         rest = float(np.clip(moment / k, 0.0, g.pad_curl_stop_rad))
         curl = self.pad_curl_rad()
-        back = -g.pad_fold_back_rad if self._tau_target_nm < 0.0 else 0.0
-        outside = (curl < back) | (curl > g.pad_curl_stop_rad)
+        outside = (curl < 0.0) | (curl > g.pad_curl_stop_rad)
         force = np.where(outside, g.pad_stop_torque_nm,
                          np.abs(moment - k * curl) + PAD_HOLD_NM)
         n = len(self._pad)

@@ -89,15 +89,9 @@ class SoftGripper:
     its last chambers curl its tip), against the lip's own elasticity
     (:attr:`pad_stiffness_nm_rad`, from ``silicone_modulus_pa`` 1.5 MPa, a Shore-40A
     silicone's Young's modulus): 100 kPa curls it to its stop square to the finger
-    (``pad_curl_stop_rad``); relaxed it rests straight against the other stop and yields
-    palm-ward to any touch. The stops are stiff (``pad_stop_torque_nm`` 1 N m, four times
-    the pressure moment). The straight stop is the wall of the finger's last chamber
-    backing the lip's root; under vacuum that chamber collapses (it is what opens the
-    finger) and no longer backs the lip, which then folds back under a touch by up to
-    ``pad_fold_back_rad`` (square, onto the end face, inside the finger's collided hull)
-    and returns by its own elasticity (a model of the collapsed chamber, not measured: a
-    straight lip held by its stop pinched a ruler's edge at its root on release into the
-    pen holder, issue 12). ``pad_mass_kg`` 5 g: the lip itself weighs 0.1 g; ten times the
+    (``pad_curl_stop_rad``), -80 kPa holds it straight against the other stop, relaxed it
+    yields to any touch. The stops are stiff (``pad_stop_torque_nm`` 1 N m, four times
+    the pressure moment). ``pad_mass_kg`` 5 g: the lip itself weighs 0.1 g; ten times the
     finger links' mass ratio makes Bullet's solver drive the light lip through its stop,
     so the pad carries the mass of the silicone around its hinge (a numerical choice, it
     adds 1 % to a finger's weight).
@@ -129,7 +123,6 @@ class SoftGripper:
     pad_curl_stop_rad: float = math.pi / 2
     silicone_modulus_pa: float = 1.5e6
     pad_stop_torque_nm: float = 1.0
-    pad_fold_back_rad: float = math.pi / 2
 
     def __post_init__(self) -> None:
         for name in ("finger_spacing_m", "finger_pair_pitch_m", "finger_length_m",
@@ -137,7 +130,7 @@ class SoftGripper:
                      "body_radius_m", "body_mass_kg", "finger_mass_kg", "fingertip_force_n",
                      "fill_time_s", "slide_stiffness_n_m", "pad_length_m", "pad_thickness_m",
                      "pad_width_m", "pad_mass_kg", "pad_curl_stop_rad", "silicone_modulus_pa",
-                     "pad_stop_torque_nm", "pad_fold_back_rad"):
+                     "pad_stop_torque_nm"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise InputError(f"SoftGripper.{name}", f"{value}; valid: a positive number")

@@ -195,8 +195,7 @@ def pad_joint_name(finger: str) -> str:
 def _pad(robot: ET.Element, finger: str, y_m: float, *, gripper: SoftGripper) -> None:
     """The fingertip pad (``SoftGripper``): a thin plate on the distal link, hinged at the
     palm-side edge of the round tip's end, straight along the finger at zero curl, curling
-    palm-ward about the bend axis up to its stop (under vacuum it may also fold back, to
-    ``-pad_fold_back_rad``). The hinge line lies on the end face as
+    palm-ward about the bend axis up to its stop. The hinge line lies on the end face as
     pybullet collides it (the cylinder's end plus :data:`HULL_MARGIN_M`), so at no curl
     between its stops does the plate reach into its finger's cylinder (curled square it
     reaches half its thickness into the margin). A child link does not collide with its
@@ -228,8 +227,7 @@ def _pad(robot: ET.Element, finger: str, y_m: float, *, gripper: SoftGripper) ->
     ET.SubElement(joint, "parent", link=finger)
     ET.SubElement(joint, "child", link=f"{finger}_pad")
     ET.SubElement(joint, "axis", xyz=_vec((axis, 0.0, 0.0)))
-    ET.SubElement(joint, "limit", lower=_num(-g.pad_fold_back_rad),
-                  upper=_num(g.pad_curl_stop_rad),
+    ET.SubElement(joint, "limit", lower="0", upper=_num(g.pad_curl_stop_rad),
                   effort=_num(g.pad_stop_torque_nm), velocity=_num(_FINGER_BEND_VELOCITY_RAD_S))
 
 

@@ -195,64 +195,14 @@ def test_a_curled_pad_never_reaches_into_its_own_finger() -> None:
     links = {bc.getJointInfo(robot.body_id, j)[12].decode(): j
              for j in range(bc.getNumJoints(robot.body_id))}
     hw, ht = g.pad_width_m / 2, g.pad_thickness_m / 2
-    # The plate as pybullet has it: its box's centre in the pad's inertial frame.
-    centre = bc.getCollisionShapeData(robot.body_id, links["finger_1_pad"])[0][5]
-    corners = np.array([[centre[0] + x, centre[1] + y, centre[2] + z, 1.0]
-                        for x in (-hw, hw) for y in (-ht, ht)
-                        for z in (-g.pad_length_m / 2, g.pad_length_m / 2)])
+    corners = np.array([[x, y, z, 1.0] for x in (-hw, hw) for y in (-ht, ht)
+                        for z in (0.0, g.pad_length_m)])
     for command, curled in (("close", True), ("open", False), ("relax", False)):
         robot.grip(command)
         sim.settle(0.6)
         assert np.all(robot.pad_curl_rad() > 1.2) == curled
         for finger in FINGER_NAMES:
             T_finger = robot.link_pose(links[finger])
-            com_xyz, com_quat = bc.getLinkState(robot.body_id, links[f"{finger}_pad"])[:2]
-            T_pad = np.eye(4)
-            T_pad[:3, :3] = np.array(bc.getMatrixFromQuaternion(com_quat)).reshape(3, 3)
-            T_pad[:3, 3] = com_xyz
+            T_pad = robot.link_pose(links[f"{finger}_pad"])
             in_finger = np.linalg.solve(T_finger, (T_pad @ corners.T))[:3]
             assert in_finger[2].min() >= g.finger_length_m / 2 - 1e-4, (command, finger)
-
-
-def _pad_curl_under_a_back_push(command: str, push_n: float) -> np.ndarray:
-    """Curls (rad) of the four pads after 0.3 s of ``command`` and then 0.2 s with
-    ``push_n`` (N) on each lip's free end, away from the palm (toward folding it back)."""
-    from desk_tamp.robot.gripper import PADDED_GRIPPER
-
-    g = PADDED_GRIPPER
-    sim = new_sim()
-    try:
-        robot = SimRobot.load(sim, q_rad=HOME_Q_RAD, gripper=g)
-        bc = sim.bc
-        links = {bc.getJointInfo(robot.body_id, j)[12].decode(): j
-                 for j in range(bc.getNumJoints(robot.body_id))}
-        robot.grip(command)
-        sim.settle(0.3)
-
-        def push() -> None:
-            for finger in FINGER_NAMES:
-                pad = links[f"{finger}_pad"]
-                state = bc.getLinkState(robot.body_id, pad)
-                R = np.array(bc.getMatrixFromQuaternion(state[5])).reshape(3, 3)
-                axis = R @ np.asarray(bc.getJointInfo(robot.body_id, pad)[13])
-                end = np.asarray(state[0]) + R[:, 2] * g.pad_length_m / 2
-                # Where the free end goes when the curl decreases (folding back).
-                back = -np.cross(axis, end - np.asarray(state[4]))
-                bc.applyExternalForce(robot.body_id, pad,
-                                      (push_n * back / np.linalg.norm(back)).tolist(),
-                                      end.tolist(), bc.WORLD_FRAME)
-
-        sim.add_hook(push)
-        sim.settle(0.2)
-        return robot.pad_curl_rad()
-    finally:
-        sim.close()
-
-
-def test_under_vacuum_a_pushed_lip_folds_back_and_relaxed_it_stands() -> None:
-    """The lip's straight stop acts relaxed and pressurised; under vacuum a touch on its
-    palm face folds it back (so it does not pinch an object at its root on release into
-    the holder, issue 12), and with nothing on it its own elasticity keeps it straight."""
-    assert np.all(np.abs(_pad_curl_under_a_back_push("open", 0.0)) < 0.1)
-    assert np.all(_pad_curl_under_a_back_push("open", 0.3) < -1.0)
-    assert np.all(_pad_curl_under_a_back_push("relax", 0.3) > -0.3)
