@@ -283,21 +283,6 @@ def object_push_outcome(scene: Scene, obj: SceneObject, *, direction_rad: float,
     return crowding
 
 
-def plan_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_m: float,
-              support: str, neighbour: str | None = None,
-              sweep_through: Iterable[str] = (),
-              blocked: list[str] | None = None) -> PlannedPush | None:
-    """:func:`check_push`'s push, or None when it is unfit; the objects the push or the
-    pusher would meet are then added to ``blocked`` (when given)."""
-    checked = check_push(scene, obj, direction_rad=direction_rad, distance_m=distance_m,
-                         support=support, neighbour=neighbour, sweep_through=sweep_through)
-    if isinstance(checked, NoPush):
-        if blocked is not None:
-            blocked.extend(checked.blocked)
-        return None
-    return checked
-
-
 def check_push(scene: Scene, obj: SceneObject, *, direction_rad: float, distance_m: float,
                support: str, neighbour: str | None = None,
                sweep_through: Iterable[str] = ()) -> PlannedPush | NoPush:

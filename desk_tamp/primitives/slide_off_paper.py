@@ -4,6 +4,7 @@ pusher of :mod:`desk_tamp.primitives.push_model`."""
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Iterator
 
 import numpy as np
@@ -26,10 +27,12 @@ from desk_tamp.primitives.drag_slide import drag_steps
 from desk_tamp.primitives.push_model import (
     CROWDING_COST_M,
     DEFAULT_SEPARATING_PUSH_PARAMS,
+    NoPush,
+    NoPushCause,
     PlannedPush,
     SeparatingPushParams,
+    check_push,
     first_clearing_distance_m,
-    plan_push,
     push_sketches,
     pushed_scene,
     swept_polygon,
@@ -108,19 +111,23 @@ def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
                                                                           -math.pi / 4)]
     directions += [along, -along]
     ranked: list[tuple[float, int, PlannedPush]] = []
-    no_distance = refused = 0
+    no_distance = lands_on = 0
+    causes: Counter[NoPushCause] = Counter()
     blocked: list[str] = []
     for index, u in enumerate(directions):
         distance = _slide_distance(sheets, ruler, u, gap_m=params.slide_off_gap_m)
         if distance is None:
             no_distance += 1
             continue
-        push = plan_push(scene, ruler, direction_rad=math.atan2(u[1], u[0]),
-                         distance_m=distance, support=TABLE, blocked=blocked)
-        if push is not None and _lands_clear(scene, ruler, push, sheets):
+        push = check_push(scene, ruler, direction_rad=math.atan2(u[1], u[0]),
+                          distance_m=distance, support=TABLE)
+        if isinstance(push, NoPush):
+            causes[push.cause] += 1
+            blocked.extend(push.blocked)
+        elif _lands_clear(scene, ruler, push, sheets):
             ranked.append((CROWDING_COST_M if push.crowding else 0.0, index, push))
         else:
-            refused += 1
+            lands_on += 1
     name = pddl_name(ruler.id)
     usable = []
     for _, _, push in sorted(ranked, key=lambda item: item[:2]):
@@ -146,9 +153,14 @@ def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
         yield from push_sketches(step, scene, ruler, push, result,
                                  f"slide {ruler.id} off {paper.id}")
     if not usable:
+        refused = [f"{causes[c]} {c.value}" for c in NoPushCause if causes[c]]
+        if lands_on:
+            refused.append(f"{lands_on} sweeping into an object on the table")
         yield Rejection(action=step, reason=(
             f"no slide of {ruler.id} off {paper.id} in {len(directions)} directions: "
-            f"{no_distance} never clear the sheets, {refused} refused by the push checks "
-            "(it would leave the table or meet an object"
-            + (f": {', '.join(sorted(set(blocked)))}" if blocked else "")
-            + f"), {len(ranked)} break its later push to a table edge"))
+            f"{no_distance} never clear the sheets, "
+            f"{sum(causes.values()) + lands_on} refused by the push checks"
+            + (f" ({', '.join(refused)}"
+               + (f"; in the way: {', '.join(sorted(set(blocked)))}" if blocked else "")
+               + ")" if refused else "")
+            + f", {len(ranked)} break its later push to a table edge"))

@@ -419,6 +419,9 @@ def test_a_ruler_boxed_in_on_its_paper_is_rejected_with_the_count_of_each_reason
     assert isinstance(rejection, Rejection) and rejection.action == step
     assert "no slide of ruler1 off paper1 in 8 directions" in rejection.reason
     assert "8 refused by the push checks" in rejection.reason and "eraser" in rejection.reason
+    # Each refusal's typed cause is counted (lengthwise the ruler is narrower than the pusher).
+    assert (f"(2 {NoPushCause.NARROW.value}, 1 {NoPushCause.OFF_SUPPORT.value}, "
+            f"5 {NoPushCause.BLOCKED.value}; in the way: eraser") in rejection.reason
     failure = refine_plan(scene, (step,)).failure
     assert failure is not None and rejection.reason in failure.summary()
 
