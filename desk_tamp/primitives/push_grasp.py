@@ -220,6 +220,7 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
             scene, ruler, surface_id=surface_id, surface_m=surface_m, edges=edges,
             floor_z_m=floor_z_m, floor_id=floor_id, params=params)
     poses: list[tuple[int, str, PushGraspPoses]] = []
+    unusable: dict[str, None] = {}  # each edge's NoPoses reason, in order, once
     for k in edges:
         for flip in (False, True):
             p = push_grasp_poses(footprint_xy_m=ruler.footprint,
@@ -229,6 +230,8 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
             if isinstance(p, PushGraspPoses):
                 wrist = "wrist turned 180°" if flip else "Algorithm 1's wrist"
                 poses.append((k, f"edge {k} of {surface_id}, {wrist}", p))
+            else:
+                unusable[p.reason] = None
     combos = [(k, label, p, pull) for k, label, p in poses for pull in (False, True)]
     # Holder yaws round-robin over the combinations, so that early alternatives vary both;
     # the yaws whose hand stays clearest of what already stands in the holder first.
@@ -258,9 +261,7 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
     if not ranked:
         yield Rejection(action=step, reason=(
             f"no push-grasp poses for {ruler.id} on {surface_id}: "
-            + (f"edges {', '.join(str(k) for k in edges)} each lie more than 45° off its "
-               "long side or beside the foot of the perpendicular from its centre"
-               if edges else no_edge)))
+            + ("; ".join(unusable) if edges else no_edge)))
 
 
 def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: str,

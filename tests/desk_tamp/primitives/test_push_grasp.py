@@ -28,6 +28,8 @@ from desk_tamp.primitives.push_grasp import (
 )
 from desk_tamp.primitives.push_grasp_poses import (
     GRASP_EDGE_OFFSET_M,
+    NoPoses,
+    NoPosesCause,
     PushGraspParams,
     PushGraspPoses,
     is_parallel_enough,
@@ -42,6 +44,7 @@ from desk_tamp.scene.io import scene_from_dict
 from desk_tamp.scene.model import HOLDER, TABLE, Scene
 from desk_tamp.symbolic.grounding import ground
 from desk_tamp.symbolic.planner import PlanStep
+from desk_tamp.symbolic.push_paths import push_paths
 from desk_tamp.symbolic.solve import plan_scene
 
 from .builders import Q_HOME_RAD
@@ -294,6 +297,21 @@ def test_a_ruler_with_no_usable_edge_is_rejected_with_the_reason():
     assert isinstance(rejection, Rejection) and rejection.action == step
     assert rejection.reason == ("no push-grasp poses for ruler1 on table: no table edge is "
                                 "reachable, clear of objects and across it")
+
+
+def test_a_rejection_names_why_each_tried_edge_has_no_poses():
+    # The same boxed-in ruler, its grounded path replaced by an end-first one: Algorithm 1
+    # pushes only sideways, and the rejection says so for that edge (its NoPoses reason).
+    scene = desk(ruler_dict("ruler15", 0.5, 0.0, 0.0), book_dict("l", 0.5, 0.2, 0.0),
+                 {**book_dict("l", 0.5, -0.2, 0.0), "id": "book2"})
+    ruler = scene.get("ruler1")
+    end_first = next(p for p in push_paths(scene, ruler) if p.lengthwise)
+    step = PlanStep("push-grasp-table-edge", ("ruler1", TABLE, TABLE))
+    grounding = dataclasses.replace(ground(scene), push_paths={"ruler1": end_first})
+    (rejection,) = push_grasp_table_edge(step, scene, grounding)
+    assert isinstance(rejection, Rejection)
+    why = NoPoses(end_first.edge_index, NoPosesCause.OFF_AXIS).reason
+    assert rejection.reason == f"no push-grasp poses for ruler1 on table: {why}"
 
 
 def test_registry_maps_both_actions_here():
