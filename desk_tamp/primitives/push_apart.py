@@ -54,7 +54,7 @@ from desk_tamp.primitives.push_model import (
     unit,
 )
 from desk_tamp.primitives.tilted_push import RETREAT_HEIGHT_M as TILTED_RETREAT_HEIGHT_M
-from desk_tamp.primitives.tilted_push import TiltedPusher, plan_tilted_pushes
+from desk_tamp.primitives.tilted_push import TiltedPusher, TiltedPushHit, plan_tilted_pushes
 from desk_tamp.scene.model import HOLDER, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding, ground
 from desk_tamp.symbolic.names import pddl_name
@@ -158,16 +158,20 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
         in_the_way.update(((pushed.id, b), None) for n in unfit for b in n.blocked
                           if b not in (x.id, y.id))
         causes.update(n.cause for n in unfit)
-    for sketch in tilted_push_apart(step, scene, grounding, params=params):
+    hits: list[TiltedPushHit] = []
+    for sketch in tilted_push_apart(step, scene, grounding, params=params, unfit=hits):
         offered = True
         yield sketch
     if not offered:
         ways = sorted(in_the_way)
         named = ", ".join(f"{b} (pushing {p})" for p, b in ways) or "nothing in particular"
         refused = ", ".join(f"{causes[c]} {c.value}" for c in NoPushCause if causes[c])
+        met = Counter(h.obstacle for h in hits)
+        tilted = ", ".join(f"{met[o]} meeting {o}" for o in sorted(met))
         yield Rejection(action=step, in_the_way=tuple(ways),
                         reason=f"no push of {y.id} or {x.id} clears them; in the way: {named}"
-                        + (f" (upright pushes refused: {refused})" if refused else ""))
+                        + (f" (upright pushes refused: {refused})" if refused else "")
+                        + (f" (tilted pushers refused: {tilted})" if tilted else ""))
 
 
 def push_apart_from(step: PlanStep, scene: Scene, grounding: Grounding, *,
@@ -232,7 +236,7 @@ def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
 
 def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                       params: SeparatingPushParams = DEFAULT_SEPARATING_PUSH_PARAMS,
-                      ) -> Iterator[Sketch]:
+                      unfit: list[TiltedPushHit] | None = None) -> Iterator[Sketch]:
     """Push-apart alternatives with a tilted single fingertip (:mod:`.tilted_push`).
 
     For two objects too close for the upright pusher: either object of the pair (``?y``
@@ -242,7 +246,8 @@ def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
     passes :func:`desk_tamp.primitives.tilted_push.check_tilted_push`; its result
     scene, re-grounded, must no longer have the pair interfering. Ranked by push
     length (+ ``CROWDING_COST_M`` when the object ends near a third one); up to
-    ``MAX_PUSH_DIRECTIONS`` pushes, ``MAX_TILTED_WRISTS`` pushers each.
+    ``MAX_PUSH_DIRECTIONS`` pushes, ``MAX_TILTED_WRISTS`` pushers each. What each unfit
+    tilted pusher would meet is added to ``unfit`` (when given).
     """
     x = object_named(scene, step.args[0])
     y = object_named(scene, step.args[1])
@@ -279,7 +284,7 @@ def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
         yaws = sorted((wrap_angle(direction - math.pi / 2), wrap_angle(direction + math.pi / 2)),
                       key=lambda yaw: abs(wrap_angle(yaw - natural)))
         pushers = plan_tilted_pushes(scene, pushed, direction_rad=direction,
-                                     distance_m=distance, yaws_rad=yaws)
+                                     distance_m=distance, yaws_rad=yaws, unfit=unfit)
         if not pushers:
             continue
         offered += 1

@@ -202,13 +202,24 @@ def _obstacles(scene: Scene, obj: SceneObject) -> list[Prism]:
     return prisms
 
 
+@dataclass(frozen=True)
+class TiltedPushHit:
+    """Why a tilted pusher is unfit (:func:`check_tilted_push`): the first robot link
+    (``gripper_body`` or a finger) that would meet something it must not, and that
+    thing's id (an object, or ``holder``)."""
+
+    link: str
+    obstacle: str
+
+
 def check_tilted_push(scene: Scene, obj: SceneObject, *, T_start: NDArray[np.float64],
-                      push_m: NDArray[np.float64]) -> tuple[str, ...] | None:
+                      push_m: NDArray[np.float64]) -> tuple[str, ...] | TiltedPushHit:
     """Check the descent to ``T_start``, the push by ``push_m`` (3-vector) and the lift.
 
-    Returns the paper sheets the fingers brush (to be declared as contacts), or None
-    when any grown robot cylinder would meet something it must not: the pushed object
-    before the push, the neighbour or any other object, the holder.
+    Returns the paper sheets the fingers brush (to be declared as contacts), or the
+    :class:`TiltedPushHit` naming the first grown robot cylinder that would meet
+    something it must not (the pushed object before the push, the neighbour or any
+    other object, the holder) and what it meets.
     """
     T_end = np.array(T_start)
     T_end[:3, 3] += push_m
@@ -231,13 +242,13 @@ def check_tilted_push(scene: Scene, obj: SceneObject, *, T_start: NDArray[np.flo
                 if prism.id not in sheets:
                     sheets.append(prism.id)
             elif hit:
-                return None
+                return TiltedPushHit(link=link, obstacle=prism.id)
     return tuple(sheets)
 
 
 def plan_tilted_pushes(scene: Scene, obj: SceneObject, *, direction_rad: float,
-                       distance_m: float,
-                       yaws_rad: Iterable[float]) -> list[TiltedPusher]:
+                       distance_m: float, yaws_rad: Iterable[float],
+                       unfit: list[TiltedPushHit] | None = None) -> list[TiltedPusher]:
     """Checked tilted pushers that push ``obj`` by ``distance_m`` along ``direction_rad``.
 
     The push line runs through the footprint centroid. For each tilt in
@@ -245,7 +256,8 @@ def plan_tilted_pushes(scene: Scene, obj: SceneObject, *, direction_rad: float,
     side, the pushing fingertip's centre is put at ``TIP_HEIGHT_FRACTION`` of the
     object's height (raised, up to ``TIP_HEIGHT_MAX_FRACTION``, until its lowest rim
     is ``TIP_SURFACE_CLEARANCE_M`` above the surface), behind the object's end face;
-    the candidates that pass :func:`check_tilted_push` are returned, best first.
+    the candidates that pass :func:`check_tilted_push` are returned, best first; the
+    :class:`TiltedPushHit` of each one that fails is added to ``unfit`` (when given).
     """
     u2 = np.array([math.cos(direction_rad), math.sin(direction_rad)])
     u = np.array([u2[0], u2[1], 0.0])
@@ -266,7 +278,9 @@ def plan_tilted_pushes(scene: Scene, obj: SceneObject, *, direction_rad: float,
                                               tilt_rad=side * tilt, tip_xyz_m=tip)
                 push = (distance_m + PRE_PUSH_CLEARANCE_M) * u
                 sheets = check_tilted_push(scene, obj, T_start=T_start, push_m=push)
-                if sheets is None:
+                if isinstance(sheets, TiltedPushHit):
+                    if unfit is not None:
+                        unfit.append(sheets)
                     continue
                 T_end = np.array(T_start)
                 T_end[:3, 3] += push

@@ -264,8 +264,28 @@ def test_push_apart_with_nothing_in_the_way_says_why_no_push_fits() -> None:
     assert isinstance(rejection, Rejection) and rejection.in_the_way == ()
     assert "in the way: nothing in particular (upright pushes refused: " in rejection.reason
     assert f" {NoPushCause.OFF_SUPPORT.value}" in rejection.reason  # "N off its support"
+    # The tilted fingertip, tried lengthwise, meets the pens (TiltedPushHit), and says so.
+    assert " (tilted pushers refused: " in rejection.reason and " meeting pen1" in rejection.reason
     failure = refine_plan(scene, (step,)).failure
     assert failure is not None and rejection.reason in failure.summary()
+
+
+def test_an_unfit_tilted_pusher_says_what_it_meets() -> None:
+    from desk_tamp.primitives.tilted_push import (
+        FINGER_NAMES,
+        TiltedPushHit,
+        plan_tilted_pushes,
+    )
+
+    scene = _pens_in_a_corner()
+    pen2 = scene.get("pen2")
+    unfit: list[TiltedPushHit] = []
+    # Pushed lengthwise, pen2's tilted pushers all put a finger into pen1, 15 mm beside it.
+    found = plan_tilted_pushes(scene, pen2, direction_rad=pen2.pose.yaw_rad, distance_m=0.05,
+                               yaws_rad=(pen2.pose.yaw_rad - math.pi / 2,), unfit=unfit)
+    assert not found and unfit
+    assert {h.obstacle for h in unfit} == {"pen1"}
+    assert {h.link for h in unfit} <= set(FINGER_NAMES)
 
 
 def test_push_apart_turns_aside_when_straight_away_is_blocked() -> None:
@@ -490,7 +510,8 @@ def test_tilted_pusher_geometry(name, x, y):
         for points in robot_samples_m(push.T_base_tcp, grow_m=TILTED_CLEARANCE_M).values():
             assert not sweep_hits(points, lift.T_base_tcp[:3, 3] - push.T_base_tcp[:3, 3],
                                   prism)
-        assert check_tilted_push(scene, obj, T_start=down.T_base_tcp, push_m=vector) is not None
+        checked = check_tilted_push(scene, obj, T_start=down.T_base_tcp, push_m=vector)
+        assert isinstance(checked, tuple)  # the sheets brushed, not a TiltedPushHit
         # The push is along the object's long axis and leaves the pair >= 0.05 m apart.
         shift = moved.pose.xy - obj.pose.xy
         along = np.array([math.cos(obj.pose.yaw_rad), math.sin(obj.pose.yaw_rad)])
