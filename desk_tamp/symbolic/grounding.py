@@ -22,10 +22,10 @@ from desk_tamp.symbolic.names import pddl_name
 from desk_tamp.symbolic.pddl import Atom, atom_text, desk_domain
 from desk_tamp.symbolic.push_paths import (
     MAX_WAITS,
+    NoPathChoice,
     PushPath,
     book_push_path,
     choose_push_path,
-    path_problem,
     push_paths,
 )
 from desk_tamp.symbolic.stack import StackPlan, may_stack_pairs, plan_stack
@@ -189,18 +189,16 @@ def _ruler_paths(scene: Scene) -> dict[str, list[PushPath]]:
 
 def _blocked_counter(scene: Scene, paths: dict[str, list[PushPath]]):
     def blocked(movers: frozenset[str]) -> int:
-        return sum(choose_push_path(scene, p, movers) is None for p in paths.values())
+        return sum(isinstance(choose_push_path(scene, p, movers), NoPathChoice)
+                   for p in paths.values())
 
     return blocked
 
 
-def _no_path_note(scene: Scene, ruler: SceneObject, paths: list[PushPath],
-                  movers: frozenset[str]) -> str:
+def _no_path_note(ruler: SceneObject, no_path: NoPathChoice) -> str:
     """One line: which ruler, which rule, and why each table edge fails."""
-    why = "; ".join(f"edge {p.edge_index}: {path_problem(scene, p, movers)}" for p in
-                    sorted(paths, key=lambda p: p.edge_index))
     return (f"{ruler.id}: no usable push path to a table edge, so push-grasp-table-edge "
-            f"cannot put it in the holder ({why})")
+            f"cannot put it in the holder ({no_path.reason})")
 
 
 def ground(scene: Scene, *, make_room: frozenset[RoomPair] = frozenset(),
@@ -230,8 +228,8 @@ def ground(scene: Scene, *, make_room: frozenset[RoomPair] = frozenset(),
             init.add(("on", name, pddl_name(obj.support)))
         if obj.id in candidate_paths:
             choice = choose_push_path(scene, candidate_paths[obj.id], movers)
-            if choice is None:
-                notes.append(_no_path_note(scene, obj, candidate_paths[obj.id], movers))
+            if isinstance(choice, NoPathChoice):
+                notes.append(_no_path_note(obj, choice))
             else:
                 paths[obj.id] = choice.path
                 waits = [pddl_name(b) for b in choice.waits]
@@ -240,7 +238,7 @@ def ground(scene: Scene, *, make_room: frozenset[RoomPair] = frozenset(),
                 pairs.update(frozenset((obj.id, b)) for b in choice.pushed_aside)
         elif obj.category is Category.RIGID and obj.support != HOLDER:
             book_path = book_push_path(scene, obj)
-            if book_path is not None:
+            if isinstance(book_path, PushPath):
                 paths[obj.id] = book_path
                 pairs.update(frozenset((obj.id, b)) for b in (*book_path.small_blockers,
                                                               *book_path.rigid_blockers))

@@ -151,12 +151,31 @@ def _blockers(swept: Polygon, candidates: _Candidates) -> dict[str, tuple[str, .
             "rigid_blockers": tuple(o.id for o in hit if o.category is Category.RIGID)}
 
 
-def book_push_path(scene: Scene, ruler: SceneObject) -> PushPath | None:
+@dataclass(frozen=True)
+class NoBookPath:
+    """Why a ruler on a book has no push path to a book edge (:func:`book_push_path`):
+    no edge of the kind PushDirection allows (``long_edges``) has the foot of the
+    perpendicular from the ruler's centre on it. (A validated scene has the centre over
+    the book, so a rectangular book always has the foot on its edges.)"""
+
+    ruler_id: str
+    book_id: str
+    long_edges: bool
+
+    @property
+    def reason(self) -> str:
+        """The cause in words."""
+        kind = "long" if self.long_edges else "short"
+        return (f"{self.ruler_id}: the foot of the perpendicular from its centre lies on "
+                f"no {kind} edge of {self.book_id}")
+
+
+def book_push_path(scene: Scene, ruler: SceneObject) -> PushPath | NoBookPath:
     """The push of a ruler lying on a book to the book's nearest edge PushDirection allows
     (its long edges when the ruler is within 45° of the book's yaw, else its short ones),
-    and what else on the book lies in the way; None when no edge has the foot of the
-    perpendicular from the ruler's centre on it. ``edge_index`` indexes the book's
-    footprint edges."""
+    and what else on the book lies in the way; :class:`NoBookPath` when no such edge has
+    the foot of the perpendicular from the ruler's centre on it. ``edge_index`` indexes
+    the book's footprint edges."""
     book = scene.get(ruler.support)
     diff = abs(math.degrees(wrap_angle(ruler.pose.yaw_rad - book.pose.yaw_rad))) % 180.0
     want_long = diff < 45.0 or diff > 135.0
@@ -174,7 +193,7 @@ def book_push_path(scene: Scene, ruler: SceneObject) -> PushPath | None:
         if best is None or distance < best[0]:
             best = (distance, k, foot)
     if best is None:
-        return None
+        return NoBookPath(ruler_id=ruler.id, book_id=book.id, long_edges=want_long)
     distance, k, foot = best
     swept = _swept(ruler, foot)
     others = _Candidates([o for o in scene.resting_on(book.id) if o.id != ruler.id])
@@ -194,6 +213,19 @@ class PathChoice:
     pushed_aside: tuple[str, ...]
 
 
+@dataclass(frozen=True)
+class NoPathChoice:
+    """Why no push path of a ruler is usable (:func:`choose_push_path`): each candidate's
+    edge index and :func:`path_problem`, in edge order."""
+
+    problems: tuple[tuple[int, str], ...]
+
+    @property
+    def reason(self) -> str:
+        """Why each table edge fails, in one line."""
+        return "; ".join(f"edge {k}: {problem}" for k, problem in self.problems)
+
+
 def path_problem(scene: Scene, path: PushPath, movers: frozenset[str]) -> str:
     """Why ``path`` cannot be used when only ``movers`` go onto the stack ("" if it can)."""
     if not path.reachable:
@@ -211,8 +243,9 @@ def path_problem(scene: Scene, path: PushPath, movers: frozenset[str]) -> str:
 
 
 def choose_push_path(scene: Scene, paths: list[PushPath],
-                     movers: frozenset[str]) -> PathChoice | None:
-    """The best usable path of ``paths``; None if none is usable.
+                     movers: frozenset[str]) -> PathChoice | NoPathChoice:
+    """The best usable path of ``paths``; :class:`NoPathChoice` (each path's problem) if
+    none is usable.
 
     Best: a sideways push (PushDirection's edges, which the push-grasp primitive can
     carry out) before a lengthwise one, then one that pushes no book aside, then the
@@ -224,7 +257,9 @@ def choose_push_path(scene: Scene, paths: list[PushPath],
     """
     usable = [p for p in paths if not path_problem(scene, p, movers)]
     if not usable:
-        return None
+        return NoPathChoice(problems=tuple(
+            (p.edge_index, path_problem(scene, p, movers))
+            for p in sorted(paths, key=lambda p: p.edge_index)))
     path = min(usable, key=lambda p: (p.lengthwise, not all(s in movers for s in p.sheet_blockers),
                                       usable.index(p)))
     sheets = [s for s in path.sheet_blockers if s in movers]

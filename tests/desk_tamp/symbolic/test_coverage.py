@@ -5,9 +5,18 @@ from __future__ import annotations
 
 import pytest
 
+from desk_tamp.geometry import Pose2D
+from desk_tamp.primitives.base import moved_object
 from desk_tamp.scene import scene_from_dict, scene_to_dict
 from desk_tamp.symbolic.grounding import ground
 from desk_tamp.symbolic.planner import PlanStatus
+from desk_tamp.symbolic.push_paths import (
+    NoBookPath,
+    NoPathChoice,
+    book_push_path,
+    choose_push_path,
+    push_paths,
+)
 from desk_tamp.symbolic.solve import plan_scene
 
 from .helpers import desk, index_of, obj
@@ -145,6 +154,23 @@ def test_a_ruler_no_primitive_can_reach_is_explained_in_one_line():
     assert result.result.status is PlanStatus.UNSOLVABLE
     assert result.result.reason.startswith("ruler1: no usable push path")
     assert "\n" not in result.result.reason
+    scene = scene_from_dict(data)
+    no_path = choose_push_path(scene, push_paths(scene, scene.get("ruler1")), frozenset())
+    assert isinstance(no_path, NoPathChoice) and no_path.problems
+    assert f"({no_path.reason})" in result.result.reason  # each edge's problem, typed
+
+
+def test_a_ruler_whose_centre_is_off_its_book_has_no_book_path_and_says_why():
+    # A validated scene puts the centre over the book (then every edge has the foot);
+    # moved past the book's end, the ruler's centre has no foot on a long edge.
+    scene = desk(obj("book1", "book", 0.5, 0.0, 0.0),
+                 obj("ruler1", "ruler", 0.5, 0.0, 0.0, on="book1"))
+    moved = moved_object(scene, "ruler1", pose=Pose2D(0.65, 0.0, 0.0))
+    assert book_push_path(scene, scene.get("ruler1")).edge_index in range(4)
+    no_path = book_push_path(moved, moved.get("ruler1"))
+    assert no_path == NoBookPath(ruler_id="ruler1", book_id="book1", long_edges=True)
+    assert no_path.reason == ("ruler1: the foot of the perpendicular from its centre lies "
+                              "on no long edge of book1")
 
 
 def test_a_sheet_too_large_for_any_book_is_laid_aside_square():
