@@ -255,11 +255,10 @@ def choose_push_path(scene: Scene, paths: list[PushPath],
     way, no paper that stays in the way, and at most MAX_WAITS sheets to wait for. Books
     that stay (the stack's base, a lone book) are pushed aside; so are rulers.
     """
-    usable = [p for p in paths if not path_problem(scene, p, movers)]
+    problems = [(p.edge_index, path_problem(scene, p, movers)) for p in paths]
+    usable = [p for p, (_, problem) in zip(paths, problems, strict=True) if not problem]
     if not usable:
-        return NoPathChoice(problems=tuple(
-            (p.edge_index, path_problem(scene, p, movers))
-            for p in sorted(paths, key=lambda p: p.edge_index)))
+        return NoPathChoice(problems=tuple(sorted(problems, key=lambda item: item[0])))
     path = min(usable, key=lambda p: (p.lengthwise, not all(s in movers for s in p.sheet_blockers),
                                       usable.index(p)))
     sheets = [s for s in path.sheet_blockers if s in movers]
