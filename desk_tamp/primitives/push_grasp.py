@@ -75,6 +75,7 @@ from desk_tamp.primitives.push_grasp_poses import (
     book_edge_indices,
     lowest_fingertip_z_m,
     push_grasp_poses,
+    pushed_footprint_m,
 )
 from desk_tamp.primitives.triangle_hang import (
     DEEP_HANG_M,
@@ -287,7 +288,8 @@ def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: 
                                      params=params)
                 if not isinstance(p, PushGraspPoses):
                     continue
-                pushed = np.asarray(ruler.footprint) + p.ruler_shift_m * p.push_dir_xy
+                pushed = pushed_footprint_m(ruler.footprint, shift_m=p.ruler_shift_m,
+                                            normal_xy=p.push_dir_xy, edge_xy_m=p.p_g_xy_m)
                 hang = predict_hang(footprint_xy_m=pushed,
                                     top_z_m=ruler.z_m + 0.5 * ruler.size.height_m,
                                     T_grasp=p.grasp, edge_xy_m=p.p_g_xy_m,

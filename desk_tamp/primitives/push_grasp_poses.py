@@ -101,6 +101,15 @@ the push ends on average 1.8 mm beyond its plan (-2.5 to +3.7 mm), so the plan a
 below the middle of the lifting window. Rulers study, 30° triangle, seeds 0-5: 10/12 in
 the holder with 2.5 mm, 7/12 with 3 mm, 1/12 with 2 mm (all lifted, then the hang
 predicted from so small an overhang missed the cup)."""
+PUSH_TURN_RAD_PER_M = math.radians(0.12) / 0.001
+"""Ours: a triangle pushed over an edge turns about its most advanced point, the rest of
+the plate lagging, by this much (rad) per metre that point ends beyond the edge: the
+part over the edge has lost its support friction, the part still on the surface has
+not. Measured (rulers study, 45° triangle on a book, seed 0, traced): the right-angle
+corner pushed 22.5 mm over the edge, the plate turned 2.7° (0.120°/mm), and the 45° corner
+147 mm behind it along the edge stopped 7.3 mm short of its plan, where the pinch found
+no plate; planned with this turn, the corner 28.9 mm over, it turned 3.4° (0.118°/mm).
+A corner pinched at the plate's leading point (the 30° triangles) is not moved by it."""
 OUTER_FINGER_GAP_M = 0.002
 """Ours: a triangle's leading side stops this far short of the outer fingers' inner faces
 under their span, so they come down beyond it (its slanted side otherwise reaches under
@@ -558,6 +567,26 @@ def push_grasp_poses(*, footprint_xy_m: Polygon, obj_yaw_rad: float, obj_z_m: fl
         push_grip="open" if pair_yaw is None else "relax")
 
 
+def pushed_footprint_m(footprint_xy_m: Polygon, *, shift_m: float, normal_xy: ArrayLike,
+                       edge_xy_m: ArrayLike) -> NDArray[np.float64]:
+    """A triangle's corners (m, base frame) after a push of ``shift_m`` (m) along
+    ``normal_xy`` towards the edge line through ``edge_xy_m``: translated, then turned
+    about its most advanced corner so that its centroid lags, by ``PUSH_TURN_RAD_PER_M``
+    times how far that corner ends beyond the edge (ours)."""
+    n = np.asarray(normal_xy, dtype=np.float64)
+    moved = np.asarray(footprint_xy_m, dtype=np.float64) + shift_m * n
+    k = int(np.argmax(moved @ n))
+    pivot = moved[k]
+    over = float((pivot - np.asarray(edge_xy_m, dtype=np.float64)) @ n)
+    if over <= 0.0:
+        return moved
+    c = centroid(moved) - pivot
+    # A turn by +θ (CCW) moves c by θ·(-c_y, c_x); its sign is chosen to move c back.
+    angle = -math.copysign(PUSH_TURN_RAD_PER_M * over, float(-c[1] * n[0] + c[0] * n[1]))
+    ca, sa = math.cos(angle), math.sin(angle)
+    return pivot + (moved - pivot) @ np.array([[ca, sa], [-sa, ca]])
+
+
 def _corner_pinch_shift_m(footprint: Polygon, T_grasp: NDArray[np.float64], *,
                           normal: NDArray[np.float64], to_edge_m: float,
                           pinch_xy_m: NDArray[np.float64]) -> float:
@@ -568,9 +597,10 @@ def _corner_pinch_shift_m(footprint: Polygon, T_grasp: NDArray[np.float64], *,
     the edge, with its overhang on the pinching pair's centre line (through
     ``pinch_xy_m``) at most ``PUSH_OVERHANG_M``. Near the corner a side slanted to the
     edge may reach past a finger's centre line by more than under its middle: the
-    cross-section is round.
+    cross-section is round. The pushed plate is the turned one of :func:`pushed_footprint_m`.
     """
     g = SOFT_GRIPPER
+    edge_xy = centroid(footprint) + to_edge_m * normal  # a point of the edge line
     outer = []
     for sx in (-1, 1):
         for sy in (-1, 1):
@@ -580,17 +610,18 @@ def _corner_pinch_shift_m(footprint: Polygon, T_grasp: NDArray[np.float64], *,
                 outer.append(c)
     along = np.array([-normal[1], normal[0]])
 
-    def lead_at(offset_m: float) -> float:
+    def lead_at(plate: NDArray[np.float64], offset_m: float) -> float:
         hit = ray_polygon_interval(pinch_xy_m + offset_m * along - 1.0 * normal, normal,
-                                   footprint)
+                                   plate)
         return (hit[1] - 1.0) if hit is not None else -math.inf
 
-    lead = lead_at(0.0)
-    lead_pad = max(lead_at(d) for d in np.linspace(-g.finger_radius_m, g.finger_radius_m, 9))
-
     def ok(shift: float) -> bool:
-        moved = footprint + shift * normal
-        if (lead + shift > PUSH_OVERHANG_M or lead_pad + shift > CORNER_PAD_OVERHANG_M
+        moved = pushed_footprint_m(footprint, shift_m=shift, normal_xy=normal,
+                                   edge_xy_m=edge_xy)
+        lead = lead_at(moved, 0.0)
+        lead_pad = max(lead_at(moved, d)
+                       for d in np.linspace(-g.finger_radius_m, g.finger_radius_m, 9))
+        if (lead > PUSH_OVERHANG_M or lead_pad > CORNER_PAD_OVERHANG_M
                 or to_edge_m - shift < CENTROID_BACKSET_M):
             return False
         return all(_polygon_point_distance_m(moved, c) >= g.finger_radius_m

@@ -26,6 +26,7 @@ from desk_tamp.primitives.push_grasp_poses import (
     GRASP_EDGE_OFFSET_M,
     OUTER_FINGER_GAP_M,
     PUSH_TIP_CLEARANCE_M,
+    PUSH_TURN_RAD_PER_M,
     NoPoses,
     NoPosesCause,
     PushGraspParams,
@@ -38,6 +39,7 @@ from desk_tamp.primitives.push_grasp_poses import (
     outer_finger_reach_m,
     push_direction_deg,
     push_grasp_poses,
+    pushed_footprint_m,
     ray_polygon_interval,
     splayed_fingertip_tcp_m,
 )
@@ -331,3 +333,32 @@ def test_an_unusable_edge_says_why():
                               surface_m=short, edge_index=0)
     assert beside == NoPoses(0, NoPosesCause.FOOT_OFF_EDGE)
     assert "falls beside edge 0" in beside.reason
+
+
+# A right isosceles plate (150 mm legs), its right-angle corner at the origin, one leg
+# along +x; pushed towards -y over the edge line y = -0.02 m.
+_PLATE_M = np.array([[0.0, 0.0], [0.15, 0.0], [0.0, 0.15]])
+_DOWN = np.array([0.0, -1.0])
+
+
+def test_a_plate_pushed_short_of_the_edge_is_only_translated():
+    moved = pushed_footprint_m(_PLATE_M, shift_m=0.015, normal_xy=_DOWN,
+                               edge_xy_m=(0.0, -0.02))
+    np.testing.assert_allclose(moved, _PLATE_M + 0.015 * _DOWN, atol=1e-12)
+
+
+def test_a_plate_over_the_edge_turns_about_its_leading_corner_the_rest_lagging():
+    # Leg tilted so that the right-angle corner leads: it ends 22.5 mm over the edge.
+    tilt = math.radians(11.0)
+    rot = np.array([[math.cos(tilt), -math.sin(tilt)], [math.sin(tilt), math.cos(tilt)]])
+    plate = _PLATE_M @ rot.T
+    edge = (0.0, -0.0225)  # the leading corner (origin) is pushed to y = -0.045
+    moved = pushed_footprint_m(plate, shift_m=0.045, normal_xy=_DOWN, edge_xy_m=edge)
+    plain = plate + 0.045 * _DOWN
+    np.testing.assert_allclose(moved[0], plain[0], atol=1e-12)  # the pivot
+    turn = PUSH_TURN_RAD_PER_M * 0.0225
+    lag = (moved - plain) @ _DOWN  # < 0: behind the plain translation
+    assert lag[1] == pytest.approx(-0.15 * math.cos(tilt) * math.sin(turn), rel=0.05)
+    assert lag[1] < -0.006  # the trailing 45° corner, as measured (7.3 mm)
+    # The turn keeps the plate's shape.
+    assert np.hypot(*(moved[1] - moved[2])) == pytest.approx(0.15 * math.sqrt(2.0))

@@ -15,6 +15,7 @@ from desk_tamp.primitives.push_grasp_poses import (
     PushGraspPoses,
     lowest_fingertip_z_m,
     push_grasp_poses,
+    pushed_footprint_m,
 )
 from desk_tamp.primitives.triangle_hang import (
     HAND_RIM_GAP_M,
@@ -53,7 +54,8 @@ def _corner_pinches(scene):
         assert abs(abs(shift - pair) - 0.5 * SOFT_GRIPPER.finger_pair_pitch_m) < 1e-12
         if not isinstance(p, PushGraspPoses):
             continue
-        pushed = np.asarray(ruler.footprint) + p.ruler_shift_m * p.push_dir_xy
+        pushed = pushed_footprint_m(ruler.footprint, shift_m=p.ruler_shift_m,
+                                    normal_xy=p.push_dir_xy, edge_xy_m=p.p_g_xy_m)
         hang = predict_hang(footprint_xy_m=pushed, top_z_m=ruler.z_m + 0.001, T_grasp=p.grasp,
                             edge_xy_m=p.p_g_xy_m, normal_xy=p.push_dir_xy)
         found.append((p, pushed, hang))
