@@ -32,11 +32,12 @@ How the sheet is laid down: held by the fold, the part beyond the inner fingerti
 part's far edge belongs, ``W - x`` plus a clearance above the supports, and comes down
 one 45° line toward the grasp point of the placed sheet, so the hanging part's bottom
 touches the support while the hand moves away from it, trails behind and is laid like
-a rug unrolled. The gripper opens ``lay_end_height_m`` above the support: the inner
-fingertip sweeps the fold's inner leg and the laid part back out, as closing drew them
-in, and the leg's last ``lay_end_height_m`` falls flat outward, so the release point is
-that much nearer the grasped edge (measured: opening 4, 10 and 20 mm up laid the sheet
-4.8, 9 and 16 mm too far out; ``docs/paper-model.md``).
+a rug unrolled. The gripper opens ``lay_end_height_m`` (4 mm) above the support: the
+inner fingertip sweeps the fold's inner leg and the laid part back out, as closing drew
+them in, and the leg falls flat outward, so the release point is ``release_offset_m``
+nearer the grasped edge, the lay-out measured at that height (1.5 mm at 4 mm, 3.4 mm at
+6 mm, 4.3 mm at 10 mm; ``docs/paper-model.md``). Opened low, little of the fold's legs
+stands above the support for the opened fingertips to catch.
 
 Frames: every pose is ``T_base_tcp`` (UR5e base frame, metres); see
 :mod:`desk_tamp.primitives.base`.
@@ -113,7 +114,12 @@ class PaperGraspParams:
     straighten; ``carry_clearance_m``: how far the hanging sheet's lowest point clears
     its old and new supports while it is carried; ``lay_end_height_m``: the closed
     fingertips' height above the new support where the 45° lay-down ends and the
-    gripper opens; ``approach_height_m``: approach and withdraw distance above the grasp
+    gripper opens (4 mm: opened 10 mm up, a fold that slipped in the lay stood ~26 mm
+    high, skewed, pinched between the two outer fingers, and the withdraw lifted it;
+    ``docs/paper-model.md``); ``release_offset_m``: how much nearer the grasped edge than
+    the placed grasp point the gripper opens, the sheet's measured lay-out when opened
+    ``lay_end_height_m`` up (paper study, 80 GSM, 70 mm, the minimal scene and seeds 0-4:
+    1.2-1.9 mm at 4 mm; re-measure when ``lay_end_height_m`` changes); ``approach_height_m``: approach and withdraw distance above the grasp
     and release poses (the original's 0.10 m); ``gripper``: the gripper whose open
     fingertips land on the sheet.
     """
@@ -121,7 +127,8 @@ class PaperGraspParams:
     grasp_position_m: float = 0.070
     press_depth_m: float = 0.002
     carry_clearance_m: float = 0.05
-    lay_end_height_m: float = 0.01
+    lay_end_height_m: float = 0.004
+    release_offset_m: float = 0.0015
     approach_height_m: float = PAPER_APPROACH_HEIGHT_M
     gripper: SoftGripper = SOFT_GRIPPER
 
@@ -129,7 +136,7 @@ class PaperGraspParams:
         for name in ("grasp_position_m", "carry_clearance_m", "approach_height_m"):
             if not getattr(self, name) > 0.0:
                 raise InputError(f"PaperGraspParams.{name}", f"{getattr(self, name)}; valid: > 0")
-        for name in ("press_depth_m", "lay_end_height_m"):
+        for name in ("press_depth_m", "lay_end_height_m", "release_offset_m"):
             if not getattr(self, name) >= 0.0:
                 raise InputError(f"PaperGraspParams.{name}", f"{getattr(self, name)}; valid: >= 0")
 
@@ -366,9 +373,9 @@ def paper_steps(scene: Scene, paper: SceneObject, grasp: PaperGrasp, *, place: P
     hang_m = hanging_length_m(paper, p)
     # Released over the grasp point: opening, the inner fingertip sweeps the fold's inner
     # leg and the laid part with it back out toward the far side, as closing drew them
-    # in; released lay_end_height_m up, the leg's last lay_end_height_m fall flat toward
-    # the far side too, so the release point is moved that much toward the grasped edge.
-    release_xy = place_xy - p.lay_end_height_m * far
+    # in, and the leg falls flat that way too: the release point is moved the measured
+    # lay-out (release_offset_m) toward the grasped edge.
+    release_xy = place_xy - p.release_offset_m * far
     # The lay-down is one 45° line from the carry height to the release point, so the
     # hanging sheet's bottom touches the support while the hand moves away from the far
     # side and trails behind it (bending toward the far side), about the hanging length

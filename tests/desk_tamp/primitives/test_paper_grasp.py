@@ -119,12 +119,12 @@ def test_place_centred_and_aligned_on_the_target(scene: Scene) -> None:
         assert laid.allowed.allows("finger_2", "table")
         # Released with the closed tips lay_end_height_m above the sheet, on the book's
         # short midline, 70 - 40.7 = 29.3 mm in from a long edge of the centred sheet less
-        # lay_end_height_m (the fold's leg falls that far out), closing across the book.
+        # release_offset_m (the measured lay-out), closing across the book.
         assert T[2, 3] == pytest.approx(book.top_z_m + paper.size.height_m
                                         + params.lay_end_height_m)
         rel = T[:2, 3] - book.pose.xy
         assert abs(float(rel @ np.array([c, s]))) < 1e-9
-        inset = params.grasp_position_m - tip.lowest_m - params.lay_end_height_m
+        inset = params.grasp_position_m - tip.lowest_m - params.release_offset_m
         assert abs(float(rel @ short_axis)) == pytest.approx(0.5 * paper.size.width_m - inset)
         assert abs(float(T[:2, 1] @ short_axis)) == pytest.approx(1.0)
         # The lay-down: one 45° line from the carry height over the far side of the book
