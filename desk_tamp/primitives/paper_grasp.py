@@ -32,12 +32,13 @@ How the sheet is laid down: held by the fold, the part beyond the inner fingerti
 part's far edge belongs, ``W - x`` plus a clearance above the supports, and comes down
 one 45° line toward the grasp point of the placed sheet, so the hanging part's bottom
 touches the support while the hand moves away from it, trails behind and is laid like
-a rug unrolled. The gripper opens ``lay_end_height_m`` (4 mm) above the support: the
+a rug unrolled. The gripper opens ``lay_end_height_m`` (20 mm) above the support: the
 inner fingertip sweeps the fold's inner leg and the laid part back out, as closing drew
-them in, and the leg falls flat outward, so the release point is ``release_offset_m``
-nearer the grasped edge, the lay-out measured at that height (1.5 mm at 4 mm, 3.4 mm at
-6 mm, 4.3 mm at 10 mm; ``docs/paper-model.md``). Opened low, little of the fold's legs
-stands above the support for the opened fingertips to catch.
+them in, and the legs fall flat, so the release point is ``release_offset_m`` nearer the
+grasped edge, the lay-out measured at that height (median 2.1 mm at 20 mm; 1.5 mm at
+4 mm, 3.4 mm at 6 mm, 4.3 mm at 10 mm; ``docs/paper-model.md``). Opened 20 mm up, the
+fold's legs hang free below the opened fingertips instead of standing on the support
+between them, where a leg that slipped in the lay is pinched by the two outer fingers.
 
 Frames: every pose is ``T_base_tcp`` (UR5e base frame, metres); see
 :mod:`desk_tamp.primitives.base`.
@@ -114,21 +115,22 @@ class PaperGraspParams:
     straighten; ``carry_clearance_m``: how far the hanging sheet's lowest point clears
     its old and new supports while it is carried; ``lay_end_height_m``: the closed
     fingertips' height above the new support where the 45° lay-down ends and the
-    gripper opens (4 mm: opened 10 mm up, a fold that slipped in the lay stood ~26 mm
-    high, skewed, pinched between the two outer fingers, and the withdraw lifted it;
-    ``docs/paper-model.md``); ``release_offset_m``: how much nearer the grasped edge than
-    the placed grasp point the gripper opens, the sheet's measured lay-out when opened
-    ``lay_end_height_m`` up (paper study, 80 GSM, 70 mm, the minimal scene and seeds 0-4:
-    1.2-1.9 mm at 4 mm; re-measure when ``lay_end_height_m`` changes); ``approach_height_m``: approach and withdraw distance above the grasp
-    and release poses (the original's 0.10 m); ``gripper``: the gripper whose open
-    fingertips land on the sheet.
+    gripper opens (20 mm: opened 4-10 mm up, a fold that slipped in the lay stands on
+    the support, skewed, pinched between the two outer fingers, and the withdraw lifts
+    it; ``docs/paper-model.md``); ``release_offset_m``: how much nearer the grasped edge
+    than the placed grasp point the gripper opens, the sheet's measured lay-out when
+    opened ``lay_end_height_m`` up (paper study's scene, 80 GSM, 70 mm, unperturbed and
+    seeds 0-4: 1.2-4.1 mm, median 2.1 mm at 20 mm; re-measure when
+    ``lay_end_height_m`` changes); ``approach_height_m``: approach and withdraw
+    distance above the grasp and release poses (the original's 0.10 m); ``gripper``:
+    the gripper whose open fingertips land on the sheet.
     """
 
     grasp_position_m: float = 0.070
     press_depth_m: float = 0.002
     carry_clearance_m: float = 0.05
-    lay_end_height_m: float = 0.004
-    release_offset_m: float = 0.0015
+    lay_end_height_m: float = 0.02
+    release_offset_m: float = 0.002
     approach_height_m: float = PAPER_APPROACH_HEIGHT_M
     gripper: SoftGripper = SOFT_GRIPPER
 

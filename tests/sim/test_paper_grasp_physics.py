@@ -90,8 +90,8 @@ def test_the_paper_grasp_lifts_an_80_gsm_a4_sheet_and_lays_it_on_the_book():
     paper = result.final_scene.get("paper1")
     book = result.final_scene.get("book1")
     assert paper.support == "book1"
-    # Placed square: centred within 3 mm and 3° (measured 0.3 mm, 0.8°; opened 10 mm up
-    # with the offset of the old gains it ended 4.2 mm out).
+    # Placed square: centred within 3 mm and 3° (measured 1.8 mm, 0.1°; opened 10 mm up
+    # with the 10 mm offset measured under the old gains it ended 4.2 mm off).
     assert np.hypot(paper.pose.x_m - book.pose.x_m, paper.pose.y_m - book.pose.y_m) < 0.003
     yaw_error_rad = abs(np.remainder(paper.pose.yaw_rad - book.pose.yaw_rad + np.pi / 2, np.pi)
                         - np.pi / 2)
