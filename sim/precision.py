@@ -65,8 +65,6 @@ class PrecisionHook:
         self._last_contact_s: float | None = None
         self._precise = False
         self._movable_bodies: dict[int, bool] = {}
-        self._before_substeps = 1
-        self._set_at_step = sim.steps
         #: Simulated seconds spent sub-stepped (s), for timing reports.
         self.precise_time_s = 0.0
 
@@ -78,9 +76,7 @@ class PrecisionHook:
     def substeps_of_last_step(self) -> int:
         """The sub-steps the last completed physics step ran with (read from any hook or
         after ``Simulation.step``: the contacts pybullet reports now are that step's)."""
-        if self._sim.steps > self._set_at_step:
-            return self.substeps
-        return self._before_substeps
+        return self._sim.last_step_substeps
 
     @property
     def precise(self) -> bool:
@@ -112,8 +108,6 @@ class PrecisionHook:
 
     def __call__(self) -> None:
         """Choose this step's sub-steps from the sheets' contacts."""
-        self._before_substeps = self.substeps
-        self._set_at_step = self._sim.steps
         now_s = self._sim.time_s
         if self.touching():
             self._last_contact_s = now_s

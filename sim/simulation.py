@@ -51,6 +51,9 @@ class Simulation:
         self.steps = 0
         #: Physics sub-steps of the coming step (1 = the plain step); see :meth:`set_precision`.
         self.substeps = 1
+        #: Physics sub-steps the last completed step ran with (pybullet's contact forces
+        #: read now are that step's; see :mod:`desk_tamp.sim.precision`).
+        self.last_step_substeps = 1
         self._hooks: list[StepHook] = []
         bc.resetSimulation()
         bc.setGravity(0.0, 0.0, -config.gravity_m_s2)
@@ -94,6 +97,7 @@ class Simulation:
             for hook in self._hooks:
                 hook()
             self.bc.stepSimulation()
+            self.last_step_substeps = self.substeps
             self.steps += 1
             self.time_s = self.steps * self.config.time_step_s
 

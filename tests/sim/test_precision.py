@@ -37,17 +37,24 @@ def _engine_substeps(world: SimWorld) -> int:
     return world.sim.bc.getPhysicsEngineParameters()["numSubSteps"]
 
 
-def test_substeps_rise_on_contact_and_fall_after_the_hold_time():
-    world = _world()
-    sim, bc = world.sim, world.sim.bc
-    # A probe standing in for the robot, held by a servo-like fixed constraint (a test
-    # fixture, not a desk object), first well above the sheet.
+def _servoed_probe(world: SimWorld) -> tuple[int, int, PrecisionHook]:
+    """A probe standing in for the robot, held by a servo-like fixed constraint (a test
+    fixture, not a desk object) well above the sheet, and the precision hook watching it
+    against paper1: (probe body, servo constraint, hook)."""
+    bc = world.sim.bc
     shape = bc.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[PROBE_HALF_M] * 3)
     probe = bc.createMultiBody(PROBE_MASS_KG, shape, -1, basePosition=[0.55, 0.0, 0.05])
     servo = bc.createConstraint(probe, -1, -1, -1, pybullet.JOINT_FIXED, [0.0, 0.0, 0.0],
                                 [0.0, 0.0, 0.0], [0.55, 0.0, 0.05])
-    hook = install_precision_hook(sim, robot_body=probe,
+    hook = install_precision_hook(world.sim, robot_body=probe,
                                   paper_bodies=[world.objects["paper1"].body_id])
+    return probe, servo, hook
+
+
+def test_substeps_rise_on_contact_and_fall_after_the_hold_time():
+    world = _world()
+    sim, bc = world.sim, world.sim.bc
+    _probe, servo, hook = _servoed_probe(world)
     sim.settle(0.1)
     assert not hook.precise and hook.substeps == 1 and _engine_substeps(world) == 0
     # Lowered onto the sheet (pressing 0.2 mm into it): sub-stepped while it touches.
@@ -77,12 +84,7 @@ def test_pressing_a_body_that_lies_on_the_sheet_sub_steps_too():
     plate = bc.createMultiBody(0.014, bc.createCollisionShape(
         pybullet.GEOM_BOX, halfExtents=plate_half), -1,
         basePosition=[0.55, 0.0, COLLISION_THICKNESS_M + plate_half[2]])
-    shape = bc.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[PROBE_HALF_M] * 3)
-    probe = bc.createMultiBody(PROBE_MASS_KG, shape, -1, basePosition=[0.55, 0.0, 0.05])
-    servo = bc.createConstraint(probe, -1, -1, -1, pybullet.JOINT_FIXED, [0.0, 0.0, 0.0],
-                                [0.0, 0.0, 0.0], [0.55, 0.0, 0.05])
-    hook = install_precision_hook(sim, robot_body=probe,
-                                  paper_bodies=[world.objects["paper1"].body_id])
+    probe, servo, hook = _servoed_probe(world)
     sim.settle(0.2)
     assert not hook.touching() and not hook.precise
     top = COLLISION_THICKNESS_M + 2 * plate_half[2]
