@@ -80,6 +80,7 @@ from desk_tamp.primitives.push_grasp_poses import (
 from desk_tamp.primitives.triangle_hang import (
     DEEP_HANG_M,
     Hang,
+    NoHang,
     hang_holder_steps,
     hang_release_tcp,
     pinch_shifts_m,
@@ -216,12 +217,12 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
     (``no_edge`` says why when ``edges`` is empty)."""
     result = in_holder(scene, ruler)
     hanging: list[tuple[int, str, tuple[SketchStep, ...], bool]] = []
+    unusable: dict[str, None] = {}  # each NoPoses (and NoHang) reason, in order, once
     if len(ruler.footprint) == 3:
         hanging = _hanging_triangle_sketches(
             scene, ruler, surface_id=surface_id, surface_m=surface_m, edges=edges,
-            floor_z_m=floor_z_m, floor_id=floor_id, params=params)
+            floor_z_m=floor_z_m, floor_id=floor_id, params=params, unusable=unusable)
     poses: list[tuple[int, str, PushGraspPoses]] = []
-    unusable: dict[str, None] = {}  # each edge's NoPoses reason, in order, once
     for k in edges:
         for flip in (False, True):
             p = push_grasp_poses(footprint_xy_m=ruler.footprint,
@@ -267,12 +268,14 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
 
 def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: str,
                                surface_m: np.ndarray, edges: list[int], floor_z_m: float,
-                               floor_id: str | None, params: PushGraspParams
+                               floor_id: str | None, params: PushGraspParams,
+                               unusable: dict[str, None]
                                ) -> list[tuple[int, str, tuple[SketchStep, ...], bool]]:
     """(edge, variant, steps, deep) of a triangle pinched near a corner and lowered hanging
     into the holder (:mod:`triangle_hang`): first the hangs at least ``DEEP_HANG_M`` deep
     (``deep``), then the rest; within each, the edges in the order given, on each the hangs
-    that go deepest into the cup first."""
+    that go deepest into the cup first. Why each pinch gives no hang (its
+    :class:`~desk_tamp.primitives.triangle_hang.NoHang` reason) is added to ``unusable``."""
     outline = as_ccw(surface_m)
     options: list[tuple[bool, int, float, str, PushGraspPoses, Hang]] = []
     for rank, k in enumerate(edges):
@@ -288,6 +291,7 @@ def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: 
                                      flip=flip, grasp_shift_m=shift, pinch_at_m=pair,
                                      params=params)
                 if not isinstance(p, PushGraspPoses):
+                    unusable[p.reason] = None
                     continue
                 pushed = pushed_footprint_m(ruler.footprint, shift_m=p.ruler_shift_m,
                                             normal_xy=p.push_dir_xy, edge_xy_m=p.p_g_xy_m)
@@ -295,10 +299,12 @@ def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: 
                                     top_z_m=ruler.z_m + 0.5 * ruler.size.height_m,
                                     T_grasp=p.grasp, edge_xy_m=p.p_g_xy_m,
                                     normal_xy=p.push_dir_xy)
-                if hang is None:
+                if isinstance(hang, NoHang):
+                    unusable[f"corner pinch on edge {k}: {hang.reason}"] = None
                     continue
                 fit = hang_release_tcp(scene, hang, R_base_tcp=p.lift[:3, :3])
-                if fit is None:
+                if isinstance(fit, NoHang):
+                    unusable[f"corner pinch on edge {k}: {fit.reason}"] = None
                     continue
                 wrist = "wrist turned 180°" if flip else "Algorithm 1's wrist"
                 label = (f"edge {k} of {surface_id}, {wrist}, pinched {shift:+.3f} m along "
@@ -312,7 +318,9 @@ def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: 
             for turn in HANG_YAW_TURNS_RAD:
                 R = rotation_about_z(turn) @ p.lift[:3, :3]
                 place = hang_holder_steps(scene, ruler, hang, R_base_tcp=R)
-                if place is None:
+                if isinstance(place, NoHang):
+                    unusable[f"corner pinch on edge {k}, hand turned "
+                             f"{math.degrees(turn):+.0f}°: {place.reason}"] = None
                     continue
                 steps = _steps(scene, ruler, p, surface_id=surface_id, floor_z_m=floor_z_m,
                                floor_id=floor_id, pull=pull, place=place)

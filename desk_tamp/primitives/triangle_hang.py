@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -101,6 +102,38 @@ class Hang:
         object.__setattr__(self, "pinch_tcp_m", frozen_array(self.pinch_tcp_m))
 
 
+class NoHangCause(StrEnum):
+    """Why a corner pinch gives no hang to lower into the holder."""
+
+    NO_PAIR_PINCHES = "no pair pinches"
+    """Neither finger pair finds ``MIN_PINCH_OVERHANG_M`` of plate beyond the edge."""
+    BOTH_PAIRS_OVER = "both pairs over the plate"
+    """Both pairs find the plate beyond the edge under their pads (the pinch is not
+    one pair's)."""
+    DOES_NOT_FIT = "does not fit the cup"
+    """No release at least ``MIN_DEPTH_M`` deep fits the cup with the fingers above
+    the rim."""
+
+
+@dataclass(frozen=True)
+class NoHang:
+    """The answer of :func:`predict_hang` or :func:`hang_release_tcp` when there is no
+    usable hang: why."""
+
+    cause: NoHangCause
+
+    @property
+    def reason(self) -> str:
+        """The cause in words."""
+        if self.cause is NoHangCause.NO_PAIR_PINCHES:
+            return (f"neither finger pair finds {MIN_PINCH_OVERHANG_M * 1000:.0f} mm of the "
+                    "triangle beyond the edge to pinch")
+        if self.cause is NoHangCause.BOTH_PAIRS_OVER:
+            return "both finger pairs find the triangle beyond the edge (no one-pair pinch)"
+        return (f"no release at least {MIN_DEPTH_M * 1000:.0f} mm deep fits the hanging "
+                "triangle in the cup")
+
+
 def pinch_shifts_m(footprint_xy_m: ArrayLike, *, edge_start_xy_m: ArrayLike,
                    edge_end_xy_m: ArrayLike, normal_xy: ArrayLike
                    ) -> list[tuple[float, float]]:
@@ -135,10 +168,10 @@ def pinch_shifts_m(footprint_xy_m: ArrayLike, *, edge_start_xy_m: ArrayLike,
 
 
 def predict_hang(*, footprint_xy_m: ArrayLike, top_z_m: float, T_grasp: ArrayLike,
-                 edge_xy_m: ArrayLike, normal_xy: ArrayLike) -> Hang | None:
+                 edge_xy_m: ArrayLike, normal_xy: ArrayLike) -> Hang | NoHang:
     """How the triangle (``footprint_xy_m`` as pinched, its top at ``top_z_m``) hangs after
-    the lift from the finger pair of ``T_grasp`` that lies over it, or None when neither
-    or both pairs lie over it.
+    the lift from the finger pair of ``T_grasp`` that lies over it, or a :class:`NoHang`
+    when neither or both pairs lie over it.
 
     A pair pinches when the plate reaches ``MIN_PINCH_OVERHANG_M`` beyond the edge line
     through ``edge_xy_m`` under its pads, the other must find none under its pads; the
@@ -164,8 +197,10 @@ def predict_hang(*, footprint_xy_m: ArrayLike, top_z_m: float, T_grasp: ArrayLik
         overhang[sx] = (reach - edge_n, pair_xy, edge_n,
                         -math.inf if centre is None else centre - edge_n)
     pinching = [sx for sx, o in overhang.items() if o[0] >= MIN_PINCH_OVERHANG_M]
+    if not pinching:
+        return NoHang(NoHangCause.NO_PAIR_PINCHES)
     if len(pinching) != 1 or overhang[-pinching[0]][0] > 0.0:
-        return None
+        return NoHang(NoHangCause.BOTH_PAIRS_OVER)
     _, pair_xy, edge_n, centre_overhang = overhang[pinching[0]]
     pinch_xy = pair_xy + (edge_n + 0.5 * max(centre_overhang, 0.0)) * n
     pinch = np.array([pinch_xy[0], pinch_xy[1], top_z_m])
@@ -206,10 +241,10 @@ def rotation_about_z(angle_rad: float) -> NDArray[np.float64]:
 
 
 def hang_release_tcp(scene: Scene, hang: Hang, *, R_base_tcp: ArrayLike
-                     ) -> tuple[NDArray[np.float64], float] | None:
+                     ) -> tuple[NDArray[np.float64], float] | NoHang:
     """The release TCP pose (4 x 4) with orientation ``R_base_tcp`` for a hanging triangle,
-    and how deep (m) its lowest corner is below the rim, or None if no depth of at least
-    ``MIN_DEPTH_M`` fits.
+    and how deep (m) its lowest corner is below the rim, or a :class:`NoHang`
+    (``DOES_NOT_FIT``) if no depth of at least ``MIN_DEPTH_M`` fits.
 
     The deepest release (lowest corner ``FLOOR_GAP_M`` above the floor at most) with the
     part below the rim centred on the cup: its section at the rim and its corners below
@@ -243,21 +278,21 @@ def hang_release_tcp(scene: Scene, hang: Hang, *, R_base_tcp: ArrayLike
             if fits and lowest_fingertip_z_m(T) >= rim + HAND_RIM_GAP_M:
                 return T, depth
         depth -= DEPTH_STEP_M
-    return None
+    return NoHang(NoHangCause.DOES_NOT_FIT)
 
 
 def hang_holder_steps(scene: Scene, obj: SceneObject, hang: Hang, *, R_base_tcp: ArrayLike
-                      ) -> tuple[SketchStep, ...] | None:
-    """Steps that lower the hanging triangle ``obj`` into the holder and let it go, or None
-    when it does not fit (:func:`hang_release_tcp`).
+                      ) -> tuple[SketchStep, ...] | NoHang:
+    """Steps that lower the hanging triangle ``obj`` into the holder and let it go, or the
+    :class:`NoHang` of :func:`hang_release_tcp` when it does not fit.
 
     Free motion to the release pose raised until the lowest corner is ``ENTRY_M`` above
     the rim or the holder's contents; straight down; open; straight up by at least
     ``WITHDRAW_UP_M`` and until the fingers clear what the holder may then hold.
     """
     found = hang_release_tcp(scene, hang, R_base_tcp=R_base_tcp)
-    if found is None:
-        return None
+    if isinstance(found, NoHang):
+        return found
     T_release, _ = found
     lowest = T_release[2, 3] + float((hang.corners_tcp_m @ T_release[:3, :3].T)[:, 2].min())
     T_above = T_release.copy()

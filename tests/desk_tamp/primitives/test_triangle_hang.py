@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from desk_tamp.geometry import as_ccw
+from desk_tamp.primitives.base import top_down
 from desk_tamp.primitives.holder_place import CUP_WALL_M, rim_z_m
 from desk_tamp.primitives.push_grasp import push_grasp_table_edge
 from desk_tamp.primitives.push_grasp_poses import (
@@ -22,6 +23,10 @@ from desk_tamp.primitives.triangle_hang import (
     MIN_DEPTH_M,
     PINCH_CORNER_GAP_M,
     RIM_SECTION_GAP_M,
+    Hang,
+    NoHang,
+    NoHangCause,
+    hang_holder_steps,
     hang_release_tcp,
     pinch_shifts_m,
     predict_hang,
@@ -65,7 +70,7 @@ def _corner_pinches(scene):
 @pytest.mark.parametrize("name", ["triangle 30°", "triangle 45°"])
 def test_a_corner_pinch_puts_one_pair_near_a_corner_and_the_other_beyond_it(name):
     scene = _triangle_scene(name)
-    pinches = [f for f in _corner_pinches(scene) if f[2] is not None]
+    pinches = [f for f in _corner_pinches(scene) if isinstance(f[2], Hang)]
     assert pinches
     for p, pushed, _ in pinches:
         x = p.grasp[:2, 0] / np.hypot(*p.grasp[:2, 0])
@@ -81,7 +86,7 @@ def test_a_corner_pinch_puts_one_pair_near_a_corner_and_the_other_beyond_it(name
 def test_the_predicted_hang_is_the_rigid_plate_with_its_centroid_below_the_pinch(name):
     scene = _triangle_scene(name)
     for p, pushed, hang in _corner_pinches(scene):
-        if hang is None:
+        if isinstance(hang, NoHang):
             continue
         R = p.lift[:3, :3]
         world = hang.corners_tcp_m @ R.T + p.lift[:3, 3]
@@ -102,10 +107,10 @@ def test_the_release_centres_the_part_below_the_rim_in_the_cup_fingers_above_it(
     rim = rim_z_m(scene)
     released = 0
     for p, _, hang in _corner_pinches(scene):
-        if hang is None:
+        if isinstance(hang, NoHang):
             continue
         found = hang_release_tcp(scene, hang, R_base_tcp=p.lift[:3, :3])
-        if found is None:
+        if isinstance(found, NoHang):
             continue
         T, depth = found
         released += 1
@@ -130,3 +135,29 @@ def test_the_study_triangle_is_first_offered_hanging_from_a_corner_pinch():
     # No pitch: over the holder the hand keeps the lift's down-pointing TCP z.
     lower = next(s for s in sketches[0].steps if s.label.startswith("lower the hanging"))
     assert lower.T_base_tcp[2, 2] < -0.95
+
+
+@pytest.mark.parametrize(("inward_m", "cause"), [(0.10, NoHangCause.NO_PAIR_PINCHES),
+                                                 (0.0, NoHangCause.BOTH_PAIRS_OVER)])
+def test_a_pinch_that_gives_no_hang_says_why(inward_m, cause):
+    # Pairs 15 mm either side of the TCP along base y, the edge the line x = 0 (overhang
+    # along +x). A wide corner 30 mm beyond the edge lies under both pairs; moved 0.1 m
+    # back it lies under neither.
+    footprint = np.array([[-0.10, -0.20], [0.03, 0.0], [-0.10, 0.20]]) - [inward_m, 0.0]
+    hang = predict_hang(footprint_xy_m=footprint, top_z_m=0.001,
+                        T_grasp=top_down(x_m=0.0, y_m=0.0, z_m=0.0, yaw_rad=0.0),
+                        edge_xy_m=[0.0, 0.0], normal_xy=[1.0, 0.0])
+    assert hang == NoHang(cause)
+    assert "pair" in hang.reason
+
+
+def test_a_hang_too_large_for_the_cup_says_so_and_offers_no_steps():
+    scene = _triangle_scene("triangle 30°")
+    # A plate hanging with a 0.4 m wide side at the bottom: no release fits the cup.
+    hang = Hang(corners_tcp_m=np.array([[-0.2, 0.0, 0.5], [0.2, 0.0, 0.5], [0.0, 0.0, 0.1]]),
+                pinch_tcp_m=np.zeros(3))
+    R = top_down(x_m=0.0, y_m=0.0, z_m=0.0, yaw_rad=0.0)[:3, :3]
+    assert hang_release_tcp(scene, hang, R_base_tcp=R) == NoHang(NoHangCause.DOES_NOT_FIT)
+    steps = hang_holder_steps(scene, scene.get("ruler1"), hang, R_base_tcp=R)
+    assert isinstance(steps, NoHang)
+    assert f"{MIN_DEPTH_M * 1000:.0f} mm" in steps.reason
