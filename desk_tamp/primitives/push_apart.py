@@ -54,7 +54,12 @@ from desk_tamp.primitives.push_model import (
     unit,
 )
 from desk_tamp.primitives.tilted_push import RETREAT_HEIGHT_M as TILTED_RETREAT_HEIGHT_M
-from desk_tamp.primitives.tilted_push import TiltedPusher, TiltedPushHit, plan_tilted_pushes
+from desk_tamp.primitives.tilted_push import (
+    TiltedPusher,
+    TiltedPushHit,
+    TiltTooLow,
+    plan_tilted_pushes,
+)
 from desk_tamp.scene.model import HOLDER, Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding, ground
 from desk_tamp.symbolic.names import pddl_name
@@ -71,6 +76,11 @@ MAX_PUSH_DIRECTIONS = 4
 """At most this many directions are offered (two wrists each)."""
 MAX_TILTED_WRISTS = 2
 """At most this many tilted pushers (wrist, roll side) per tilted push."""
+
+TiltedRefusal = NoPush | TiltedPushHit | TiltTooLow
+"""Why a tilted push-apart alternative was not offered: the lengthwise push itself is unfit
+(:class:`NoPush`), a tilted pusher would meet something (:class:`TiltedPushHit`), or the
+object is too low for a tilted fingertip (:class:`TiltTooLow`)."""
 
 
 def _closest_direction(a: Polygon, b: Polygon) -> NDArray[np.float64]:
@@ -158,20 +168,31 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
         in_the_way.update(((pushed.id, b), None) for n in unfit for b in n.blocked
                           if b not in (x.id, y.id))
         causes.update(n.cause for n in unfit)
-    hits: list[TiltedPushHit] = []
-    for sketch in tilted_push_apart(step, scene, grounding, params=params, unfit=hits):
+    tilted_unfit: list[TiltedRefusal] = []
+    for sketch in tilted_push_apart(step, scene, grounding, params=params, unfit=tilted_unfit):
         offered = True
         yield sketch
     if not offered:
         ways = sorted(in_the_way)
         named = ", ".join(f"{b} (pushing {p})" for p, b in ways) or "nothing in particular"
-        refused = ", ".join(f"{causes[c]} {c.value}" for c in NoPushCause if causes[c])
-        met = Counter(h.obstacle for h in hits)
-        tilted = ", ".join(f"{met[o]} meeting {o}" for o in sorted(met))
         yield Rejection(action=step, in_the_way=tuple(ways),
                         reason=f"no push of {y.id} or {x.id} clears them; in the way: {named}"
-                        + (f" (upright pushes refused: {refused})" if refused else "")
-                        + (f" (tilted pushers refused: {tilted})" if tilted else ""))
+                        + _refusals_text(causes, tilted_unfit))
+
+
+def _refusals_text(upright: Counter[NoPushCause], tilted: list[TiltedRefusal]) -> str:
+    """The refusals of :func:`push_apart`'s rejection, counted by cause ("" when none)."""
+    refused = ", ".join(f"{upright[c]} {c.value}" for c in NoPushCause if upright[c])
+    pushes = Counter(r.cause for r in tilted if isinstance(r, NoPush))
+    tilted_pushes = ", ".join(f"{pushes[c]} {c.value}" for c in NoPushCause if pushes[c])
+    met = Counter(r.obstacle for r in tilted if isinstance(r, TiltedPushHit))
+    pushers = ", ".join(f"{met[o]} meeting {o}" for o in sorted(met))
+    low = sorted({(r.obj_id, r.height_m) for r in tilted if isinstance(r, TiltTooLow)})
+    too_low = ", ".join(f"{o} ({h * 1000:.0f} mm high)" for o, h in low)
+    return ((f" (upright pushes refused: {refused})" if refused else "")
+            + (f" (tilted pushes refused: {tilted_pushes})" if tilted_pushes else "")
+            + (f" (tilted pushers refused: {pushers})" if pushers else "")
+            + (f" (too low for a tilted fingertip: {too_low})" if too_low else ""))
 
 
 def push_apart_from(step: PlanStep, scene: Scene, grounding: Grounding, *,
@@ -236,7 +257,7 @@ def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
 
 def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                       params: SeparatingPushParams = DEFAULT_SEPARATING_PUSH_PARAMS,
-                      unfit: list[TiltedPushHit] | None = None) -> Iterator[Sketch]:
+                      unfit: list[TiltedRefusal] | None = None) -> Iterator[Sketch]:
     """Push-apart alternatives with a tilted single fingertip (:mod:`.tilted_push`).
 
     For two objects too close for the upright pusher: either object of the pair (``?y``
@@ -246,8 +267,9 @@ def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
     passes :func:`desk_tamp.primitives.tilted_push.check_tilted_push`; its result
     scene, re-grounded, must no longer have the pair interfering. Ranked by push
     length (+ ``CROWDING_COST_M`` when the object ends near a third one); up to
-    ``MAX_PUSH_DIRECTIONS`` pushes, ``MAX_TILTED_WRISTS`` pushers each. What each unfit
-    tilted pusher would meet is added to ``unfit`` (when given).
+    ``MAX_PUSH_DIRECTIONS`` pushes, ``MAX_TILTED_WRISTS`` pushers each. Why each
+    refused push or pusher is unfit (:data:`TiltedRefusal`) is added to ``unfit`` (when
+    given).
     """
     x = object_named(scene, step.args[0])
     y = object_named(scene, step.args[1])
@@ -266,6 +288,8 @@ def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                                            distance_m=distance, support=pushed.support,
                                            neighbour=other.id)
             if isinstance(crowding, NoPush):
+                if unfit is not None:
+                    unfit.append(crowding)
                 continue
             cost = distance + (CROWDING_COST_M if crowding else 0.0)
             ranked.append((cost, order, pushed, direction, distance))
@@ -283,8 +307,11 @@ def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
         natural = natural_closing_yaw_rad(*start_xy)
         yaws = sorted((wrap_angle(direction - math.pi / 2), wrap_angle(direction + math.pi / 2)),
                       key=lambda yaw: abs(wrap_angle(yaw - natural)))
+        hits: list[TiltedPushHit | TiltTooLow] = []
         pushers = plan_tilted_pushes(scene, pushed, direction_rad=direction,
-                                     distance_m=distance, yaws_rad=yaws, unfit=unfit)
+                                     distance_m=distance, yaws_rad=yaws, unfit=hits)
+        if unfit is not None:
+            unfit.extend(hits)
         if not pushers:
             continue
         offered += 1

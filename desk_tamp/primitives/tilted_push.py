@@ -212,6 +212,17 @@ class TiltedPushHit:
     obstacle: str
 
 
+@dataclass(frozen=True)
+class TiltTooLow:
+    """Why no tilted pusher is tried for an object at all (:func:`plan_tilted_pushes`):
+    at every tilt of ``TILT_ANGLES_RAD`` the pushing fingertip's centre would have to be
+    higher than ``TIP_HEIGHT_MAX_FRACTION`` of the object's ``height_m`` (m) to keep its
+    rim above the surface."""
+
+    obj_id: str
+    height_m: float
+
+
 def check_tilted_push(scene: Scene, obj: SceneObject, *, T_start: NDArray[np.float64],
                       push_m: NDArray[np.float64]) -> tuple[str, ...] | TiltedPushHit:
     """Check the descent to ``T_start``, the push by ``push_m`` (3-vector) and the lift.
@@ -248,7 +259,8 @@ def check_tilted_push(scene: Scene, obj: SceneObject, *, T_start: NDArray[np.flo
 
 def plan_tilted_pushes(scene: Scene, obj: SceneObject, *, direction_rad: float,
                        distance_m: float, yaws_rad: Iterable[float],
-                       unfit: list[TiltedPushHit] | None = None) -> list[TiltedPusher]:
+                       unfit: list[TiltedPushHit | TiltTooLow] | None = None
+                       ) -> list[TiltedPusher]:
     """Checked tilted pushers that push ``obj`` by ``distance_m`` along ``direction_rad``.
 
     The push line runs through the footprint centroid. For each tilt in
@@ -257,17 +269,20 @@ def plan_tilted_pushes(scene: Scene, obj: SceneObject, *, direction_rad: float,
     object's height (raised, up to ``TIP_HEIGHT_MAX_FRACTION``, until its lowest rim
     is ``TIP_SURFACE_CLEARANCE_M`` above the surface), behind the object's end face;
     the candidates that pass :func:`check_tilted_push` are returned, best first; the
-    :class:`TiltedPushHit` of each one that fails is added to ``unfit`` (when given).
+    :class:`TiltedPushHit` of each one that fails is added to ``unfit`` (when given), or
+    one :class:`TiltTooLow` when the object is too low for every tilt.
     """
     u2 = np.array([math.cos(direction_rad), math.sin(direction_rad)])
     u = np.array([u2[0], u2[1], 0.0])
     centre = np.mean(np.asarray(obj.footprint), axis=0)
     back = float(np.max(-(np.asarray(obj.footprint) - centre) @ u2))
     found: list[TiltedPusher] = []
+    too_low = 0
     for tilt in TILT_ANGLES_RAD:
         rim_drop = SOFT_GRIPPER.finger_radius_m * math.sin(tilt)
         tip_dz = max(TIP_HEIGHT_FRACTION * obj.size.height_m, rim_drop + TIP_SURFACE_CLEARANCE_M)
         if tip_dz > TIP_HEIGHT_MAX_FRACTION * obj.size.height_m:
+            too_low += 1
             continue
         # Across the push the tilted tip is unchanged in extent along it: radius r.
         tip_xy = centre - (back + SOFT_GRIPPER.finger_radius_m + PRE_PUSH_CLEARANCE_M) * u2
@@ -288,4 +303,6 @@ def plan_tilted_pushes(scene: Scene, obj: SceneObject, *, direction_rad: float,
                                           tilt_rad=tilt, yaw_rad=yaw, sheets=sheets))
         if found:
             return found
+    if too_low == len(TILT_ANGLES_RAD) and unfit is not None:
+        unfit.append(TiltTooLow(obj_id=obj.id, height_m=obj.size.height_m))
     return found

@@ -266,6 +266,8 @@ def test_push_apart_with_nothing_in_the_way_says_why_no_push_fits() -> None:
     assert f" {NoPushCause.OFF_SUPPORT.value}" in rejection.reason  # "N off its support"
     # The tilted fingertip, tried lengthwise, meets the pens (TiltedPushHit), and says so.
     assert " (tilted pushers refused: " in rejection.reason and " meeting pen1" in rejection.reason
+    # The lengthwise pushes themselves that leave the table are counted too.
+    assert f" (tilted pushes refused: 2 {NoPushCause.OFF_SUPPORT.value})" in rejection.reason
     failure = refine_plan(scene, (step,)).failure
     assert failure is not None and rejection.reason in failure.summary()
 
@@ -286,6 +288,17 @@ def test_an_unfit_tilted_pusher_says_what_it_meets() -> None:
     assert not found and unfit
     assert {h.obstacle for h in unfit} == {"pen1"}
     assert {h.link for h in unfit} <= set(FINGER_NAMES)
+
+
+def test_an_object_too_low_for_a_tilted_fingertip_says_so() -> None:
+    from desk_tamp.primitives.tilted_push import TiltTooLow, plan_tilted_pushes
+
+    scene = make_desk(make_obj("ruler1", "ruler", 0.45, 0.0, size=(0.30, 0.03, 0.002)))
+    ruler = scene.get("ruler1")
+    unfit: list = []
+    found = plan_tilted_pushes(scene, ruler, direction_rad=0.0, distance_m=0.05,
+                               yaws_rad=(-math.pi / 2,), unfit=unfit)
+    assert found == [] and unfit == [TiltTooLow(obj_id="ruler1", height_m=0.002)]
 
 
 def test_push_apart_turns_aside_when_straight_away_is_blocked() -> None:
