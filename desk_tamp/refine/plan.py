@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.world import CollisionWorld
-from desk_tamp.errors import DeskTampError
+from desk_tamp.errors import DeskTampError, InputError
 from desk_tamp.geometry import frozen_array
 from desk_tamp.motion.trajectory import Trajectory
 from desk_tamp.primitives.base import Rejection, Sketch
@@ -74,8 +74,8 @@ class ActionRefinement:
 
 @dataclass(frozen=True)
 class RefinementFailure:
-    """Why an action could not be refined: one reason per alternative tried, and the
-    (object moved, object in its way) pairs its primitive named."""
+    """Why an action could not be refined: one reason per alternative tried (at least
+    one), and the (object moved, object in its way) pairs its primitive named."""
 
     index: int
     step: PlanStep
@@ -83,13 +83,16 @@ class RefinementFailure:
     reasons: tuple[str, ...]
     in_the_way: tuple[tuple[str, str], ...] = ()
 
+    def __post_init__(self) -> None:
+        if not self.reasons:
+            raise InputError("reasons", f"a refinement failure of {self.step} names at least "
+                             "one reason")
+
     def summary(self) -> str:
         """A one-line description."""
-        why = self.reasons[0] if self.reasons else ("the primitive offered no alternative that "
-                                                      "passes its own geometric checks")
         return (f"action {self.index + 1} ({self.step}) failed on {', '.join(self.objects)}: "
-                f"{why}" + (f" (+{len(self.reasons) - 1} more alternatives)"
-                            if len(self.reasons) > 1 else ""))
+                f"{self.reasons[0]}" + (f" (+{len(self.reasons) - 1} more alternatives)"
+                                        if len(self.reasons) > 1 else ""))
 
 
 @dataclass(frozen=True)
@@ -179,6 +182,9 @@ def refine_plan(
                     break
         except DeskTampError as err:
             reasons.append(f"primitive error: {err}")
+        if refined is None and not reasons:
+            reasons.append(f"the {step.action} primitive offered neither a sketch nor a "
+                           f"Rejection for {step} in this scene")
         if refined is None:
             return finish(RefineStatus.FAILED,
                           RefinementFailure(index, step, objects, tuple(reasons),

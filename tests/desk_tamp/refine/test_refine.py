@@ -101,3 +101,20 @@ def test_an_unrefinable_desk_reports_which_action_failed_and_why():
     assert len(result.symbolic) >= len(result.failures) + 1
     assert any(f.step.action.startswith("push-apart") for f in result.failures)
     assert "no other plan" in result.reason
+
+
+def test_a_primitive_that_offers_nothing_is_named_in_the_failure(monkeypatch):
+    import desk_tamp.refine.plan as refine_plan_module
+    from desk_tamp.errors import InputError
+    from desk_tamp.refine.plan import RefinementFailure, refine_plan
+    from desk_tamp.symbolic.solve import plan_scene
+
+    scene = builtin_scene("C221")
+    step = plan_scene(scene).result.plan[0]
+    monkeypatch.setattr(refine_plan_module, "sketches_for", lambda *a, **k: iter(()))
+    failure = refine_plan(scene, (step,)).failure
+    assert failure is not None and len(failure.reasons) == 1
+    assert f"the {step.action} primitive offered neither a sketch nor a Rejection" in (
+        failure.summary())
+    with pytest.raises(InputError, match="reasons"):
+        RefinementFailure(0, step, (), ())
