@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
+from desk_tamp.errors import DeskTampError
+
 MAX_SHAPES_PER_LINK = 16
 """pybullet's ``MAX_COMPOUND_COLLISION_SHAPES`` (SharedMemoryPublic.h, pybullet 3.2)."""
 
@@ -38,8 +40,9 @@ class PrimitiveShape:
     length_m: float = 0.0
 
 
-class CompoundBuildError(RuntimeError):
-    """pybullet holds fewer shapes than a compound body was built with."""
+class CompoundBuildError(DeskTampError):
+    """pybullet holds fewer shapes than a compound body was built with (the package's
+    exception root, :class:`~desk_tamp.errors.DeskTampError`)."""
 
 
 def _arrays(bc: BulletClient, shapes: Sequence[PrimitiveShape],

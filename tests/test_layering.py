@@ -1,29 +1,36 @@
 """The arrows of the architecture: the core never imports pybullet, OpenCV, Open3D or a
 robot driver; the hardware package imports no simulator and no driver at import; a dry
-run on the UR5e loads none of them; nothing below the CLI imports the CLI."""
+run on the UR5e loads none of them; nothing below the CLI imports the CLI; every error
+the package defines shares one exception root."""
 
 from __future__ import annotations
 
+import ast
+import builtins
 import subprocess
 import sys
+from pathlib import Path
 
-CORE_MODULES = (
-    "desk_tamp.cli", "desk_tamp.cli.args", "desk_tamp.cli.plan", "desk_tamp.cli.run",
-    "desk_tamp.cli.run_ur5e", "desk_tamp.cli.perceive", "desk_tamp.cli.bench",
-    "desk_tamp.cli.bench_sweeps", "desk_tamp.cli.observers", "desk_tamp.cli.dataset",
-    "desk_tamp.refine.tamp",
-    "desk_tamp.refine.retreat", "desk_tamp.symbolic.solve", "desk_tamp.scene.io",
-    "desk_tamp.bench.refinement", "desk_tamp.bench.hardware_loop", "desk_tamp.bench.motion",
-    "desk_tamp.execution.loop",
-    "desk_tamp.execution.report", "desk_tamp.execution.robot_link", "desk_tamp.safety.preflight",
-    "desk_tamp.dataset", "desk_tamp.scene.perception_desk",
-)
+ROOT = Path(__file__).resolve().parents[1]
+CORE_MODULES = tuple(sorted(
+    ".".join(path.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__")
+    for path in (ROOT / "desk_tamp").rglob("*.py") if path.name != "__main__.py"))
+"""Every module of the core (the checkout's ``desk_tamp/`` folder: not the ``sim``,
+``perception`` and ``hardware`` folders the installed package maps into it)."""
 DRIVERS = ("rtde_control", "rtde_receive", "rtde_io", "pymodbus", "serial", "pyrealsense2")
 VISION_AND_SIM = ("pybullet", "pybullet_utils", "cv2", "open3d")
 
 
 # The subprocesses run with -P: the checkout's own desk_tamp/ folder must not shadow the
 # installed package, which maps the top-level sim/ and perception/ folders into it.
+
+
+def test_the_layering_walk_covers_every_core_package():
+    packages = {m.split(".")[1] for m in CORE_MODULES if m.count(".") >= 1}
+    assert {"cli", "bench", "primitives", "refine", "execution", "symbolic", "scene",
+            "motion", "collision", "robot", "safety", "viz"} <= packages
+    assert "desk_tamp.cli.__main__" not in CORE_MODULES  # it runs the CLI on import
+    assert len(CORE_MODULES) > 90
 
 
 def test_core_imports_no_simulator_or_vision_library():
@@ -70,14 +77,10 @@ def test_a_ur5e_dry_run_never_imports_pybullet_or_a_driver(tmp_path):
 
 
 def test_only_the_cli_imports_the_cli():
-    import ast
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[1]
     offenders = []
     for folder in ("desk_tamp", "sim", "perception", "hardware"):
-        for path in sorted((root / folder).rglob("*.py")):
-            rel = path.relative_to(root).as_posix()
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            rel = path.relative_to(ROOT).as_posix()
             if rel.startswith("desk_tamp/cli/"):
                 continue
             for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
@@ -86,3 +89,30 @@ def test_only_the_cli_imports_the_cli():
                 offenders += [f"{rel}: {n}" for n in names
                               if n == "desk_tamp.cli" or n.startswith("desk_tamp.cli.")]
     assert offenders == []
+
+
+def test_every_public_error_subclasses_the_package_root():
+    # Class name -> (base names, file) over every module; an exception class is one that
+    # reaches a built-in exception through its bases, and it must reach DeskTampError.
+    classes: dict[str, tuple[list[str], str]] = {}
+    for folder in ("desk_tamp", "sim", "perception", "hardware"):
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                if isinstance(node, ast.ClassDef):
+                    classes[node.name] = (
+                        [b.attr if isinstance(b, ast.Attribute) else getattr(b, "id", "")
+                         for b in node.bases], path.relative_to(ROOT).as_posix())
+    built_in = {name for name, v in vars(builtins).items()
+                if isinstance(v, type) and issubclass(v, BaseException)}
+
+    def reaches(name: str, target: set[str], seen: frozenset[str] = frozenset()) -> bool:
+        if name in target:
+            return True
+        return name in classes and name not in seen and any(
+            reaches(b, target, seen | {name}) for b in classes[name][0])
+
+    errors = [n for n in classes if n != "DeskTampError" and reaches(n, built_in)]
+    assert {"CompoundBuildError", "TableNotFoundError", "PushGraspError"} <= set(errors)
+    stray = [f"{classes[n][1]}: {n}" for n in errors
+             if not n.startswith("_") and not reaches(n, {"DeskTampError"})]
+    assert stray == []
