@@ -46,7 +46,7 @@ from desk_tamp.geometry import Pose2D, point_segment_distance, wrap_angle
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, SketchStep, rotate_about_tcp_axis
 from desk_tamp.primitives.base import top_down as top_down_pose
 from desk_tamp.robot.gripper import SOFT_GRIPPER
-from desk_tamp.scene.model import HOLDER, Category, Scene, SceneObject
+from desk_tamp.scene.model import CUP_FLOOR_M, CUP_WALL_M, HOLDER, Category, Scene, SceneObject
 
 ENTRY_CLEARANCE_M = 0.03
 """Gap between the object's lower end and the rim (or the holder's tallest object) above it."""
@@ -56,8 +56,6 @@ FLOOR_CLEARANCE_M = 0.005
 """Least gap between a long object's lower end and the cup's bottom at release."""
 WALL_GAP_M = 0.016
 """Gap between the held object's cross-section and the inside of the cup wall at the slot."""
-CUP_WALL_M = 0.003
-"""Thickness of the cup wall (m): the scene gives the outer radius (a thin moulded cup)."""
 PITCHED_FINGER_DROP_M = SOFT_GRIPPER.finger_pair_pitch_m / 2 + SOFT_GRIPPER.finger_radius_m
 """How far the lowest finger reaches below the TCP once pitched (the lower pair plus radius)."""
 HAND_REACH_M = SOFT_GRIPPER.finger_length_m + SOFT_GRIPPER.body_radius_m
@@ -212,7 +210,7 @@ def withdraw_tcp_z_m(scene: Scene, obj: SceneObject, *,
     rim (an eraser, a lead case: the camera cannot see those), or on the floor, and stand
     upright there; objects proud of the rim are leant against, not landed on.
     """
-    floor = scene.table.top_z_m + CUP_WALL_M
+    floor = scene.table.top_z_m + CUP_FLOOR_M
     rim = rim_z_m(scene)
     tops = [o.z_m + o.size.length_m for o in scene.objects
             if o.support == HOLDER and o.id != obj.id]

@@ -59,7 +59,6 @@ from desk_tamp.primitives.base import (
 from desk_tamp.primitives.contact_grasp import FINGERS, HOLDER_YAW_OFFSETS_RAD
 from desk_tamp.primitives.holder_place import (
     CLEAR_ENOUGH_M,
-    CUP_WALL_M,
     ENTRY_CLEARANCE_M,
     RIM_CLEARANCE_M,
     approach_dir_xy,
@@ -88,7 +87,16 @@ from desk_tamp.primitives.triangle_hang import (
     rotation_about_z,
 )
 from desk_tamp.robot.gripper import SOFT_GRIPPER
-from desk_tamp.scene.model import HOLDER, TABLE, Category, Kind, Scene, SceneObject
+from desk_tamp.scene.model import (
+    CUP_FLOOR_M,
+    CUP_WALL_M,
+    HOLDER,
+    TABLE,
+    Category,
+    Kind,
+    Scene,
+    SceneObject,
+)
 from desk_tamp.symbolic.grounding import Grounding
 from desk_tamp.symbolic.planner import PlanStep
 from desk_tamp.symbolic.push_paths import push_paths
@@ -414,7 +422,7 @@ def holder_lean_rad(scene: Scene, obj: SceneObject) -> float:
     gap, h − f rim above the floor less the foot's floor gap, t the ruler's thickness).
     """
     inner = scene.holder.radius_m - CUP_WALL_M
-    floor = scene.table.top_z_m + CUP_WALL_M
+    floor = scene.table.top_z_m + CUP_FLOOR_M
     a = 2.0 * inner - _foot_wall_gap_m(scene, obj)
     b = rim_z_m(scene) - floor - FOOT_FLOOR_GAP_M
     c = 0.5 * obj.size.height_m + FAR_RIM_GAP_M
@@ -447,7 +455,7 @@ def ruler_holder_steps(scene: Scene, ruler: SceneObject, *,
     lean = min(holder_lean_rad(scene, ruler), RELEASE_LEAN_RAD)
     h = scene.holder
     inner = h.radius_m - CUP_WALL_M
-    floor = scene.table.top_z_m + CUP_WALL_M
+    floor = scene.table.top_z_m + CUP_FLOOR_M
     centre = np.array([h.x_m, h.y_m, 0.0])
     e_far = np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0])
     d_f = np.array([*(-approach_dir_xy(yaw_rad)), 0.0])

@@ -129,6 +129,13 @@ class SceneObject:
 TABLE_THICKNESS_M = 0.03
 """Thickness of the table-top slab below ``Table.top_z_m`` (m): the collision world's
 and the simulated world's table."""
+CUP_WALL_M = 0.003
+"""Thickness of the pen holder cup's wall (m; the scene gives the outer radius): a
+moulded plastic or thin metal cup. The primitives' holder placements and the simulated
+cup (``desk_tamp.sim.holder``) use it."""
+CUP_FLOOR_M = 0.003
+"""Thickness of the cup's floor above the table top (m): where the primitives let an
+object land, and the simulated cup's base disc."""
 
 
 @dataclass(frozen=True)

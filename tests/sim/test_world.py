@@ -12,7 +12,7 @@ import pytest
 from desk_tamp.geometry import right_triangle
 from desk_tamp.scene.builtin import builtin_scene
 from desk_tamp.scene.io import scene_from_dict, scene_to_dict
-from desk_tamp.scene.model import Kind
+from desk_tamp.scene.model import CUP_WALL_M, Kind
 from desk_tamp.sim.book import (
     GAP_RANGE_M,
     book_geometry,
@@ -21,7 +21,7 @@ from desk_tamp.sim.book import (
 )
 from desk_tamp.sim.compound import PrimitiveShape, collision_shape_count, create_compound_body
 from desk_tamp.sim.config import SimConfig
-from desk_tamp.sim.holder import WALL_THICKNESS_M, holder_shapes
+from desk_tamp.sim.holder import holder_shapes
 from desk_tamp.sim.materials import MATERIAL_OF_KIND, TABLE_MATERIAL
 from desk_tamp.sim.objects import TRIANGLE_STRIP_WIDTH_M, edge_strips
 from desk_tamp.sim.readback import read_state
@@ -170,7 +170,7 @@ def test_pen_holder_wall_is_closed_all_round_and_at_every_height():
     world = _build("C211")
     bc = world.sim.bc
     holder = builtin_scene("C211").holder
-    inner = holder.radius_m - WALL_THICKNESS_M
+    inner = holder.radius_m - CUP_WALL_M
     for z in (0.01, 0.03, 0.05, 0.07, holder.height_m - 0.005):
         for k in range(72):
             a = 2.0 * math.pi * k / 72
