@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Iterator
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import NDArray
@@ -77,10 +78,24 @@ MAX_PUSH_DIRECTIONS = 4
 MAX_TILTED_WRISTS = 2
 """At most this many tilted pushers (wrist, roll side) per tilted push."""
 
-TiltedRefusal = NoPush | TiltedPushHit | TiltTooLow
+
+
+class PushApartSkip(StrEnum):
+    """Why push-apart drops a push direction besides the push checks (:class:`NoPush`)."""
+
+    NEVER_CLEARS = f"never clear within {MAX_PUSH_M:.2f} m"
+    """No push up to ``MAX_PUSH_M`` along the direction leaves the gap."""
+    STILL_INTERFERES = "leave the pair interfering"
+    """The pushed scene, re-grounded, still has the pair interfering."""
+
+
+UprightRefusal = NoPush | PushApartSkip
+"""Why an upright push-apart direction was not offered."""
+TiltedRefusal = NoPush | PushApartSkip | TiltedPushHit | TiltTooLow
 """Why a tilted push-apart alternative was not offered: the lengthwise push itself is unfit
-(:class:`NoPush`), a tilted pusher would meet something (:class:`TiltedPushHit`), or the
-object is too low for a tilted fingertip (:class:`TiltTooLow`)."""
+(:class:`NoPush`, :class:`PushApartSkip`), a tilted pusher would meet something
+(:class:`TiltedPushHit`), or the object is too low for a tilted fingertip
+(:class:`TiltTooLow`)."""
 
 
 def _closest_direction(a: Polygon, b: Polygon) -> NDArray[np.float64]:
@@ -155,19 +170,19 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
         raise InputError("step.args", f"{y.id} is in the holder; it cannot be pushed")
     pair = ("interferes", pddl_name(x.id), pddl_name(y.id))
     in_the_way: dict[tuple[str, str], None] = {}
-    causes: Counter[NoPushCause] = Counter()
+    upright_unfit: list[UprightRefusal] = []
     offered = False
     for pushed, other in ((y, x), (x, y)):
         if pushed.support == HOLDER:
             continue
-        unfit: list[NoPush] = []
+        unfit: list[UprightRefusal] = []
         for sketch in _upright_pushes_apart(step, scene, grounding, pushed=pushed, other=other,
                                             pair=pair, params=params, unfit=unfit):
             offered = True
             yield sketch
-        in_the_way.update(((pushed.id, b), None) for n in unfit for b in n.blocked
-                          if b not in (x.id, y.id))
-        causes.update(n.cause for n in unfit)
+        in_the_way.update(((pushed.id, b), None) for n in unfit if isinstance(n, NoPush)
+                          for b in n.blocked if b not in (x.id, y.id))
+        upright_unfit += unfit
     tilted_unfit: list[TiltedRefusal] = []
     for sketch in tilted_push_apart(step, scene, grounding, params=params, unfit=tilted_unfit):
         offered = True
@@ -177,14 +192,21 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
         named = ", ".join(f"{b} (pushing {p})" for p, b in ways) or "nothing in particular"
         yield Rejection(action=step, in_the_way=tuple(ways),
                         reason=f"no push of {y.id} or {x.id} clears them; in the way: {named}"
-                        + _refusals_text(causes, tilted_unfit))
+                        + _refusals_text(upright_unfit, tilted_unfit))
 
 
-def _refusals_text(upright: Counter[NoPushCause], tilted: list[TiltedRefusal]) -> str:
+def _counted(refusals: list[UprightRefusal] | list[TiltedRefusal]) -> str:
+    """The push refusals among ``refusals``, counted by cause in their enums' order."""
+    found = Counter(r.cause if isinstance(r, NoPush) else r for r in refusals
+                    if isinstance(r, NoPush | PushApartSkip))
+    return ", ".join(f"{found[c]} {c.value}" for c in (*NoPushCause, *PushApartSkip)
+                     if found[c])
+
+
+def _refusals_text(upright: list[UprightRefusal], tilted: list[TiltedRefusal]) -> str:
     """The refusals of :func:`push_apart`'s rejection, counted by cause ("" when none)."""
-    refused = ", ".join(f"{upright[c]} {c.value}" for c in NoPushCause if upright[c])
-    pushes = Counter(r.cause for r in tilted if isinstance(r, NoPush))
-    tilted_pushes = ", ".join(f"{pushes[c]} {c.value}" for c in NoPushCause if pushes[c])
+    refused = _counted(upright)
+    tilted_pushes = _counted(tilted)
     met = Counter(r.obstacle for r in tilted if isinstance(r, TiltedPushHit))
     pushers = ", ".join(f"{met[o]} meeting {o}" for o in sorted(met))
     low = sorted({(r.obj_id, r.height_m) for r in tilted if isinstance(r, TiltTooLow)})
@@ -219,7 +241,7 @@ def push_apart_from(step: PlanStep, scene: Scene, grounding: Grounding, *,
 def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
                           pushed: SceneObject, other: SceneObject,
                           pair: tuple[str, ...], params: SeparatingPushParams,
-                          unfit: list[NoPush] | None = None) -> Iterator[Sketch]:
+                          unfit: list[UprightRefusal] | None = None) -> Iterator[Sketch]:
     """Upright pushes of ``pushed`` away from ``other`` (see :func:`push_apart`), best first;
     why each unfit one is unfit is added to ``unfit`` (when given)."""
     k_other, k_pushed = _keep_out(grounding, other, pushed), _keep_out(grounding, pushed, other)
@@ -233,6 +255,8 @@ def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
         distance = _separating_distance(k_other, k_pushed, unit(direction),
                                             gap_m=params.push_apart_gap_m)
         if distance is None:
+            if unfit is not None:
+                unfit.append(PushApartSkip.NEVER_CLEARS)
             continue
         push = check_push(scene, pushed, direction_rad=direction, distance_m=distance,
                           support=pushed.support, neighbour=other.id, sweep_through=ignore)
@@ -249,6 +273,8 @@ def _upright_pushes_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
             break
         result = pushed_scene(scene, pushed, push, support=pushed.support, z_m=pushed.z_m)
         if pair in ground(result).init:
+            if unfit is not None:
+                unfit.append(PushApartSkip.STILL_INTERFERES)
             continue
         offered += 1
         yield from push_sketches(step, scene, pushed, push, result,
@@ -283,6 +309,8 @@ def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
             distance = _separating_distance(k_other, k_pushed, unit(direction),
                                             gap_m=params.push_apart_gap_m)
             if distance is None:
+                if unfit is not None:
+                    unfit.append(PushApartSkip.NEVER_CLEARS)
                 continue
             crowding = object_push_outcome(scene, pushed, direction_rad=direction,
                                            distance_m=distance, support=pushed.support,
@@ -302,6 +330,8 @@ def tilted_push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
         result = moved_object(scene, pushed.id,
                               pose=Pose2D(float(xy[0]), float(xy[1]), pushed.pose.yaw_rad))
         if pair in ground(result).init:
+            if unfit is not None:
+                unfit.append(PushApartSkip.STILL_INTERFERES)
             continue
         start_xy = pushed.pose.xy - 0.05 * unit(direction)
         natural = natural_closing_yaw_rad(*start_xy)

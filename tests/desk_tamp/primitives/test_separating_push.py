@@ -554,3 +554,24 @@ def test_push_apart_from_an_object_gone_to_the_holder_moves_nothing() -> None:
     step = PlanStep("push-apart-from", ("pen1", "pen2", "d1", "d0"))
     (sketch,) = list(push_apart_from(step, scene, ground(scene)))
     assert sketch.steps == () and sketch.result_scene == scene
+
+
+def test_push_directions_that_never_clear_are_counted() -> None:
+    from desk_tamp.primitives.push_apart import (
+        MAX_PUSH_M,
+        PushApartSkip,
+        _upright_pushes_apart,
+    )
+
+    # Two 0.30 m books side by side 1 cm apart: pushed lengthwise (±90° off straight away)
+    # neither clears the other within MAX_PUSH_M (0.20 m).
+    scene = make_desk(make_obj("book1", "book", 0.5, -0.105, size=(0.30, 0.20, 0.02)),
+                      make_obj("book2", "book", 0.5, 0.105, size=(0.30, 0.20, 0.02)))
+    step = PlanStep("push-apart", ("book1", "book2", "d1", "d0", "d1", "d0"))
+    unfit: list = []
+    list(_upright_pushes_apart(step, scene, ground(scene), pushed=scene.get("book2"),
+                               other=scene.get("book1"),
+                               pair=("interferes", "book1", "book2"),
+                               params=SEPARATING, unfit=unfit))
+    assert unfit.count(PushApartSkip.NEVER_CLEARS) >= 2
+    assert f"{MAX_PUSH_M:.2f} m" in PushApartSkip.NEVER_CLEARS.value
