@@ -47,6 +47,11 @@ class PrimitiveError(DeskTampError):
     """
 
 
+class ActionArgsError(InputError, PrimitiveError):
+    """A primitive's ground action names objects it does not apply to (``field`` is
+    ``"step.args"``): bad input, and a primitive error."""
+
+
 class PerceptionError(DeskTampError):
     """Perception could not produce a valid scene from the snapshot (says why): no table,
     no pen holder, or perceived objects that are not a valid scene."""

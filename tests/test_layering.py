@@ -116,3 +116,27 @@ def test_every_public_error_subclasses_the_package_root():
     stray = [f"{classes[n][1]}: {n}" for n in errors
              if not n.startswith("_") and not reaches(n, {"DeskTampError"})]
     assert stray == []
+
+
+def test_the_primitives_raise_only_primitive_errors_but_in_params_checks():
+    # Inside desk_tamp/primitives/, a raise names a PrimitiveError family class; an
+    # InputError is raised only by a Params value's own check (__post_init__).
+    from desk_tamp import errors
+
+    allowed = {"PrimitiveError", "ActionArgsError", "PushGraspError", "PryGraspError",
+               "PaperGraspError", "ReorientError"}
+    offenders = []
+    for path in sorted((ROOT / "desk_tamp" / "primitives").glob("*.py")):
+        for function in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if not isinstance(function, ast.FunctionDef):
+                continue
+            for node in ast.walk(function):
+                if isinstance(node, ast.Raise) and isinstance(node.exc, ast.Call):
+                    name = getattr(node.exc.func, "id", "")
+                    if name in allowed or (name == "InputError"
+                                           and function.name == "__post_init__"):
+                        continue
+                    offenders.append(f"{path.name}:{node.lineno} {function.name}: {name}")
+    assert offenders == []
+    assert issubclass(errors.ActionArgsError, errors.PrimitiveError)
+    assert issubclass(errors.ActionArgsError, errors.InputError)

@@ -21,7 +21,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 
 from desk_tamp.collision.allowed import AllowedContacts
-from desk_tamp.errors import InputError
+from desk_tamp.errors import ActionArgsError, InputError
 from desk_tamp.geometry import wrap_angle
 from desk_tamp.primitives.base import (
     PAPER_APPROACH_HEIGHT_M,
@@ -92,7 +92,7 @@ def support_top_z_m(scene: Scene, obj: SceneObject) -> float:
     if obj.support == TABLE:
         return scene.table.top_z_m
     if obj.support == HOLDER:
-        raise InputError("step.args", f"{obj.id} is already in the holder")
+        raise ActionArgsError("step.args", f"{obj.id} is already in the holder")
     return scene.get(obj.support).top_z_m
 
 
@@ -153,9 +153,10 @@ def contact_grasp(step: PlanStep, scene: Scene, grounding: Grounding, *,
     del grounding  # the scene holds everything this primitive needs
     obj = object_named(scene, step.args[0])
     if obj.category is not Category.SMALL:
-        raise InputError("step.args", f"{obj.id} is a {obj.kind.value}, not a small object")
+        raise ActionArgsError("step.args", f"{obj.id} is a {obj.kind.value}, not a small object")
     if len(step.args) > 1 and step.args[1] != pddl_name(obj.support):
-        raise InputError("step.args", f"{obj.id} rests on {obj.support}, not on {step.args[1]}")
+        raise ActionArgsError("step.args",
+                              f"{obj.id} rests on {obj.support}, not on {step.args[1]}")
     support_top = support_top_z_m(scene, obj)
     grasp_z = max(obj.top_z_m - params.grasp_depth_factor * obj.size.height_m, support_top)
     lift_m = params.pen_lift_height_m if obj.kind is Kind.PEN else params.lift_height_m

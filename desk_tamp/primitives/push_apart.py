@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from desk_tamp.collision.allowed import AllowedContacts
-from desk_tamp.errors import InputError
+from desk_tamp.errors import ActionArgsError
 from desk_tamp.geometry import (
     Polygon,
     Pose2D,
@@ -167,7 +167,7 @@ def push_apart(step: PlanStep, scene: Scene, grounding: Grounding, *,
     x = object_named(scene, step.args[0])
     y = object_named(scene, step.args[1])
     if y.support == HOLDER:
-        raise InputError("step.args", f"{y.id} is in the holder; it cannot be pushed")
+        raise ActionArgsError("step.args", f"{y.id} is in the holder; it cannot be pushed")
     pair = ("interferes", pddl_name(x.id), pddl_name(y.id))
     in_the_way: dict[tuple[str, str], None] = {}
     upright_unfit: list[UprightRefusal] = []

@@ -58,7 +58,7 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from desk_tamp.errors import InputError
+from desk_tamp.errors import InputError, PrimitiveError
 from desk_tamp.geometry import (
     Polygon,
     as_ccw,
@@ -299,7 +299,7 @@ def min_area_rect(points_xy_m: ArrayLike, *, prefer_yaw_rad: float) -> MinRect:
                 area <= best[0] * (1 + 1e-9) and mismatch < best[1] - 1e-9):
             best = (area, mismatch, rect)
     if best is None:
-        raise ValueError("min_area_rect needs at least two distinct points")
+        raise PrimitiveError("min_area_rect needs at least two distinct points")
     return best[2]
 
 

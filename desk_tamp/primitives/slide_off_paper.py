@@ -10,7 +10,7 @@ from collections.abc import Iterator
 import numpy as np
 from numpy.typing import NDArray
 
-from desk_tamp.errors import InputError
+from desk_tamp.errors import ActionArgsError
 from desk_tamp.geometry import (
     centroid,
     penetration_depth,
@@ -92,7 +92,8 @@ def slide_off_paper(step: PlanStep, scene: Scene, grounding: Grounding, *,
     ruler = object_named(scene, step.args[0])
     paper = object_named(scene, step.args[1])
     if ruler.support != paper.id:
-        raise InputError("step.args", f"{ruler.id} rests on {ruler.support}, not on {paper.id}")
+        raise ActionArgsError("step.args",
+                              f"{ruler.id} rests on {ruler.support}, not on {paper.id}")
     sheets = [scene.get(s) for s in scene.supports_chain(ruler.id) if s not in (TABLE, HOLDER)]
     side = unit(ruler.pose.yaw_rad + math.pi / 2)
     path = grounding.push_paths.get(ruler.id)
