@@ -145,7 +145,9 @@ def _checked_goal(scene: Scene, atoms: tuple[tuple[str, ...], ...]) -> frozenset
     names = {pddl_name(o.id) for o in scene.objects} | set(domain.constants)
     goal: set[Atom] = set()
     for i, atom in enumerate(atoms):
-        pred, *args = (part.lower() for part in atom)
+        if not atom:
+            raise GoalError(f"goal[{i}]", "an empty atom; valid: [predicate, argument, ...]")
+        pred, args = atom[0].lower(), [pddl_name(part) for part in atom[1:]]
         if pred not in domain.predicates:
             raise GoalError(f"goal[{i}]", f"unknown predicate {pred!r}; valid: "
                                           f"{', '.join(sorted(domain.predicates))}")

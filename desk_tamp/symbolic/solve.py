@@ -20,6 +20,7 @@ from desk_tamp.errors import InputError
 from desk_tamp.scene.model import Scene
 from desk_tamp.symbolic.grounding import Grounding, ground
 from desk_tamp.symbolic.instantiate import DeadlineExceededError
+from desk_tamp.symbolic.names import pddl_name
 from desk_tamp.symbolic.pddl import desk_domain
 from desk_tamp.symbolic.planner import (
     ActionKey,
@@ -200,7 +201,7 @@ def _names(objects: tuple[str, ...]) -> str:
 def _unreachable_reason(grounding: Grounding, part: GroundTask) -> str:
     """Why a part's goal is out of reach: the grounding's notes on its objects, or the
     unreachable goal atoms."""
-    notes = [n for n in grounding.notes if n.split(":", 1)[0].lower() in part.objects]
+    notes = [n for n in grounding.notes if pddl_name(n.split(":", 1)[0]) in part.objects]
     return "; ".join(notes) if notes else describe_unreachable(part)
 
 
