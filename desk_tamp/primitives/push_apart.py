@@ -79,7 +79,6 @@ MAX_TILTED_WRISTS = 2
 """At most this many tilted pushers (wrist, roll side) per tilted push."""
 
 
-
 class PushApartSkip(StrEnum):
     """Why push-apart drops a push direction besides the push checks (:class:`NoPush`)."""
 
