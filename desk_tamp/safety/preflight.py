@@ -16,6 +16,11 @@ and refuses it at the first of:
    applies while a straight move, where contacts are planned, is under way);
 7. ``self-collision``: two non-adjacent links of the arm or gripper in contact.
 
+The two geometric checks pose the arm only where a bound says a target could fail
+(:mod:`desk_tamp.safety.sweep`: windows of targets whose clearance at the middle one
+exceeds how far the links can move within the window are cleared whole), and refuse at
+the same target, for the same point or link pair, as testing every target would.
+
 Limits are compared with a relative tolerance of :data:`LIMIT_REL_TOL` (float noise;
 TOPP-RA plans at 0.95 of them). A refusal is one :class:`Violation` naming the check,
 the target index and time, the joint or point, the value and the limit.
@@ -30,6 +35,7 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from desk_tamp.collision.robot_geometry import CHAIN_FRAMES
 from desk_tamp.errors import InputError
 from desk_tamp.motion.sampling import ServoStream, servo_stream
 from desk_tamp.motion.trajectory import Trajectory
@@ -40,6 +46,7 @@ from desk_tamp.robot.ur5e import (
     as_joint_vector,
 )
 from desk_tamp.safety.self_collision import SelfCollisionChecker
+from desk_tamp.safety.sweep import joint_reach_m, refine_windows
 from desk_tamp.safety.workspace import TOOL_POINTS, Workspace, tool_points_m
 
 START_TOLERANCE_RAD = 0.01
@@ -147,7 +154,11 @@ class Preflight:
     def __post_init__(self) -> None:
         if not 0.0 < self.speed_fraction <= 1.0:
             raise InputError("speed_fraction", f"{self.speed_fraction}; valid: 0 < f <= 1")
-        object.__setattr__(self, "_self_collision", SelfCollisionChecker())
+        checker = SelfCollisionChecker()
+        object.__setattr__(self, "_self_collision", checker)
+        tool0 = len(CHAIN_FRAMES) - 1
+        object.__setattr__(self, "_tool_reach", np.stack([
+            joint_reach_m(checker.chain.F_fixed, tool0, np.array([p])) for _, p in TOOL_POINTS]))
 
     def check(self, trajectory: Trajectory, *, q_actual_rad: ArrayLike) -> PreflightReport:
         """Check ``trajectory`` for an arm now at ``q_actual_rad`` (rad); see the module."""
@@ -155,9 +166,7 @@ class Preflight:
         q_actual = as_joint_vector(q_actual_rad, field="q_actual_rad")
         stream = servo_stream(trajectory, q_hold_rad=q_actual, period_s=self.period_s)
         violation = self._speed() or self._start(stream, q_actual) or self._joints(stream)
-        if violation is None:
-            frames = self._self_collision.chain.frames_many(stream.q_rad)
-            violation = self._workspace(stream, frames) or self._self(stream, frames)
+        violation = violation or self._workspace(stream) or self._self(stream)
         status = PreflightStatus.PASSED if violation is None else PreflightStatus.REFUSED
         return PreflightReport(status, violation, len(stream.q_rad), time.perf_counter() - start)
 
@@ -218,23 +227,35 @@ class Preflight:
         return Violation(check, k, k * stream.period_s, ARM_JOINT_NAMES[j], float(value),
                          float(limit), unit)
 
-    def _workspace(self, stream: ServoStream, frames: NDArray[np.float64]) -> Violation | None:
-        points = tool_points_m(frames)
-        clearance = self.workspace.clearance_m(points, contact=stream.contact[:, None])
-        if np.any(clearance < 0.0):
-            k, p = _first(clearance < 0.0)
-            ws = self.workspace
-            box = (f"min {list(ws.min_xyz_m)}, max {list(ws.max_xyz_m)}, contact floor "
-                   f"{ws.contact_floor_z_m} m" if stream.contact[k] else
-                   f"min {list(ws.min_xyz_m)}, max {list(ws.max_xyz_m)} m")
-            xyz = ", ".join(f"{v:.3f}" for v in points[k, p])
-            return Violation(Check.WORKSPACE, k, k * stream.period_s,
-                             f"{TOOL_POINTS[p][0]} at ({xyz}) m", float(clearance[k, p]),
-                             0.0, "m", box)
-        return None
+    def _workspace(self, stream: ServoStream) -> Violation | None:
+        """The first (target, point) outside the box, swept (:mod:`desk_tamp.safety.sweep`)."""
+        chain, q = self._self_collision.chain, stream.q_rad
+        free = np.concatenate([[0], np.cumsum(~stream.contact)])
 
-    def _self(self, stream: ServoStream, frames: NDArray[np.float64]) -> Violation | None:
-        hit = self._self_collision.first_collision_in(frames)
+        def clearance_at(anchor: NDArray[np.intp], lo: NDArray[np.intp], hi: NDArray[np.intp],
+                         window: NDArray[np.intp], point: NDArray[np.intp]
+                         ) -> NDArray[np.float64]:
+            points = tool_points_m(chain.frames_many(q[anchor]))[window, point]
+            all_contact = free[hi] == free[lo]  # else the higher floor holds somewhere in it
+            return self.workspace.clearance_m(points, contact=all_contact[window])
+
+        k_out, _ = refine_windows(q, self._tool_reach, clearance_at)
+        if len(k_out) == 0:
+            return None
+        k = int(k_out[0])
+        points = tool_points_m(chain.frames_many(q[k:k + 1]))[0]
+        clearance = self.workspace.clearance_m(points, contact=bool(stream.contact[k]))
+        p = int(np.argmax(clearance < 0.0))
+        ws = self.workspace
+        box = (f"min {list(ws.min_xyz_m)}, max {list(ws.max_xyz_m)}, contact floor "
+               f"{ws.contact_floor_z_m} m" if stream.contact[k] else
+               f"min {list(ws.min_xyz_m)}, max {list(ws.max_xyz_m)} m")
+        xyz = ", ".join(f"{v:.3f}" for v in points[p])
+        return Violation(Check.WORKSPACE, k, k * stream.period_s,
+                         f"{TOOL_POINTS[p][0]} at ({xyz}) m", float(clearance[p]), 0.0, "m", box)
+
+    def _self(self, stream: ServoStream) -> Violation | None:
+        hit = self._self_collision.first_collision(stream.q_rad)
         if hit is None:
             return None
         return Violation(Check.SELF_COLLISION, hit.index, hit.index * stream.period_s,
