@@ -13,7 +13,9 @@ when a joint's motor torque sits at its rating (:data:`JOINT_EFFORT_MAX_NM`, the
 pushing against something it cannot move) for :data:`PROTECTIVE_STOP_HOLD_S`; after a
 stop the arm holds where it is and no target is obeyed. :meth:`PybulletRobotLink.disconnect`
 drops the link as a pulled cable would. With ``realtime`` each period also waits for the
-wall clock (for the jitter benchmark); without it the loop runs as fast as the physics.
+wall clock (:func:`pace_until`; for the jitter benchmark), and the wall and CPU time of
+each physics step are recorded (:attr:`PybulletRobotLink.step_wall_s`,
+:attr:`PybulletRobotLink.step_cpu_s`); without it the loop runs as fast as the physics.
 The physics itself never depends on the wall clock.
 """
 
@@ -39,6 +41,14 @@ _EPS_S = 1e-9
 _SPIN_S = 0.0005  # the last half millisecond of a wait spins instead of sleeping
 
 
+def pace_until(deadline_s: float) -> None:
+    """Wait until ``time.perf_counter()`` reaches ``deadline_s`` (s): sleep, then spin the
+    last :data:`_SPIN_S` (a sleep wakes up late by up to tens of microseconds)."""
+    while (left := deadline_s - time.perf_counter()) > 0.0:
+        if left > _SPIN_S:
+            time.sleep(left - _SPIN_S)
+
+
 class PybulletRobotLink:
     """:class:`~desk_tamp.execution.robot_link.RobotLink` on a :class:`SimRobot` (module)."""
 
@@ -58,6 +68,9 @@ class PybulletRobotLink:
         self._protective = False
         self._saturated_s = 0.0
         self._limit_nm = np.asarray(JOINT_EFFORT_MAX_NM)
+        #: With ``realtime``: each physics step's wall time and CPU time (s), in order.
+        self.step_wall_s: list[float] = []
+        self.step_cpu_s: list[float] = []
 
     @property
     def period_s(self) -> float:
@@ -83,13 +96,16 @@ class PybulletRobotLink:
         while self.sim.time_s + dt <= self._now_s() + _EPS_S:
             q_ref, qd_ref = self._reference(self.sim.time_s)
             self.robot.command_arm(q_rad=q_ref, qd_rad_s=qd_ref)
-            self.sim.step(1)
+            if self.realtime:
+                wall, cpu = time.perf_counter(), time.thread_time()
+                self.sim.step(1)
+                self.step_wall_s.append(time.perf_counter() - wall)
+                self.step_cpu_s.append(time.thread_time() - cpu)
+            else:
+                self.sim.step(1)
             self._watch_torque(dt)
         if self.realtime:
-            deadline = float(token) + self._period_s  # type: ignore[arg-type]
-            while (left := deadline - time.perf_counter()) > 0.0:
-                if left > _SPIN_S:
-                    time.sleep(left - _SPIN_S)
+            pace_until(float(token) + self._period_s)  # type: ignore[arg-type]
 
     def read(self) -> LinkState:
         """The simulated joints and the modelled controller flags."""
