@@ -34,12 +34,7 @@ from desk_tamp.robot.ur5e import (
     TCP_LINK_NAME,
     as_joint_vector,
 )
-from desk_tamp.robot.urdf import (
-    compliant_finger_joint_names,
-    pad_back_link_name,
-    pad_joint_name,
-    ur5e_urdf,
-)
+from desk_tamp.robot.urdf import compliant_finger_joint_names, pad_joint_name, ur5e_urdf
 from desk_tamp.sim.gripper_model import ARM_LINK_FRICTION, SoftGripperModel
 from desk_tamp.sim.simulation import Simulation, per_substep_gain
 
@@ -68,16 +63,10 @@ class SimRobot:
         self.tcp_link_index = links[TCP_LINK_NAME]
         #: Link indices of the fingertip-side links finger_1..finger_4.
         self.finger_link_indices: tuple[int, ...] = tuple(links[n] for n in FINGER_NAMES)
-        finger_links = {links[n] for f in FINGER_NAMES for n in (f, f"{f}_base")}
-        pads = {links[f"{f}_pad"] for f in FINGER_NAMES if f"{f}_pad" in links}
-        pad_backs = {links[pad_back_link_name(f)] for f in FINGER_NAMES
-                     if pad_back_link_name(f) in links}
+        finger_links = {links[n] for f in FINGER_NAMES for n in (f, f"{f}_base", f"{f}_pad")
+                        if n in links}
         for link in range(-1, bc.getNumJoints(body_id)):
             friction = gripper.fingertip_friction if link in finger_links else ARM_LINK_FRICTION
-            if link in pads:
-                friction = gripper.pad_friction
-            if link in pad_backs:
-                friction = gripper.pad_back_friction
             bc.changeDynamics(body_id, link, lateralFriction=friction, rollingFriction=0.0,
                               spinningFriction=0.0)
         self._gripper = SoftGripperModel(

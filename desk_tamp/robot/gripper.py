@@ -94,10 +94,7 @@ class SoftGripper:
     the pressure moment). ``pad_mass_kg`` 5 g: the lip itself weighs 0.1 g; ten times the
     finger links' mass ratio makes Bullet's solver drive the light lip through its stop,
     so the pad carries the mass of the silicone around its hinge (a numerical choice, it
-    adds 1 % to a finger's weight). The lip is two half-thickness layers, its palm side
-    (the pad link, ``pad_friction``) and its back (``pad_back_friction``), each with its
-    own Bullet friction factor (the finger's 1.4 unless set; an experiment of issue 12,
-    ``docs/pry.md``).
+    adds 1 % to a finger's weight).
     """
 
     finger_spacing_m: float = 0.030
@@ -126,8 +123,6 @@ class SoftGripper:
     pad_curl_stop_rad: float = math.pi / 2
     silicone_modulus_pa: float = 1.5e6
     pad_stop_torque_nm: float = 1.0
-    pad_friction: float = 1.4
-    pad_back_friction: float = 1.4
 
     def __post_init__(self) -> None:
         for name in ("finger_spacing_m", "finger_pair_pitch_m", "finger_length_m",
@@ -139,9 +134,8 @@ class SoftGripper:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise InputError(f"SoftGripper.{name}", f"{value}; valid: a positive number")
-        for name in ("fingertip_friction", "pad_friction", "pad_back_friction",
-                     "bend_damping_ratio", "slide_travel_m", "slide_preload_m",
-                     "slide_damping_n_s_m", "pad_offset_m"):
+        for name in ("fingertip_friction", "bend_damping_ratio", "slide_travel_m",
+                     "slide_preload_m", "slide_damping_n_s_m", "pad_offset_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise InputError(f"SoftGripper.{name}", f"{value}; valid: >= 0")

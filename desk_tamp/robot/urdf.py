@@ -207,21 +207,19 @@ def _pad(robot: ET.Element, finger: str, y_m: float, *, gripper: SoftGripper) ->
     axis = 1.0 if y_m > 0.0 else -1.0
     link = ET.SubElement(robot, "link", name=f"{finger}_pad")
     inertial = ET.SubElement(link, "inertial")
+    _origin(inertial, (0.0, 0.0, g.pad_length_m / 2), (0.0, 0.0, 0.0))
+    ET.SubElement(inertial, "mass", value=_num(g.pad_mass_kg))
     w, t, length = g.pad_width_m, g.pad_thickness_m, g.pad_length_m
-    _origin(inertial, (0.0, palm * t / 4, length / 2), (0.0, 0.0, 0.0))
-    mass = g.pad_mass_kg / 2
-    ET.SubElement(inertial, "mass", value=_num(mass))
-    ET.SubElement(inertial, "inertia", ixx=_num(mass * (length ** 2 + t ** 2) / 12),
-                  ixy="0", ixz="0", iyy=_num(mass * (length ** 2 + w ** 2) / 12),
-                  iyz="0", izz=_num(mass * (w ** 2 + t ** 2) / 12))
+    ET.SubElement(inertial, "inertia", ixx=_num(g.pad_mass_kg * (length ** 2 + t ** 2) / 12),
+                  ixy="0", ixz="0", iyy=_num(g.pad_mass_kg * (length ** 2 + w ** 2) / 12),
+                  iyz="0", izz=_num(g.pad_mass_kg * (w ** 2 + t ** 2) / 12))
     for tag in ("visual", "collision"):
         element = ET.SubElement(link, tag)
-        _origin(element, (0.0, palm * t / 4, length / 2), (0.0, 0.0, 0.0))
+        _origin(element, (0.0, 0.0, length / 2), (0.0, 0.0, 0.0))
         geometry = ET.SubElement(element, "geometry")
-        ET.SubElement(geometry, "box", size=_vec((w, t / 2, length)))
+        ET.SubElement(geometry, "box", size=_vec((w, t, length)))
         if tag == "visual":
             ET.SubElement(element, "material", name=_FINGER_COLOR[0])
-    _pad_back(robot, finger, palm, gripper=g)
     joint = ET.SubElement(robot, "joint", name=pad_joint_name(finger), type="revolute")
     _origin(joint, (axis * g.pad_offset_m, palm * (g.finger_radius_m - t / 2),
                     g.finger_length_m / 2 + HULL_MARGIN_M),
@@ -231,39 +229,6 @@ def _pad(robot: ET.Element, finger: str, y_m: float, *, gripper: SoftGripper) ->
     ET.SubElement(joint, "axis", xyz=_vec((axis, 0.0, 0.0)))
     ET.SubElement(joint, "limit", lower="0", upper=_num(g.pad_curl_stop_rad),
                   effort=_num(g.pad_stop_torque_nm), velocity=_num(_FINGER_BEND_VELOCITY_RAD_S))
-
-
-def pad_back_link_name(finger: str) -> str:
-    """The back layer of ``finger``'s fingertip pad (the face away from the palm)."""
-    return f"{finger}_pad_back"
-
-
-def _pad_back(robot: ET.Element, finger: str, palm: float, *, gripper: SoftGripper) -> None:
-    """The pad's back layer (``SoftGripper.pad_back_friction``): the half of the lip's
-    thickness away from the palm, a link fixed to the pad so that it carries its own
-    friction (pybullet's friction is per link). The pad link holds the palm-side half;
-    together they are the one plate of ``pad_thickness_m``, each with half the mass."""
-    g = gripper
-    w, t, length = g.pad_width_m, g.pad_thickness_m, g.pad_length_m
-    link = ET.SubElement(robot, "link", name=pad_back_link_name(finger))
-    inertial = ET.SubElement(link, "inertial")
-    _origin(inertial, (0.0, -palm * t / 4, length / 2), (0.0, 0.0, 0.0))
-    mass = g.pad_mass_kg / 2
-    ET.SubElement(inertial, "mass", value=_num(mass))
-    ET.SubElement(inertial, "inertia", ixx=_num(mass * (length ** 2 + t ** 2) / 12),
-                  ixy="0", ixz="0", iyy=_num(mass * (length ** 2 + w ** 2) / 12),
-                  iyz="0", izz=_num(mass * (w ** 2 + t ** 2) / 12))
-    for tag in ("visual", "collision"):
-        element = ET.SubElement(link, tag)
-        _origin(element, (0.0, -palm * t / 4, length / 2), (0.0, 0.0, 0.0))
-        geometry = ET.SubElement(element, "geometry")
-        ET.SubElement(geometry, "box", size=_vec((w, t / 2, length)))
-        if tag == "visual":
-            ET.SubElement(element, "material", name=_FINGER_COLOR[0])
-    joint = ET.SubElement(robot, "joint", name=f"{finger}_pad_back_joint", type="fixed")
-    _origin(joint, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    ET.SubElement(joint, "parent", link=f"{finger}_pad")
-    ET.SubElement(joint, "child", link=pad_back_link_name(finger))
 
 
 def _material_name(link_name: str) -> str:
