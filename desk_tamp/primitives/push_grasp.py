@@ -79,6 +79,7 @@ from desk_tamp.primitives.push_grasp_poses import (
 )
 from desk_tamp.primitives.triangle_hang import (
     DEEP_HANG_M,
+    MAX_FOLD_TWIST_RAD,
     Hang,
     hang_holder_steps,
     hang_release_tcp,
@@ -215,7 +216,7 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
     """The ranked sketches over ``edges`` of ``surface_m``; a Rejection when none has poses
     (``no_edge`` says why when ``edges`` is empty)."""
     result = in_holder(scene, ruler)
-    hanging: list[tuple[int, str, tuple[SketchStep, ...], bool]] = []
+    hanging: list[tuple[int, str, tuple[SketchStep, ...], str]] = []
     if len(ruler.footprint) == 3:
         hanging = _hanging_triangle_sketches(
             scene, ruler, surface_id=surface_id, surface_m=surface_m, edges=edges,
@@ -250,12 +251,20 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
         lift = "lift pulled back" if pull else "vertical lift"
         pitched.append((k, f"{label}, {lift}, holder yaw {math.degrees(yaw):+.0f}°", steps))
     # A triangle's hangs released at least DEEP_HANG_M deep first, on any edge; then the
-    # first edge (the grounding's) first, on each a triangle hanging before pitched.
+    # first edge (the grounding's, on the table) first, on each the other hangs that fold
+    # into the pads before pitched (on a book, whose edges are all clear, every such hang
+    # before pitched); last the hangs that turn edge-on to the pads (MAX_FOLD_TWIST_RAD).
     first = edges[0] if edges else None
-    deep = [c[:3] for c in hanging if c[3]]
-    shallow = [c[:3] for c in hanging if not c[3]]
-    ranked = (deep + [c for c in shallow if c[0] == first] + [c for c in pitched if c[0] == first]
-              + [c for c in shallow if c[0] != first] + [c for c in pitched if c[0] != first])
+    deep = [c[:3] for c in hanging if c[3] == "deep"]
+    shallow = [c[:3] for c in hanging if c[3] == "shallow"]
+    twisted = [c[:3] for c in hanging if c[3] == "twisted"]
+    if surface_id == TABLE:
+        ranked = (deep + [c for c in shallow if c[0] == first]
+                  + [c for c in pitched if c[0] == first] + [c for c in shallow if c[0] != first]
+                  + [c for c in pitched if c[0] != first])
+    else:
+        ranked = deep + shallow + pitched
+    ranked += twisted
     for _, variant, steps in ranked[:MAX_SKETCHES]:
         yield Sketch(action=step, variant=variant, steps=steps, result_scene=result,
                      carried=ruler.id, carry_speed_fraction=params.carry_speed_fraction)
@@ -268,13 +277,15 @@ def _sketches(step: PlanStep, scene: Scene, ruler: SceneObject, *, surface_id: s
 def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: str,
                                surface_m: np.ndarray, edges: list[int], floor_z_m: float,
                                floor_id: str | None, params: PushGraspParams
-                               ) -> list[tuple[int, str, tuple[SketchStep, ...], bool]]:
-    """(edge, variant, steps, deep) of a triangle pinched near a corner and lowered hanging
-    into the holder (:mod:`triangle_hang`): first the hangs at least ``DEEP_HANG_M`` deep
-    (``deep``), then the rest; within each, the edges in the order given, on each the hangs
-    that go deepest into the cup first."""
+                               ) -> list[tuple[int, str, tuple[SketchStep, ...], str]]:
+    """(edge, variant, steps, class) of a triangle pinched near a corner and lowered hanging
+    into the holder (:mod:`triangle_hang`): first the hangs that fold into the pads (fold
+    axis within ``MAX_FOLD_TWIST_RAD`` of the pad line) and go at least ``DEEP_HANG_M``
+    deep (class "deep"), then the other hangs that fold into the pads ("shallow"), then
+    those that turn edge-on to the pads ("twisted"); within each, the edges in the order
+    given, on each the hangs that go deepest into the cup first."""
     outline = as_ccw(surface_m)
-    options: list[tuple[bool, int, float, str, PushGraspPoses, Hang]] = []
+    options: list[tuple[int, int, float, str, PushGraspPoses, Hang]] = []
     for rank, k in enumerate(edges):
         a, b = outline[k], outline[(k + 1) % len(outline)]
         normal = np.array([b[1] - a[1], a[0] - b[0]]) / float(np.hypot(*(b - a)))
@@ -303,10 +314,12 @@ def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: 
                 wrist = "wrist turned 180°" if flip else "Algorithm 1's wrist"
                 label = (f"edge {k} of {surface_id}, {wrist}, pinched {shift:+.3f} m along "
                          f"the edge, hanging {fit[1] * 1000:.0f} mm into the cup")
-                options.append((fit[1] < DEEP_HANG_M, rank, -fit[1], label, p, hang))
+                kind = (2 if hang.fold_twist_rad > MAX_FOLD_TWIST_RAD
+                        else 1 if fit[1] < DEEP_HANG_M else 0)
+                options.append((kind, rank, -fit[1], label, p, hang))
     options.sort(key=lambda o: o[:3])
     out = []
-    for shallow, _, _, label, p, hang in options:
+    for kind, _, _, label, p, hang in options:
         k = p.edge_index
         for pull in (False, True):
             for turn in HANG_YAW_TURNS_RAD:
@@ -318,7 +331,7 @@ def _hanging_triangle_sketches(scene: Scene, ruler: SceneObject, *, surface_id: 
                                floor_id=floor_id, pull=pull, place=place)
                 lift = "lift pulled back" if pull else "vertical lift"
                 out.append((k, f"{label}, {lift}, hand turned {math.degrees(turn):+.0f}° over "
-                            "the holder", steps, not shallow))
+                            "the holder", steps, ("deep", "shallow", "twisted")[kind]))
     return out
 
 

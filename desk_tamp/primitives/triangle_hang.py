@@ -84,17 +84,33 @@ push of ``push_grasp_poses.CORNER_PAD_OVERHANG_M``); 22-24 mm deep it fell
 out over the rim in 4 of 4."""
 WITHDRAW_UP_M = 0.05
 """After the release the hand rises at least this far, straight up."""
+MAX_FOLD_TWIST_RAD = math.radians(45.0)
+"""A pinch whose fold axis (:attr:`Hang.fold_twist_rad`) lies further than this from the
+pad line is used only after the others. Lifted at one corner, the plate turns about the
+line through its two other corners, which stay on the surface until it hangs; of that
+turn, the part about the pad line (cos) folds the plate into the plane of the pads, as
+the hang assumes, the part about the closing direction (sin) turns it edge-on to the
+pinching pads, which hold no torque about that axis (one round pad on each face). Beyond
+45° the second is the larger. Measured (rulers study, traced lifts, seeds 0-2 and 6-8):
+fold axes 8-21° from the pad line folded into the pads and hung (30° triangles, every
+lift); 78° (45° triangle on a book, the far corner's pinch) turned edge-on, the pads'
+contacts left it at ~70° roll 0.15 m up, 6 of 6."""
 
 
 @dataclass(frozen=True)
 class Hang:
     """A triangle hanging from one pinch, in the TCP frame (m).
 
-    ``corners_tcp_m``: its three corners (3 x 3); ``pinch_tcp_m``: the pinch point.
+    ``corners_tcp_m``: its three corners (3 x 3); ``pinch_tcp_m``: the pinch point;
+    ``fold_twist_rad``: the angle (0 to pi/2) between the pad line (the TCP's x axis, along
+    the edge) and the plate's fold axis as the lift raises the pinch, the line through the
+    two corners farther from the pinch, which stay on the surface (see
+    ``MAX_FOLD_TWIST_RAD``).
     """
 
     corners_tcp_m: NDArray[np.float64]
     pinch_tcp_m: NDArray[np.float64]
+    fold_twist_rad: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "corners_tcp_m", frozen_array(self.corners_tcp_m))
@@ -180,7 +196,22 @@ def predict_hang(*, footprint_xy_m: ArrayLike, top_z_m: float, T_grasp: ArrayLik
     turned = rel @ np.array([[c, s], [-s, c]])
     pinch_tcp = T[:3, :3].T @ (pinch - T[:3, 3])
     corners = np.array([pinch_tcp + np.array([u, 0.0, w]) for u, w in turned])
-    return Hang(corners_tcp_m=corners, pinch_tcp_m=pinch_tcp)
+    return Hang(corners_tcp_m=corners, pinch_tcp_m=pinch_tcp,
+                fold_twist_rad=fold_twist_rad(tri, pinch_xy_m=pinch_xy, pad_line_xy=x_axis))
+
+
+def fold_twist_rad(footprint_xy_m: ArrayLike, *, pinch_xy_m: ArrayLike,
+                   pad_line_xy: ArrayLike) -> float:
+    """Angle (rad, 0 to pi/2) between ``pad_line_xy`` and the line through the two corners of
+    the triangle ``footprint_xy_m`` farther from ``pinch_xy_m`` (base frame, m): the axis the
+    plate turns about while the pinch lifts it and those corners still rest on the surface."""
+    tri = np.asarray(footprint_xy_m, dtype=np.float64)
+    d = np.hypot(*(tri - np.asarray(pinch_xy_m, dtype=np.float64)).T)
+    far = tri[np.argsort(d)[1:]]
+    side = far[1] - far[0]
+    e = np.asarray(pad_line_xy, dtype=np.float64)
+    cos = abs(float(side @ e)) / (float(np.hypot(*side)) * float(np.hypot(*e)))
+    return math.acos(min(1.0, cos))
 
 
 def _leading_boundary_m(tri: NDArray[np.float64], point_xy: NDArray[np.float64],

@@ -10,7 +10,7 @@ import pytest
 
 from desk_tamp.geometry import as_ccw
 from desk_tamp.primitives.holder_place import CUP_WALL_M, rim_z_m
-from desk_tamp.primitives.push_grasp import push_grasp_table_edge
+from desk_tamp.primitives.push_grasp import push_grasp_book_edge, push_grasp_table_edge
 from desk_tamp.primitives.push_grasp_poses import (
     PushGraspPoses,
     lowest_fingertip_z_m,
@@ -19,9 +19,11 @@ from desk_tamp.primitives.push_grasp_poses import (
 )
 from desk_tamp.primitives.triangle_hang import (
     HAND_RIM_GAP_M,
+    MAX_FOLD_TWIST_RAD,
     MIN_DEPTH_M,
     PINCH_CORNER_GAP_M,
     RIM_SECTION_GAP_M,
+    fold_twist_rad,
     hang_release_tcp,
     pinch_shifts_m,
     predict_hang,
@@ -130,3 +132,30 @@ def test_the_study_triangle_is_first_offered_hanging_from_a_corner_pinch():
     # No pitch: over the holder the hand keeps the lift's down-pointing TCP z.
     lower = next(s for s in sketches[0].steps if s.label.startswith("lower the hanging"))
     assert lower.T_base_tcp[2, 2] < -0.95
+
+
+def test_the_fold_axis_is_the_side_through_the_two_corners_away_from_the_pinch():
+    tri = np.array([[0.0, 0.0], [0.15, 0.0], [0.0, 0.15]])  # right angle at the origin
+    along_x = np.array([1.0, 0.0])
+    # Pinched at the 45° corner on x: the far side is the leg on the y axis, across x.
+    assert fold_twist_rad(tri, pinch_xy_m=[0.14, 0.002], pad_line_xy=along_x) == \
+        pytest.approx(0.5 * math.pi)
+    # Pinched at the 45° corner on y: the far side is the leg on the x axis, along it.
+    assert fold_twist_rad(tri, pinch_xy_m=[0.002, 0.14], pad_line_xy=along_x) == \
+        pytest.approx(0.0)
+    # Pinched at the right angle: the far side is the hypotenuse, at 45°.
+    assert fold_twist_rad(tri, pinch_xy_m=[0.002, 0.002], pad_line_xy=along_x) == \
+        pytest.approx(0.25 * math.pi)
+
+
+def test_a_hang_that_turns_edge_on_to_the_pads_is_offered_after_those_that_fold_into_them():
+    # The study's 45° triangle on a book: the far corner's pinch on the first edge
+    # (+0.113 m) has its fold axis across the pads (it slipped out in the lift, 6 of 6;
+    # it was offered first); the other edge's pinch folds into the pads and goes first.
+    scene = scene_from_dict(ruler_scene(dict(RULERS)["triangle 45°"], "book"))
+    step = PlanStep("push-grasp-book-edge", ("ruler1", "book1"))
+    variants = [s.variant for s in push_grasp_book_edge(step, scene, ground(scene))]
+    assert variants[0].startswith("edge 2 of book1") and "hanging" in variants[0]
+    hanging = [v for v in variants if "hanging" in v]
+    assert not any("+0.11" in v for v in hanging[:6]), hanging
+    assert MAX_FOLD_TWIST_RAD == pytest.approx(math.radians(45.0))
