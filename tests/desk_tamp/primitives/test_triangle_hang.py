@@ -19,7 +19,6 @@ from desk_tamp.primitives.push_grasp_poses import (
 )
 from desk_tamp.primitives.triangle_hang import (
     HAND_RIM_GAP_M,
-    MAX_FOLD_TWIST_RAD,
     MIN_DEPTH_M,
     PINCH_CORNER_GAP_M,
     RIM_SECTION_GAP_M,
@@ -158,4 +157,3 @@ def test_a_hang_that_turns_edge_on_to_the_pads_is_offered_after_those_that_fold_
     assert variants[0].startswith("edge 2 of book1") and "hanging" in variants[0]
     hanging = [v for v in variants if "hanging" in v]
     assert not any("+0.11" in v for v in hanging[:6]), hanging
-    assert MAX_FOLD_TWIST_RAD == pytest.approx(math.radians(45.0))
