@@ -11,7 +11,7 @@ import pytest
 from desk_tamp.geometry import as_ccw
 from desk_tamp.primitives.base import top_down
 from desk_tamp.primitives.holder_place import CUP_WALL_M, rim_z_m
-from desk_tamp.primitives.push_grasp import push_grasp_table_edge
+from desk_tamp.primitives.push_grasp import push_grasp_book_edge, push_grasp_table_edge
 from desk_tamp.primitives.push_grasp_poses import (
     PushGraspPoses,
     lowest_fingertip_z_m,
@@ -26,6 +26,7 @@ from desk_tamp.primitives.triangle_hang import (
     Hang,
     NoHang,
     NoHangCause,
+    fold_twist_rad,
     hang_holder_steps,
     hang_release_tcp,
     pinch_shifts_m,
@@ -161,3 +162,29 @@ def test_a_hang_too_large_for_the_cup_says_so_and_offers_no_steps():
     steps = hang_holder_steps(scene, scene.get("ruler1"), hang, R_base_tcp=R)
     assert isinstance(steps, NoHang)
     assert f"{MIN_DEPTH_M * 1000:.0f} mm" in steps.reason
+
+
+def test_the_fold_axis_is_the_side_through_the_two_corners_away_from_the_pinch():
+    tri = np.array([[0.0, 0.0], [0.15, 0.0], [0.0, 0.15]])  # right angle at the origin
+    along_x = np.array([1.0, 0.0])
+    # Pinched at the 45° corner on x: the far side is the leg on the y axis, across x.
+    assert fold_twist_rad(tri, pinch_xy_m=[0.14, 0.002], pad_line_xy=along_x) == \
+        pytest.approx(0.5 * math.pi)
+    # Pinched at the 45° corner on y: the far side is the leg on the x axis, along it.
+    assert fold_twist_rad(tri, pinch_xy_m=[0.002, 0.14], pad_line_xy=along_x) == \
+        pytest.approx(0.0)
+    # Pinched at the right angle: the far side is the hypotenuse, at 45°.
+    assert fold_twist_rad(tri, pinch_xy_m=[0.002, 0.002], pad_line_xy=along_x) == \
+        pytest.approx(0.25 * math.pi)
+
+
+def test_a_hang_that_turns_edge_on_to_the_pads_is_offered_after_those_that_fold_into_them():
+    # The study's 45° triangle on a book: the far corner's pinch on the first edge
+    # (+0.113 m) has its fold axis across the pads (it slipped out in the lift, 6 of 6;
+    # it was offered first); the other edge's pinch folds into the pads and goes first.
+    scene = scene_from_dict(ruler_scene(dict(RULERS)["triangle 45°"], "book"))
+    step = PlanStep("push-grasp-book-edge", ("ruler1", "book1"))
+    variants = [s.variant for s in push_grasp_book_edge(step, scene, ground(scene))]
+    assert variants[0].startswith("edge 2 of book1") and "hanging" in variants[0]
+    hanging = [v for v in variants if "hanging" in v]
+    assert not any("+0.11" in v for v in hanging[:6]), hanging
