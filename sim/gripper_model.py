@@ -44,11 +44,14 @@ on the desk materials (~0.3-0.6); the arm is not meant to touch anything.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from pybullet_utils.bullet_client import BulletClient
 
 from desk_tamp.errors import InputError
 from desk_tamp.robot.gripper import SOFT_GRIPPER, SoftGripper
+from desk_tamp.sim.simulation import per_substep_gain
 
 ARM_LINK_FRICTION = 0.5
 PAD_HOLD_NM = 0.001
@@ -56,7 +59,8 @@ PAD_HOLD_NM = 0.001
 thousandth of a newton-metre, a 0.1 N push at its end), so it does not chatter, and its
 own weight (5 g, 3e-4 N m) does not swing it."""
 PAD_POSITION_GAIN = 0.3
-"""The pad motor's position gain (fraction of the curl error corrected per step)."""
+"""The pad motor's position gain (fraction of the curl error corrected per base step;
+rescaled per sub-step with :func:`desk_tamp.sim.simulation.per_substep_gain`)."""
 GRIP_COMMANDS = ("open", "close", "relax")
 
 
@@ -72,8 +76,10 @@ class SoftGripperModel:
     def __init__(
         self, bc: BulletClient, *, body_id: int, bend_joints: tuple[int, ...],
         slide_joints: tuple[int, ...], dt_s: float, gripper: SoftGripper = SOFT_GRIPPER,
-        pad_joints: tuple[int, ...] = (),
+        pad_joints: tuple[int, ...] = (), substeps_of: Callable[[], int] = lambda: 1,
     ) -> None:
+        """``substeps_of``: the physics sub-steps of the coming step (the pad motors'
+        per-step gain is rescaled by it; :attr:`desk_tamp.sim.simulation.Simulation.substeps`)."""
         self._bc = bc
         self.gripper = gripper
         self._body = body_id
@@ -81,6 +87,7 @@ class SoftGripperModel:
         self._slide = list(slide_joints)
         self._pad = list(pad_joints)
         self._dt_s = dt_s
+        self._substeps_of = substeps_of
         self.command = "relax"
         self.pressure_scale = 1.0
         self._tau_target_nm = 0.0
@@ -143,10 +150,11 @@ class SoftGripperModel:
         force = np.where(outside, g.pad_stop_torque_nm,
                          np.abs(moment - k * curl) + PAD_HOLD_NM)
         n = len(self._pad)
+        gain = per_substep_gain(PAD_POSITION_GAIN, self._substeps_of())
         self._bc.setJointMotorControlArray(
             self._body, self._pad, self._bc.POSITION_CONTROL, targetPositions=[rest] * n,
             targetVelocities=[0.0] * n, forces=force.tolist(),
-            positionGains=[PAD_POSITION_GAIN] * n, velocityGains=[1.0] * n)
+            positionGains=[gain] * n, velocityGains=[1.0] * n)
 
     def pad_curl_rad(self) -> np.ndarray:
         """Current pad curls (rad, positive = palm-ward) of fingers 1..4 (empty: no pads)."""

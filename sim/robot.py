@@ -76,6 +76,7 @@ class SimRobot:
             dt_s=sim.dt_s, gripper=gripper,
             pad_joints=tuple(joints[pad_joint_name(f)] for f in FINGER_NAMES
                              if pad_joint_name(f) in joints),
+            substeps_of=lambda: sim.substeps,
         )
         sim.add_hook(self._gripper.apply_springs)
 

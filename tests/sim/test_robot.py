@@ -206,3 +206,31 @@ def test_a_curled_pad_never_reaches_into_its_own_finger() -> None:
             T_pad = robot.link_pose(links[f"{finger}_pad"])
             in_finger = np.linalg.solve(T_finger, (T_pad @ corners.T))[:3]
             assert in_finger[2].min() >= g.finger_length_m / 2 - 1e-4, (command, finger)
+
+
+def _pad_curl_while_closing_rad(substeps: int) -> list[float]:
+    """Finger 1's pad curl (rad) 3, 6 and 11 steps after "close", every step run as
+    ``substeps`` sub-steps (the arm at home, nothing touched)."""
+    from desk_tamp.robot.gripper import PADDED_GRIPPER
+
+    sim = new_sim()
+    sim.set_precision(substeps=substeps, solver_iterations=50)
+    robot = SimRobot.load(sim, q_rad=HOME_Q_RAD, gripper=PADDED_GRIPPER)
+    robot.grip("close")
+    curls = []
+    for k in range(11):
+        sim.step()
+        if k in (2, 5, 10):
+            curls.append(float(robot.pad_curl_rad()[0]))
+    sim.close()
+    return curls
+
+
+def test_the_pads_curl_at_the_same_rate_at_any_sub_steps() -> None:
+    """The pad motors' gain is per step (rescaled per sub-step): at 4 sub-steps a closing
+    pad follows the plain step's curl (at the raw gain it ran 0.25 rad ahead after 3
+    steps and overshot its rest curl)."""
+    plain = _pad_curl_while_closing_rad(1)
+    fine = _pad_curl_while_closing_rad(4)
+    assert plain[-1] > 1.2  # curled toward its rest within 11 steps
+    assert fine == pytest.approx(plain, abs=0.03)
