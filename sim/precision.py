@@ -16,8 +16,13 @@ the hand presses a body that lies on a sheet (``slide-off-paper`` presses a rule
 its sheet and drags it): at the base step, 0.8-1.9 N a fingertip sank the ruler 0.9 mm
 into the 1 mm strips (its underside at the table's height), the strips' edges caught,
 and the sheet travelled 48 mm with the ruler, which stayed on it (C311, seed 0); sub-
-stepped, the ruler stayed on top and the sheet moved 1.4 mm. Everywhere else, including
-while the hand carries a sheet through the air, the desk runs at the base step.
+stepped, the ruler stayed on top and the sheet moved 1.4 mm. And the fold held between
+the fingers is squeezed between two links of the hand: at the base step, 0.2 s after a
+lifted sheet left the table, the tips sank 0.5-10 mm into the pinched strips within
+three steps and threw the sheet (C353, seed 3), so a sheet touched by two links of the
+robot is sub-stepped too, all the way through the carry. Everywhere else (a single
+fingertip touching a sheet in the air, nothing near a sheet) the desk runs at the base
+step.
 
 The hook reads pybullet's contact points of the last step, so the first step of a touch
 still runs at the base step (a press builds up over several steps, as the fingertips'
@@ -86,7 +91,8 @@ class PrecisionHook:
     def touching(self) -> bool:
         """True when the last step left a sheet squeezed: in contact with the robot, or
         with a movable body the robot touches, and with another body (the table, a book,
-        another sheet) at once."""
+        another sheet) at once, or with two links of the robot (a fold pinched between
+        the fingers)."""
         bc = self._sim.bc
         if not self._papers:
             return False
@@ -94,8 +100,13 @@ class PrecisionHook:
             body for body in {contact[2] for contact in bc.getContactPoints(bodyA=self._robot)}
             if body not in self._papers and self._movable(body)}
         for paper in self._papers:
-            others = {contact[2] for contact in bc.getContactPoints(bodyA=paper)}
+            contacts = bc.getContactPoints(bodyA=paper)
+            others = {contact[2] for contact in contacts}
             if any(others - {body} for body in pressing & others):
+                return True
+            # A fold pinched between the fingers: the same squeeze, between two links of
+            # the robot (a lifted sheet touches nothing else).
+            if len({contact[4] for contact in contacts if contact[2] == self._robot}) > 1:
                 return True
         return False
 

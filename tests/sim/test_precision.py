@@ -180,3 +180,45 @@ def test_the_hook_and_the_config_reject_bad_settings():
         SimConfig(paper_press_iterations=10)
     with pytest.raises(InputError, match="paper_strip_width_m"):
         SimConfig(paper_strip_width_m=0.0)
+
+
+def _jaws_on_lifted_sheet(*, lower_jaw_gap_m: float) -> tuple[SimWorld, PrecisionHook]:
+    """The sheet moved 5 cm above the table (a test fixture) and a fixed two-link probe
+    standing in for the hand: its base 0.1 mm into the first strip's top face, its one
+    link ``lower_jaw_gap_m`` below the strip's bottom face (negative: into it); two steps
+    (the sheet falls 0.3 mm meanwhile)."""
+    world = _world()
+    bc = world.sim.bc
+    paper = world.objects["paper1"].body_id
+    position, orientation = bc.getBasePositionAndOrientation(paper)
+    lifted = [position[0], position[1], position[2] + 0.05]
+    bc.resetBasePositionAndOrientation(paper, lifted, orientation)
+    half_strip = COLLISION_THICKNESS_M / 2
+    box = bc.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[PROBE_HALF_M] * 3)
+    top = lifted[2] + half_strip + PROBE_HALF_M - 1e-4
+    drop = 2 * (half_strip + PROBE_HALF_M) + lower_jaw_gap_m
+    jaws = bc.createMultiBody(0.0, box, -1, basePosition=[lifted[0], lifted[1], top],
+                              linkMasses=[0.0], linkCollisionShapeIndices=[box],
+                              linkVisualShapeIndices=[-1], linkPositions=[[0.0, 0.0, -drop]],
+                              linkOrientations=[[0.0, 0.0, 0.0, 1.0]],
+                              linkInertialFramePositions=[[0.0, 0.0, 0.0]],
+                              linkInertialFrameOrientations=[[0.0, 0.0, 0.0, 1.0]],
+                              linkParentIndices=[0], linkJointTypes=[pybullet.JOINT_FIXED],
+                              linkJointAxis=[[0.0, 0.0, 1.0]])
+    hook = install_precision_hook(world.sim, robot_body=jaws, paper_bodies=[paper])
+    world.sim.step(2)
+    return world, hook
+
+
+def test_a_sheet_pinched_between_two_links_of_the_hand_sub_steps_in_the_air():
+    """A fold held between the fingers is squeezed too (at the plain step the tips sank
+    through the strips of a lifted fold and threw the sheet, C353 seed 3): two links on
+    a sheet that touches nothing else sub-step; one link on it alone does not."""
+    world, hook = _jaws_on_lifted_sheet(lower_jaw_gap_m=-2e-4)
+    paper = world.objects["paper1"].body_id
+    assert not world.sim.bc.getContactPoints(bodyA=paper, bodyB=world.table_body)
+    assert hook.touching() and hook.precise
+    world.sim.close()
+    world, hook = _jaws_on_lifted_sheet(lower_jaw_gap_m=0.02)
+    assert not hook.touching() and not hook.precise
+    world.sim.close()
