@@ -67,7 +67,15 @@ class MoveTo(_MoveToPose):
 
 @dataclass(frozen=True)
 class MoveLinear(_MoveToPose):
-    """A straight Cartesian move of the TCP to a pose, touching only what ``allowed`` names."""
+    """A straight Cartesian move of the TCP to a pose, touching only what ``allowed`` names;
+    ``speed_fraction`` (0 < f <= 1) scales its timing (on top of the carry's)."""
+
+    speed_fraction: float = 1.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not 0.0 < self.speed_fraction <= 1.0:
+            raise ValueError(f"MoveLinear.speed_fraction {self.speed_fraction}; valid: 0 < f <= 1")
 
 
 @dataclass(frozen=True)

@@ -27,18 +27,20 @@ Where the sheet goes (a modelling choice, stated here and kept by ``result_scene
   spot that lies on the table, clear of every other object and the pen holder, and in
   the arm's reach.
 
-How the sheet is laid down: held by the fold, the part beyond the inner fingertip
-(``W - x`` long) hangs below the fingers. The hand carries it to beyond where that
-part's far edge belongs, ``W - x`` plus a clearance above the supports, and comes down
-one 45° line toward the grasp point of the placed sheet, so the hanging part's bottom
-touches the support while the hand moves away from it, trails behind and is laid like
-a rug unrolled. The gripper opens ``lay_end_height_m`` (20 mm) above the support: the
-inner fingertip sweeps the fold's inner leg and the laid part back out, as closing drew
-them in, and the legs fall flat, so the release point is ``release_offset_m`` nearer the
-grasped edge, the lay-out measured at that height (median 2.1 mm at 20 mm; 1.5 mm at
-4 mm, 3.4 mm at 6 mm, 4.3 mm at 10 mm; ``docs/paper-model.md``). Opened 20 mm up, the
-fold's legs hang free below the opened fingertips instead of standing on the support
-between them, where a leg that slipped in the lay is pinched by the two outer fingers.
+How the sheet is laid down: held by the fold, the part beyond the inner fingertip (``W -
+x`` long) hangs below the fingers. The hand carries it to beyond where that part's far
+edge belongs, ``W - x`` plus a clearance above the supports, and comes down one 45° line
+toward the grasp point of the placed sheet, so the hanging part's bottom touches the
+support while the hand moves away from it, trails behind and is laid like a rug
+unrolled; that line runs at ``lay_speed_fraction`` (a quarter) of the carry's speed, so
+the hanging strips meet the support gently. The gripper opens ``lay_end_height_m`` (20
+mm) above the support: the inner fingertip sweeps the fold's inner leg and the laid part
+back out, as closing drew them in, and the legs fall flat, so the release point is
+``release_offset_m`` nearer the grasped edge, the lay-out measured at that height
+(median 2.1 mm at 20 mm; 1.5 mm at 4 mm, 3.4 mm at 6 mm, 4.3 mm at 10 mm;
+``docs/paper-model.md``). Opened 20 mm up, the fold's legs hang free below the opened
+fingertips instead of standing on the support between them, where a leg that slipped in
+the lay is pinched by the two outer fingers.
 
 Frames: every pose is ``T_base_tcp`` (UR5e base frame, metres); see
 :mod:`desk_tamp.primitives.base`.
@@ -121,7 +123,11 @@ class PaperGraspParams:
     than the placed grasp point the gripper opens, the sheet's measured lay-out when
     opened ``lay_end_height_m`` up (paper study's scene, 80 GSM, 70 mm, unperturbed and
     seeds 0-4: 1.2-4.1 mm, median 2.1 mm at 20 mm; re-measure when
-    ``lay_end_height_m`` changes); ``approach_height_m``: approach and withdraw
+    ``lay_end_height_m`` changes); ``lay_speed_fraction``: the lay-down's speed, as a
+    fraction of the carry's (0.25: at full speed the hanging sheet met the book at
+    0.47 m/s, its straight hanging strips a rigid column between the book and the pinched
+    fold, and the impact threw the chain at 7 m/s out of the fingers;
+    ``docs/paper-model.md``, sixth pass); ``approach_height_m``: approach and withdraw
     distance above the grasp and release poses (the original's 0.10 m); ``gripper``:
     the gripper whose open fingertips land on the sheet.
     """
@@ -131,6 +137,7 @@ class PaperGraspParams:
     carry_clearance_m: float = 0.05
     lay_end_height_m: float = 0.02
     release_offset_m: float = 0.002
+    lay_speed_fraction: float = 0.25
     approach_height_m: float = PAPER_APPROACH_HEIGHT_M
     gripper: SoftGripper = SOFT_GRIPPER
 
@@ -141,6 +148,9 @@ class PaperGraspParams:
         for name in ("press_depth_m", "lay_end_height_m", "release_offset_m"):
             if not getattr(self, name) >= 0.0:
                 raise InputError(f"PaperGraspParams.{name}", f"{getattr(self, name)}; valid: >= 0")
+        if not 0.0 < self.lay_speed_fraction <= 1.0:
+            raise InputError("PaperGraspParams.lay_speed_fraction",
+                             f"{self.lay_speed_fraction}; valid: 0 < f <= 1")
 
 
 @dataclass(frozen=True)
@@ -416,7 +426,7 @@ def paper_steps(scene: Scene, paper: SceneObject, grasp: PaperGrasp, *, place: P
         MoveTo(T_over, label="carry the sheet over beyond where its far edge belongs",
                allowed=holding),
         MoveLinear(T_laid, label="lay the sheet down (45°, away from its far side)",
-                   allowed=at_place),
+                   allowed=at_place, speed_fraction=p.lay_speed_fraction),
         Grip("open", label="open: the fold falls open onto the support"),
         MoveLinear(T_away, label="withdraw up", allowed=at_place),
     )

@@ -276,7 +276,8 @@ def _run_chunk(chunk: list, first: int, q_goal: NDArray[np.float64] | None, stat
                         f"{line.detail}")
             path, kind = line.path_rad, "cartesian"
             timed = time_parameterize(path, limits=limits,
-                                      speed_fraction=speed_fraction * carry)
+                                      speed_fraction=speed_fraction * carry
+                                      * step.speed_fraction)
             state.toppra_s.append(timed.segment.timing_time_s if timed.segment else 0.0)
             if not timed.ok or timed.segment is None:
                 return f"{where}: timing {timed.status.value}: {timed.detail}"

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from desk_tamp.errors import InputError
 from desk_tamp.geometry import contains_polygon, polygon_distance
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, Sketch
 from desk_tamp.primitives.paper_grasp import (
@@ -233,3 +234,17 @@ def test_first_sketch_refines_into_a_trajectory(covered: Scene) -> None:
     outcome = refine_sketch(sketch, world=world, q_start_rad=HOME_Q_RAD,
                             limits=JointLimits.ur5e_default(), speed_fraction=1.0, seed=0)
     assert outcome.ok, outcome.reason
+
+
+
+def test_only_the_lay_down_is_slowed_to_the_lay_speed(scene: Scene) -> None:
+    params = PaperGraspParams(lay_speed_fraction=0.4)
+    for sketch in place_paper(PLACE, scene, ground(scene), params=params):
+        speeds = {step.label.split(" (")[0]: step.speed_fraction
+                  for step in sketch.steps if isinstance(step, MoveLinear)}
+        assert speeds.pop("lay the sheet down") == 0.4
+        assert set(speeds.values()) == {1.0}
+    with pytest.raises(InputError, match="lay_speed_fraction"):
+        PaperGraspParams(lay_speed_fraction=0.0)
+    with pytest.raises(ValueError, match="speed_fraction"):
+        MoveLinear(np.eye(4), label="too fast", speed_fraction=1.5)
