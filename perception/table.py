@@ -44,7 +44,16 @@ BORDER_PX = 2
 PIXEL_STRIDE = 2
 """The plane is fitted to every PIXEL_STRIDE-th pixel in each direction."""
 RANSAC_SEED = 0
-"""Open3D's RANSAC is random: its global seed is set to this before each fit."""
+"""Seed of the RANSAC's own generator (:func:`ransac_plane`): the same frame gives the
+same plane on every run. Open3D's ``segment_plane`` is not repeatable even when seeded
+(its threads draw their own samples), and its ~2e-5 rad differences were enough to flip
+a closed-loop run (C423 at 7116227: "no pen holder" once, tidy on the rerun)."""
+RANSAC_CHUNK = 250
+"""Candidate planes scored at once (bounds the memory of the inlier count)."""
+RANSAC_SCORE_POINTS = 3000
+"""Candidates are scored on at most this many of the points (an even stride through
+them): enough to tell the table from anything on it; the band refinement below then
+fits the plane to all points."""
 
 
 @dataclass(frozen=True)
@@ -76,6 +85,35 @@ class TableEstimate:
     inliers: int = 0
 
 
+def ransac_plane(points_m: NDArray[np.float64], *, threshold_m: float, iterations: int,
+                 seed: int) -> tuple[NDArray[np.float64], float, int]:
+    """The plane through 3 of ``points_m`` (N, 3) with the most points within
+    ``threshold_m`` of it, over ``iterations`` triplets drawn from a generator seeded with
+    ``seed``: ``(unit normal, offset, inlier count)``, ``n @ p + d = 0``; the count is
+    taken on RANSAC_SCORE_POINTS of the points and scaled to all. Deterministic."""
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, len(points_m), size=(iterations, 3))
+    a, b, c = points_m[idx[:, 0]], points_m[idx[:, 1]], points_m[idx[:, 2]]
+    normals = np.cross(b - a, c - a)
+    norm = np.linalg.norm(normals, axis=1)
+    ok = norm > 1e-12
+    normals = normals[ok] / norm[ok, None]
+    offsets = -np.einsum("ij,ij->i", normals, a[ok])
+    pts = points_m[::max(1, len(points_m) // RANSAC_SCORE_POINTS)].astype(np.float32)
+    best, best_count = 0, -1
+    for start in range(0, len(normals), RANSAC_CHUNK):
+        nn = normals[start:start + RANSAC_CHUNK].astype(np.float32)
+        dist = np.abs(pts @ nn.T + offsets[start:start + RANSAC_CHUNK].astype(np.float32))
+        counts = np.count_nonzero(dist < threshold_m, axis=0)
+        k = int(np.argmax(counts))
+        if counts[k] > best_count:
+            best, best_count = start + k, int(counts[k])
+    if best_count < 0:
+        raise TableNotFoundError("no plane through the points (all triplets degenerate)")
+    return (normals[best].astype(float), float(offsets[best]),
+            round(best_count * len(points_m) / len(pts)))
+
+
 def fit_plane(points_base_m: NDArray[np.float64], depth_m: NDArray[np.floating],
               camera: CameraModel) -> tuple[NDArray[np.float64], float]:
     """RANSAC table plane of the snapshot's points (H, W, 3): ``(unit normal, offset)``,
@@ -95,21 +133,15 @@ def fit_plane(points_base_m: NDArray[np.float64], depth_m: NDArray[np.floating],
                                                 std_ratio=SOR_STD_RATIO)
     if len(cloud.points) < 100:
         raise TableNotFoundError("too few points after outlier removal")
-    o3d.utility.random.seed(RANSAC_SEED)
-    model, inliers = cloud.segment_plane(distance_threshold=RANSAC_THRESHOLD_M, ransac_n=3,
-                                         num_iterations=RANSAC_ITERATIONS)
-    if len(inliers) < 0.1 * len(cloud.points):
-        raise TableNotFoundError(f"the best plane holds only {len(inliers)} of "
+    n, d, inliers = ransac_plane(np.asarray(cloud.points), threshold_m=RANSAC_THRESHOLD_M,
+                                 iterations=RANSAC_ITERATIONS, seed=RANSAC_SEED)
+    if inliers < 0.1 * len(cloud.points):
+        raise TableNotFoundError(f"the best plane holds only {inliers} of "
                                  f"{len(cloud.points)} points")
-    n = np.asarray(model[:3], dtype=float)
-    d = float(model[3])
-    scale = float(np.linalg.norm(n))
-    n, d = n / scale, d / scale
     # A band around a tilted RANSAC plane cuts the noise asymmetrically and keeps the
     # tilt; re-selecting the band around each refined plane removes it in a few rounds.
     # Iterating until the band's point set stops changing makes the result nearly
-    # independent of the RANSAC plane: Open3D's parallel RANSAC is not repeatable even
-    # when seeded (its threads draw their own samples); what remains is ~2e-5 rad.
+    # independent of the RANSAC plane.
     previous = None
     for _ in range(REFINE_ROUNDS):
         sel = np.abs(pts @ n + d) < REFINE_BAND_M

@@ -61,3 +61,21 @@ def test_boxes_standing_on_the_table_are_segmented_and_measured() -> None:
         cx, cy = np.mean(truth.x_m), np.mean(truth.y_m)
         assert abs(d.geometry.centre_xy_m[0] - cx) < 0.003
         assert abs(d.geometry.centre_xy_m[1] - cy) < 0.003
+
+
+def test_ransac_plane_is_repeatable_and_finds_the_table() -> None:
+    # Open3D's seeded RANSAC was not repeatable (its threads draw their own samples):
+    # the same frame gave a different plane on every run, and a closed-loop run flipped.
+    from desk_tamp.perception.table import ransac_plane
+
+    rng = np.random.default_rng(3)
+    table = np.c_[rng.uniform(0.2, 0.8, 4000), rng.uniform(-0.45, 0.45, 4000),
+                  rng.normal(0.0, 0.001, 4000)]
+    clutter = np.c_[rng.uniform(0.2, 0.8, 1500), rng.uniform(-0.45, 0.45, 1500),
+                    rng.uniform(0.02, 0.1, 1500)]
+    points = np.vstack([table, clutter])
+    runs = [ransac_plane(points, threshold_m=0.01, iterations=300, seed=0) for _ in range(3)]
+    assert all(np.array_equal(r[0], runs[0][0]) and r[1] == runs[0][1] for r in runs)
+    n, d, inliers = runs[0]
+    assert abs(abs(n[2]) - 1.0) < 1e-3 and abs(d) < 0.01  # within its 1 cm threshold
+    assert inliers >= 3500
