@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from desk_tamp.collision.allowed import NO_CONTACTS, AllowedContacts
-from desk_tamp.errors import PrimitiveError
+from desk_tamp.errors import InputError, PrimitiveError
 from desk_tamp.geometry import Pose2D, frozen_array, wrap_angle
 from desk_tamp.scene.model import Scene, SceneObject
 from desk_tamp.symbolic.grounding import Grounding
@@ -75,7 +75,8 @@ class MoveLinear(_MoveToPose):
     def __post_init__(self) -> None:
         super().__post_init__()
         if not 0.0 < self.speed_fraction <= 1.0:
-            raise ValueError(f"MoveLinear.speed_fraction {self.speed_fraction}; valid: 0 < f <= 1")
+            raise InputError("MoveLinear.speed_fraction",
+                             f"{self.speed_fraction}; valid: 0 < f <= 1")
 
 
 @dataclass(frozen=True)

@@ -246,5 +246,5 @@ def test_only_the_lay_down_is_slowed_to_the_lay_speed(scene: Scene) -> None:
         assert set(speeds.values()) == {1.0}
     with pytest.raises(InputError, match="lay_speed_fraction"):
         PaperGraspParams(lay_speed_fraction=0.0)
-    with pytest.raises(ValueError, match="speed_fraction"):
+    with pytest.raises(InputError, match="speed_fraction"):
         MoveLinear(np.eye(4), label="too fast", speed_fraction=1.5)
