@@ -1,10 +1,7 @@
 """Scoring a perceived scene against the scene it was rendered from (tests and benchmark).
 
 This module compares two Scenes; it is never used by perception itself. Objects are
-matched greedily by centre distance (nearest pairs first, within :data:`MATCH_RADIUS_M`),
-pairs of the same class before pairs of different classes: a sheet centred on its book
-shares the book's centre, and the nearer of the two perceived objects is then a matter
-of a tenth of a millimetre.
+matched greedily by centre distance (nearest pairs first, within :data:`MATCH_RADIUS_M`).
 Yaw errors respect each shape's symmetry: 180 degrees for rectangles, 360 for the
 right triangle. Support relations compare the KIND of the support ("table", "book",
 "paper"), then the matched identity.
@@ -67,12 +64,11 @@ def _support_name(scene: Scene, support: str, id_map: dict[str, str] | None = No
 
 def score_scene(perceived: Scene, truth: Scene) -> SceneScore:
     """Match ``perceived`` to ``truth`` and score every true object."""
-    pairs = sorted(((p.kind is not t.kind,
-                     math.hypot(p.pose.x_m - t.pose.x_m, p.pose.y_m - t.pose.y_m), t.id, p.id)
-                    for t in truth.objects for p in perceived.objects), key=lambda x: x[:2])
+    pairs = sorted(((math.hypot(p.pose.x_m - t.pose.x_m, p.pose.y_m - t.pose.y_m), t.id, p.id)
+                    for t in truth.objects for p in perceived.objects), key=lambda x: x[0])
     matched: dict[str, str] = {}
     used: set[str] = set()
-    for _, dist, tid, pid in pairs:
+    for dist, tid, pid in pairs:
         if dist > MATCH_RADIUS_M or tid in matched or pid in used:
             continue
         matched[tid] = pid

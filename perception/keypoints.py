@@ -2,15 +2,10 @@
 keypoints for rulers, triangles, paper and books, all on 3-D points from depth.
 
 Every region's pixels are back-projected with their measured depth into the base
-frame; the geometry is computed on their (x, y). The minimum-area rectangle of their
-hull gives the yaw; each of its sides is then placed at the median of the outline
-points along it (:func:`median_sides`): the hull's extreme points are the outline's
-outliers (depth noise of 1.25 mm at 0.93 m moves a back-projected point sideways by
-up to a third of a millimetre at the image's edges, and the hull takes the farthest),
-the median is not. A pixel centre lies on average half a pixel inside the true
-outline, so lengths and widths get one pixel footprint (``depth / fx``) added.
-Keypoints come from approxPolyDP with epsilon = 0.02 x the hull's perimeter, as in the
-paper; each side is then refitted to the outline points
+frame; the geometry is computed on their (x, y). A pixel centre lies half a pixel
+inside the true outline, so lengths and widths get one pixel footprint
+(``depth / fx``) added. Keypoints come from approxPolyDP with epsilon = 0.02 x the
+hull's perimeter, as in the paper; each side is then refitted to the outline points
 along it (Huber line fit) and the corners re-intersected, which makes the yaw of a
 long, thin ruler or a triangle's legs accurate to a fraction of a degree.
 """
@@ -26,14 +21,6 @@ from numpy.typing import NDArray
 
 APPROX_EPS_FRACTION = 0.02
 """approxPolyDP epsilon as a fraction of the hull perimeter (the paper's value)."""
-
-
-SIDE_BAND_PX = 3.0
-"""Outline points within this many pixel footprints of a rectangle side belong to it."""
-SIDE_MIDDLE = 0.8
-"""Share of a side's length (its middle) whose points place it (corners are rounded)."""
-SIDE_MIN_POINTS = 5
-"""A side with fewer points than this keeps the hull's place."""
 
 
 REFIT_MAX_SHIFT = 3.0
@@ -77,30 +64,6 @@ def _rect_pose(rect: tuple[tuple[float, float], tuple[float, float], float]
         length, width = h, w
     yaw = (yaw + math.pi / 2.0) % math.pi - math.pi / 2.0
     return (float(cx), float(cy)), yaw, float(length), float(width)
-
-
-def median_sides(points: NDArray[np.float64], centre_xy_m: tuple[float, float], *,
-                 yaw_rad: float, length_m: float, width_m: float, pixel_m: float
-                 ) -> tuple[tuple[float, float], float, float]:
-    """A rectangle (centre, yaw, length, width; m, rad) with each side moved to the median
-    of the outline ``points`` (N, 2) lying within SIDE_BAND_PX pixel footprints of it and
-    along its middle SIDE_MIDDLE; returns the new centre, length and width (the yaw is
-    kept). A side with fewer than SIDE_MIN_POINTS points keeps its place."""
-    u = np.array([math.cos(yaw_rad), math.sin(yaw_rad)])
-    v = np.array([-u[1], u[0]])
-    rel = points - np.asarray(centre_xy_m)
-    along, across = rel @ u, rel @ v
-    band = SIDE_BAND_PX * pixel_m
-    placed = []
-    for coord, other, half, other_half in ((along, across, 0.5 * length_m, 0.5 * width_m),
-                                           (across, along, 0.5 * width_m, 0.5 * length_m)):
-        for sign in (1.0, -1.0):
-            sel = (np.abs(sign * coord - half) < band) & (np.abs(other) < SIDE_MIDDLE * other_half)
-            placed.append(float(np.median(coord[sel])) if np.count_nonzero(sel) >= SIDE_MIN_POINTS
-                          else sign * half)
-    front, back, left, right = placed
-    centre = np.asarray(centre_xy_m) + 0.5 * (front + back) * u + 0.5 * (left + right) * v
-    return (float(centre[0]), float(centre[1])), front - back, left - right
 
 
 def refit_polygon(vertices: NDArray[np.float64], points: NDArray[np.float64], *,
@@ -189,8 +152,6 @@ def region_geometry(mask: NDArray[np.bool_], points_base_m: NDArray[np.float64],
     hull = cv2.convexHull(pts.astype(np.float32))[:, 0, :].astype(float)
     rect = cv2.minAreaRect(hull.astype(np.float32))
     centre, yaw, length, width = _rect_pose(rect)
-    centre, length, width = median_sides(pts, centre, yaw_rad=yaw, length_m=length,
-                                         width_m=width, pixel_m=pixel_m)
     length += pixel_m
     width += pixel_m
     perimeter = cv2.arcLength(hull.astype(np.float32).reshape(-1, 1, 2), closed=True)

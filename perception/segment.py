@@ -13,12 +13,7 @@ its colour. The steps, all on the image grid:
 3. Markers: the evidence is cut along colour edges (Canny on L, a, b) and depth steps
    (a 3 x 3 height range over :data:`DEPTH_STEP_M`) into cores, one per candidate
    object; the table and the off-table area get their own markers.
-4. A watershed on the colour image grows the markers to the object boundaries. Its
-   one-pixel boundary lines lie half on the object on average (measured on the
-   built-in frames: a 1-pixel ring outside a pen's region is half pen), so each line
-   pixel next to an object joins the neighbouring region whose mean colour is nearest
-   to its own, unless it shows the table (no object evidence, next to the table):
-   regions then end at the object's outline, not half a pixel inside it.
+4. A watershed on the colour image grows the markers to the object boundaries.
 5. Regions split by shading are merged with their neighbours when height and colour
    agree; a region split by an object lying across it (a sheet under a ruler) is merged
    when its pieces match and the gap between them is covered by higher objects, or by
@@ -142,8 +137,8 @@ def segment(rgb: NDArray[np.uint8], heights: NDArray[np.float32],
         bright > hi * table_v)
     raised = hm > RAISED_M
     kernel = np.ones((3, 3), np.uint8)
-    raw_evidence = (raised | differs) & table_region & valid
-    evidence = cv2.morphologyEx(raw_evidence.astype(np.uint8), cv2.MORPH_OPEN, kernel) > 0
+    evidence = (raised | differs) & table_region & valid
+    evidence = cv2.morphologyEx(evidence.astype(np.uint8), cv2.MORPH_OPEN, kernel) > 0
 
     lab = cv2.cvtColor(rgb, cv2.COLOR_RGB2Lab)
     edges = _colour_edges(lab)
@@ -162,43 +157,9 @@ def segment(rgb: NDArray[np.uint8], heights: NDArray[np.float32],
     outside = ~cv2.dilate(table_region.astype(np.uint8), kernel, iterations=2).astype(bool)
     markers[outside] = _BACKGROUND
     cv2.watershed(np.ascontiguousarray(rgb[:, :, ::-1]), markers)
-    # Watershed lines (-1) lie on the boundary, half on either side.
+    # Watershed lines (-1) lie on the boundary, half on either side: left unassigned.
     markers[markers < 0] = 0
-    markers = assign_boundary_lines(markers, rgb, raw_evidence)
     return _regions(markers, hm, rgb, heights)
-
-
-def assign_boundary_lines(markers: NDArray[np.int32], rgb: NDArray[np.uint8],
-                          evidence: NDArray[np.bool_]) -> NDArray[np.int32]:
-    """``markers`` with each watershed-line pixel (0) that touches an object region (label
-    >= 3, 8-neighbourhood) given to the touching region whose mean colour (RGB) is nearest
-    to the pixel's; a pixel that touches the table's label and is not object
-    ``evidence`` (raised, or not the table's colour) stays 0 (it shows the table)."""
-    out = markers.copy()
-    ys, xs = np.nonzero(markers == 0)
-    labels = np.unique(markers[markers >= 3])
-    if ys.size == 0 or labels.size == 0:
-        return out
-    colour = rgb.astype(np.float32)
-    pad = np.pad(markers, 1, constant_values=0)
-    around = np.stack([pad[ys + 1 + dy, xs + 1 + dx] for dy in (-1, 0, 1)
-                       for dx in (-1, 0, 1)], axis=1)
-    pixel = colour[ys, xs]
-    best_d = np.full(ys.size, np.inf)
-    best = np.zeros(ys.size, np.int32)
-    for label in labels:
-        touches = np.any(around == label, axis=1)
-        if not np.any(touches):
-            continue
-        mean = colour[markers == label].mean(axis=0)
-        d = np.linalg.norm(pixel - mean, axis=1)
-        better = touches & (d < best_d)
-        best_d[better] = d[better]
-        best[better] = label
-    shows_table = np.any(around == _TABLE, axis=1) & ~evidence[ys, xs]
-    take = (best >= 3) & ~shows_table
-    out[ys[take], xs[take]] = best[take]
-    return out
 
 
 def region_stats(label: int, mask: NDArray[np.bool_], heights: NDArray[np.float32],
