@@ -44,10 +44,28 @@ SOLID_FRACTION = 0.4
 """Share of a region's median height a pixel must reach to count as its solid part."""
 HOLDER_MIN_ROUNDNESS = 0.6
 """Hull area over the fitted circle's area for a round cup."""
+RIM_SECTORS = 24
+"""Angular sectors (15 degrees each) the cup's rim is measured in (see _rim)."""
+RIM_SECTOR_MIN_PX = 3
+"""Wall pixels a sector needs to count."""
+RIM_RANSAC_ITERATIONS = 300
+"""Three-point circle hypotheses tried on the wall points (see _ransac_centre)."""
+RIM_INLIER_M = 0.002
+"""Distance from a hypothesis circle (m) within which a wall point supports it: the
+cup's rim and outer wall, seen from above, lie on one circle in xy, whatever stands in it."""
+RIM_RANSAC_SEED = 0
+"""Seed of the circle RANSAC's own generator (same frame, same cup)."""
 HOLDER_MIN_RADIUS_M = 0.03
 """A pen holder is at least this wide in radius (m): office pen cups are 60-100 mm across.
 A pen standing upright in it, tall and round too, is at most 8 mm; one leaning on its
 wall spreads its points 20 mm about their circle (C321)."""
+
+
+@dataclass(frozen=True)
+class _MaskOnly:
+    """A pixel set standing in for a segmented region (only its mask is read)."""
+
+    mask: NDArray[np.bool_]
 
 
 @dataclass(frozen=True)
@@ -136,6 +154,82 @@ def _cup_mask(region: Region, frame: FrameGeometry, centre_xy_m: tuple[float, fl
 
 
 def _holder(region: Region, frame: FrameGeometry) -> HolderDetection | None:
+    """The pen holder if ``region`` is a tall round cup, else None."""
+    return _holder_from_mask(region.mask, frame)
+
+
+def _tall_components(frame: FrameGeometry) -> list[NDArray[np.bool_]]:
+    """The 8-connected pixel sets standing at least HOLDER_MIN_HEIGHT_M above the table
+    (their median-filtered height), largest first: the cup seen from depth alone, for
+    when the colour segmentation lost it (a ruler leaning out of the cup over the table
+    edge lets the off-table marker flood the cup's walls, whose depth steps leave them
+    almost no marker cores of their own: C423 at 0917a3d)."""
+    with np.errstate(invalid="ignore"):
+        heights = cv2.medianBlur(np.nan_to_num(frame.heights_m, nan=0.0).astype(np.float32), 5)
+        tall = (heights > HOLDER_MIN_HEIGHT_M) & np.isfinite(frame.heights_m)
+    _, comp, stats, _ = cv2.connectedComponentsWithStats(tall.astype(np.uint8), connectivity=8)
+    order = np.argsort(-stats[1:, cv2.CC_STAT_AREA]) + 1
+    return [comp == k for k in order]
+
+
+def _ransac_centre(xy_m: NDArray[np.float64]) -> tuple[float, float]:
+    """The cup's centre (base xy, m) from its wall points (N, 2): the three-point circle
+    of radius HOLDER_MIN_RADIUS_M..2.5x that with the most points within RIM_INLIER_M,
+    refitted (Kasa) on those points. A plain least-squares fit over all points is pulled
+    towards a triangle leaning out of the cup (7 mm in C432 at 0917a3d); the rim and the
+    outer wall are most of the points on any one circle."""
+    rng = np.random.default_rng(RIM_RANSAC_SEED)
+    best: NDArray[np.bool_] | None = None
+    best_count = 0
+    for _ in range(RIM_RANSAC_ITERATIONS):
+        p = xy_m[rng.choice(len(xy_m), 3, replace=False)]
+        a = np.c_[2.0 * p, np.ones(3)]
+        if abs(np.linalg.det(a)) < 1e-12:
+            continue
+        sol = np.linalg.solve(a, np.sum(p * p, axis=1))
+        r2 = sol[2] + sol[0] ** 2 + sol[1] ** 2
+        if r2 <= 0.0:
+            continue
+        r = math.sqrt(r2)
+        if not HOLDER_MIN_RADIUS_M <= r <= 2.5 * HOLDER_MIN_RADIUS_M:
+            continue
+        inliers = np.abs(np.hypot(xy_m[:, 0] - sol[0], xy_m[:, 1] - sol[1]) - r) < RIM_INLIER_M
+        count = int(np.count_nonzero(inliers))
+        if count > best_count:
+            best, best_count = inliers, count
+    if best is None or best_count < 30:
+        cx, cy, _ = _fit_circle(xy_m)
+        return cx, cy
+    cx, cy, _ = _fit_circle(xy_m[best])
+    return cx, cy
+
+
+def _rim(offsets_m: NDArray[np.float64], heights_m: NDArray[np.floating], *,
+         fallback_top_m: float) -> tuple[float, float]:
+    """The cup's outer radius (m) and rim height (m) from its wall points: ``offsets_m``
+    (N, 2) from the fitted centre, ``heights_m`` (N,) above the table. Per
+    RIM_SECTORS angular sector, the 98th-percentile distance and height; the medians
+    over the sectors holding points. A ruler or triangle leaning out of the cup covers a
+    few sectors only, so it moves neither (read over all points, it gave C423's cup
+    51.5 mm radius and 125 mm height, truth 45 and 100). ``fallback_top_m`` is returned
+    as the height when fewer than half the sectors hold points (a cup seen in part)."""
+    dist = np.hypot(offsets_m[:, 0], offsets_m[:, 1])
+    sector = ((np.arctan2(offsets_m[:, 1], offsets_m[:, 0]) + math.pi)
+              / (2.0 * math.pi) * RIM_SECTORS).astype(int) % RIM_SECTORS
+    radii, tops = [], []
+    for k in range(RIM_SECTORS):
+        inside = sector == k
+        if np.count_nonzero(inside) >= RIM_SECTOR_MIN_PX:
+            radii.append(float(np.percentile(dist[inside], 98)))
+            tops.append(float(np.percentile(heights_m[inside], 98)))
+    if len(radii) < RIM_SECTORS // 2:
+        return float(np.percentile(dist, 98)), fallback_top_m
+    return float(np.median(radii)), float(np.median(tops))
+
+
+def _holder_from_mask(mask: NDArray[np.bool_], frame: FrameGeometry) -> HolderDetection | None:
+    """The pen holder if the pixels of ``mask`` are a tall round cup, else None."""
+    region = _MaskOnly(mask)
     h = frame.heights_m[region.mask]
     h = h[np.isfinite(h)]
     if h.size < 50:
@@ -148,8 +242,10 @@ def _holder(region: Region, frame: FrameGeometry) -> HolderDetection | None:
     xy = xy[np.all(np.isfinite(xy), axis=1)]
     if len(xy) < 30:
         return None
-    cx, cy, _ = _fit_circle(xy)
-    radius = float(np.percentile(np.hypot(xy[:, 0] - cx, xy[:, 1] - cy), 98))
+    wall_h = frame.heights_m[wall]
+    wall_h = wall_h[np.all(np.isfinite(frame.points_base_m[wall][:, :2]), axis=1)]
+    cx, cy = _ransac_centre(xy)
+    radius, top = _rim(xy - np.array([cx, cy]), wall_h, fallback_top_m=top)
     if radius < HOLDER_MIN_RADIUS_M:
         return None
     mask = _cup_mask(region, frame, (cx, cy), radius)
@@ -182,10 +278,15 @@ class GeometricDetector:
         fx = snapshot.camera.intrinsics.fx_px
         regions, stacked = _split_sheet_stacks(seg.regions, snapshot, frame)
         holder = None
-        for region in sorted(regions, key=lambda r: -r.height_m):
-            holder = _holder(region, frame)
+        for tall in _tall_components(frame):
+            holder = _holder_from_mask(tall, frame)
             if holder is not None:
                 break
+        if holder is None:
+            for region in sorted(regions, key=lambda r: -r.height_m):
+                holder = _holder(region, frame)
+                if holder is not None:
+                    break
         items: list[tuple[Region, RegionGeometry, float]] = []
         for region in regions:
             if holder is not None and not np.any(region.mask & ~holder.mask):
