@@ -43,9 +43,8 @@ def test_generated_desk_is_perceived(index: int) -> None:
     assert math.hypot(h.x_m - t.x_m, h.y_m - t.y_m) <= 0.005
 
 
-@pytest.mark.xfail(reason="open: the rim of a cup lit from the side is read below its top "
-                          "(its largest piece's 98th percentile), so the rim itself is seen "
-                          "protruding as rulers standing in the empty cup", strict=False)
+# Side-lit empty cups: the rim is measured from the wall's depth (perception/detector.py,
+# a1e4cd6), so it is no longer seen protruding as rulers standing in the cup.
 @pytest.mark.parametrize("index", [32, 46, 47])
 def test_an_empty_cup_in_side_light_holds_nothing(index: int) -> None:
     _, result = _perceived(index)
