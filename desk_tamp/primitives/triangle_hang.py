@@ -36,7 +36,6 @@ from numpy.typing import ArrayLike, NDArray
 from desk_tamp.geometry import as_ccw, centroid, frozen_array
 from desk_tamp.primitives.base import Grip, MoveLinear, MoveTo, SketchStep
 from desk_tamp.primitives.holder_place import (
-    CUP_WALL_M,
     ENTRY_CLEARANCE_M,
     IN_CUP_CONTACTS,
     RIM_CLEARANCE_M,
@@ -46,7 +45,7 @@ from desk_tamp.primitives.holder_place import (
 )
 from desk_tamp.primitives.push_grasp_poses import lowest_fingertip_z_m
 from desk_tamp.robot.gripper import SOFT_GRIPPER
-from desk_tamp.scene.model import Scene, SceneObject
+from desk_tamp.scene.model import CUP_FLOOR_M, CUP_WALL_M, Scene, SceneObject
 
 PINCH_CORNER_GAP_M = SOFT_GRIPPER.finger_radius_m
 """Along the edge, the pinching pair's centre lies this far inside the triangle's corner:
@@ -286,7 +285,7 @@ def hang_release_tcp(scene: Scene, hang: Hang, *, R_base_tcp: ArrayLike
     h = scene.holder
     centre = np.array([h.x_m, h.y_m])
     rim = rim_z_m(scene)
-    floor = scene.table.top_z_m + CUP_WALL_M
+    floor = scene.table.top_z_m + CUP_FLOOR_M
     limit = h.radius_m - CUP_WALL_M - RIM_SECTION_GAP_M
     rel = hang.corners_tcp_m @ R.T
     depth = rim - floor - FLOOR_GAP_M
